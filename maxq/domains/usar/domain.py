@@ -78,16 +78,30 @@ PERFECT_CONFUSION = tuple(tuple(1.0 if i == j else 0.0 for j in range(NUM_CLASSE
 class Durations:
     """Per-primitive duration model (in seconds of simulated time).
 
-    The defaults are of the order the 3D move controller needs for 0.6 m cells (thesis Table 4
-    speeds are much slower; section 4's SCAN sweep took about 10 s).
+    The defaults are the 3D P3AT's (0.6 m cells, default MoveController speeds, the senses on),
+    measured with ``python scripts/calibrate_durations.py --out out/durations`` (World 3, robot 1,
+    37 primitives through ``diagrams.driver.PrimitiveDriver``; 2026-12-13): FORWARD onto flat
+    floor 2.40 s (n=22, 2.14-2.46), BACKWARD 2.42 s (n=1), onto World 3's small rubble 2.41 s
+    (n=2: the robot straddles or rolls over the pieces as fast as over the floor), a quarter turn
+    4.65 s (n=8, 4.58-4.74), a half turn 7.64 s (n=3, 7.50-7.72), SCAN 13.34 s (n=2, the
+    +-10 deg sweep of 20 captures), a FORWARD into a wall 3.40 s (drive, stall, stop: STUCK).
+    ``idle_s`` is not measured (no motion: one controller settle).
     """
 
-    move_s: float = 4.0  # FORWARD/BACKWARD onto flat floor, one cell
-    climb_s: float = 8.0  # FORWARD/BACKWARD onto climbable rubble
-    rotate_90_s: float = 3.0  # per quarter turn (a half turn costs twice this)
-    scan_s: float = 10.0  # the +-10 deg depth sweep of the four scanners
-    bump_s: float = 2.0  # time lost by a blocked move (drive, bump, back off)
+    move_s: float = 2.4  # FORWARD/BACKWARD onto flat floor, one cell
+    climb_s: float = 2.4  # FORWARD/BACKWARD onto climbable rubble
+    rotate_90_s: float = 4.65  # a quarter turn
+    rotate_180_s: float = 7.65  # a half turn
+    scan_s: float = 13.35  # the +-10 deg depth sweep of the four scanners
+    bump_s: float = 3.4  # time lost by a blocked move (drive, bump, stop)
     idle_s: float = 1.0  # a primitive of a disabled robot, a rotation to the current heading
+
+    def rotation_s(self, quarter_turns: int) -> float:
+        """Duration of a rotation by ``quarter_turns`` (0..3; 3 is a quarter turn the other
+        way)."""
+        turns = int(quarter_turns) % 4
+        return self.idle_s if turns == 0 else (self.rotate_180_s if turns == 2
+                                               else self.rotate_90_s)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -218,7 +232,7 @@ class UsarDomain:
             return Outcome.DISABLED
         if p <= 3:  # rotate to heading p
             turns = (p - self.heading[robot]) % 4
-            self._clock[robot] += d.rotate_90_s * (2 if turns == 2 else turns) if turns else d.idle_s
+            self._clock[robot] += d.rotation_s(turns)
             self.heading[robot] = p
             return Outcome.ROTATED
         if p == Primitive.SCAN:

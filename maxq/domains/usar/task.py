@@ -99,6 +99,7 @@ def nav_action(direction: int, q: int) -> int:
     return direction * NAV_PRIMITIVES + q
 
 CONTROL_MODES = ("autonomous", "semi-autonomous")
+SCAN_RULES = ("informative", "always")
 
 # Neighbour codes of the Navigate features.
 FREE_NEW, FREE_SEEN, RISKY, BLOCKED = 0, 1, 2, 3
@@ -158,6 +159,8 @@ class TaskConfig:
         share_map: robots plan on the merged team map (True) or on their own map.
         operator_delay_s / operator_steps: the scripted operator's answer delay (in seconds)
             and how many cells it drives a robot (see :mod:`maxq.domains.usar.operator`).
+        scan_after_move: ``"informative"`` (SCAN after a move only when the sweep can add to
+            the map: :meth:`UsarTeam.scan_informative`) or ``"always"`` (after every move).
         rewards: the reward table.
     """
 
@@ -171,6 +174,7 @@ class TaskConfig:
     share_map: bool = True
     operator_delay_s: float = 30.0
     operator_steps: int = 6
+    scan_after_move: str = "informative"
     rewards: Rewards = dataclasses.field(default_factory=Rewards)
 
     def validate(self) -> None:
@@ -180,6 +184,9 @@ class TaskConfig:
         for name in ("subscene_size", "lookahead", "navigate_budget", "operator_steps"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"TaskConfig.{name} must be >= 1, got {getattr(self, name)!r}")
+        if self.scan_after_move not in SCAN_RULES:
+            raise ValueError(f"TaskConfig.scan_after_move must be one of {SCAN_RULES}, got "
+                             f"{self.scan_after_move!r}")
         if self.climb_cost < 1:
             raise ValueError(f"TaskConfig.climb_cost must be >= 1, got {self.climb_cost!r}")
 
@@ -710,9 +717,26 @@ class UsarTeam:
         if here not in TRAVERSABLE:
             here = int(Terrain.OPEN)
         self.map.record_visit(robot, r + dr, c + dc, int(here))
-        if out != Outcome.STUCK:
+        if out != Outcome.STUCK and self.scan_informative(robot):
             self._sense(robot)
         return reward
+
+    def scan_informative(self, robot: int) -> bool:
+        """Whether a SCAN at the robot's cell can add anything to its map: a 4-neighbour of
+        unknown class behind no known wall (the terrain categorizer would read it), or an open
+        victim candidate in sensor range and sight (the victim sensor would add evidence).
+        Otherwise every cell the sweep reads is already in the map, and it is skipped
+        (``TaskConfig.scan_after_move``)."""
+        if self.config.scan_after_move == "always":
+            return True
+        grid = self.map.view(robot)
+        r, c, _ = self.iface.pose(robot)
+        for h, (dr, dc) in enumerate(HEADING_STEPS):
+            if not grid.wall_at(r, c, h) and grid.class_at(r + dr, c + dc) == UNKNOWN:
+                return True
+        rng = self._sensor_range
+        return any(max(abs(cr - r), abs(cc - c)) <= rng and self._in_sight(grid, r, c, cr, cc)
+                   for cr, cc in self._open_candidates(grid))
 
     def _resolve(self, robot: int, cell: tuple[int, int], state: int) -> None:
         self.map.record_victim_state(robot, cell[0], cell[1], state)
@@ -866,7 +890,22 @@ class UsarRobotMDP:
         team = self.team
         reward, term, trunc = team.step(self.robot, int(action))
         self._done[0] = term or trunc
-        while True:  # teammates act until robot 0 has the earliest clock again
+        while True:
+            self._teammates_act()
+            if not self._done[0] and self.num_robots > 1:
+                team.states[self.robot] = team.analyse(self.robot)  # teammates changed the map
+                term = mission_over(team.states[self.robot], self.config.control_mode)
+                if term:  # finished by teammates: they go on to the end of their missions
+                    self._done[0] = True
+                    continue
+            break
+        return team.states[self.robot], reward, term, trunc
+
+    def _teammates_act(self) -> None:
+        """Teammates act until robot 0 has the earliest clock again (all of them to the end of
+        their missions once robot 0's is over)."""
+        team = self.team
+        while True:
             waiting = [(team.iface.clock(k), k) for k in range(1, self.num_robots)
                        if not self._done[k]]
             if not waiting:
@@ -888,8 +927,3 @@ class UsarRobotMDP:
             if observe is not None:
                 observe(team, k, r_k, t_k, tr_k)
             self._done[k] = t_k or tr_k
-        if not self._done[0] and self.num_robots > 1:
-            team.states[self.robot] = team.analyse(self.robot)  # teammates changed the map
-            s = team.states[self.robot]
-            term = mission_over(s, self.config.control_mode)
-        return team.states[self.robot], reward, term, trunc
