@@ -1,0 +1,119 @@
+"""MakeTeleopDiagram: the mission diagram with a person at the keyboard.
+
+Per robot a :class:`systems.command_arbiter.CommandArbiter` sits in front of the robot's move
+controller; its ``autonomy_command`` is exported as ``robotK.command`` (what an executive would
+drive; :func:`MakeTeleopSimulator` fixes it to idle when nothing drives it), its operator side
+comes from one :class:`systems.teleop.MeshcatTeleop` for the whole team, which also drives the
+FrontierMap's ``robotK.victim_tags``. The teleop's ``robotK.help_request`` inputs are exported
+under that name (fixed to "no request" by :func:`MakeTeleopSimulator` when unconnected). Every
+output of the mission diagram is exported again under its name, plus ``robotK.command_source``
+(0 autonomy, 1 operator) and ``teleop_selected``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from pydrake.geometry import Meshcat
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Diagram, DiagramBuilder
+
+from diagrams.mission import LocalMeshcat, MakeMissionDiagram, MissionDiagram
+from diagrams.rescue import MakeSimulator
+from diagrams.scenario import Scenario
+from systems.command_arbiter import CommandArbiter, HelpReason, help_request
+from systems.teleop import MeshcatTeleop, TeleopConfig
+
+
+@dataclasses.dataclass
+class TeleopDiagram:
+    """What :func:`MakeTeleopDiagram` built."""
+
+    diagram: Diagram
+    mission: MissionDiagram
+    teleop: MeshcatTeleop
+    arbiters: dict  # robot name -> CommandArbiter
+    meshcat: Meshcat
+
+    @property
+    def robots(self):
+        """Robot name -> :class:`diagrams.robot.RobotSystems`."""
+        return self.mission.robots
+
+    @property
+    def spec(self):
+        return self.mission.spec
+
+    def teleop_state(self, root_context):
+        """The teleop's :class:`systems.teleop.TeleopState` in ``root_context``."""
+        return self.teleop.get_teleop_state(self.teleop.GetMyContextFromRoot(root_context))
+
+    def write_metrics(self, root_context, out_dir, **kwargs):
+        """``metrics.json`` and ``timeseries.csv`` exactly as missions write them
+        (:meth:`diagrams.mission.MissionDiagram.write_metrics`)."""
+        return self.mission.write_metrics(root_context, out_dir, **kwargs)
+
+
+def MakeTeleopDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
+                      teleop: TeleopConfig | None = None, click_source=None,
+                      **mission_kwargs) -> TeleopDiagram:
+    """The mission diagram of ``scenario`` driven by a :class:`MeshcatTeleop` in ``meshcat`` (a
+    localhost Meshcat is made when none is given). ``click_source``: what the teleop reads keys
+    from and draws in instead of ``meshcat`` (a stand-in with Meshcat's button methods, for tests).
+    ``mission_kwargs`` go to :func:`diagrams.mission.MakeMissionDiagram`."""
+    if meshcat is None:
+        meshcat = LocalMeshcat()
+    mission = MakeMissionDiagram(scenario=scenario, meshcat=meshcat, **mission_kwargs)
+    names = list(mission.robots)
+    inner_diagram = mission.diagram
+    builder = DiagramBuilder()
+    inner = builder.AddNamedSystem("mission", inner_diagram)
+    detections = inner.GetOutputPort(f"{names[0]}.victim_detections").size()
+    op = builder.AddNamedSystem("teleop", MeshcatTeleop(
+        meshcat if click_source is None else click_source, names, cell_size=mission.spec.cell_size, num_rows=mission.spec.height,
+        config=teleop, detection_size=detections))
+    arbiters = {}
+    for name in names:
+        arb = arbiters[name] = builder.AddNamedSystem(f"{name}.command_arbiter",
+                                                      CommandArbiter())
+        builder.ExportInput(arb.GetInputPort("autonomy_command"), f"{name}.command")
+        builder.Connect(op.GetOutputPort(f"{name}.operator_command"),
+                        arb.GetInputPort("operator_command"))
+        builder.Connect(op.GetOutputPort(f"{name}.operator_status"),
+                        arb.GetInputPort("operator_status"))
+        builder.Connect(arb.GetOutputPort("command"), inner.GetInputPort(f"{name}.command"))
+        builder.Connect(op.GetOutputPort(f"{name}.victim_tags"),
+                        inner.GetInputPort(f"{name}.victim_tags"))
+        for signal in ("status", "ins_pose", "victim_detections"):
+            builder.Connect(inner.GetOutputPort(f"{name}.{signal}"),
+                            op.GetInputPort(f"{name}.{signal}"))
+        builder.ExportInput(op.GetInputPort(f"{name}.help_request"), f"{name}.help_request")
+        builder.ExportOutput(arb.GetOutputPort("source"), f"{name}.command_source")
+    for i in range(inner.num_input_ports()):
+        port = inner.get_input_port(i)
+        if not any(port.get_name() == f"{n}.{s}" for n in names
+                   for s in ("command", "victim_tags")):
+            builder.ExportInput(port, port.get_name())
+    for i in range(inner.num_output_ports()):
+        builder.ExportOutput(inner.get_output_port(i), inner.get_output_port(i).get_name())
+    builder.ExportOutput(op.GetOutputPort("selected"), "teleop_selected")
+    diagram = builder.Build()
+    diagram.set_name("teleop_mission")
+    return TeleopDiagram(diagram=diagram, mission=mission, teleop=op, arbiters=arbiters,
+                         meshcat=meshcat)
+
+
+def MakeTeleopSimulator(*, teleop: TeleopDiagram, scenario: Scenario) -> Simulator:
+    """A Simulator of ``teleop.diagram`` (:func:`diagrams.rescue.MakeSimulator`: the scenario's
+    SimulatorConfig, unconnected ``robotK.command`` inputs idle) whose unconnected
+    ``robotK.help_request`` inputs are fixed to "no request"."""
+    simulator = MakeSimulator(rescue=teleop, scenario=scenario)
+    context = simulator.get_mutable_context()
+    for name in teleop.robots:
+        port = teleop.diagram.GetInputPort(f"{name}.help_request")
+        if not port.HasValue(context):
+            port.FixValue(context, help_request(0, HelpReason.NONE))
+    return simulator
+
+
+__all__ = ["MakeTeleopDiagram", "MakeTeleopSimulator", "TeleopDiagram"]
