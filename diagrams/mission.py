@@ -1,9 +1,12 @@
 """MakeMissionDiagram: the rescue diagram with senses, the team's FrontierMap, the MissionMonitor
 and (with a Meshcat) the MapVisualizer, from a Scenario.
 
-The robots' decision makers are not part of it yet: every robot's ``robotK.command`` input is
-exported (drive it with :class:`diagrams.driver.PrimitiveDriver`, or connect an executive), as is
-its optional ``robotK.victim_tags`` input of the FrontierMap (``[serial, row, col]``,
+Decision makers: with a ``learner`` (a :class:`maxq.maxq_q.MaxqLearner`, trained or not), a
+:class:`systems.maxq_executive.MaxqExecutive` commands every robot (its ``robotK.command``
+drives the move controller, its ``robotK.victim_tags`` feed the FrontierMap) and the diagram
+also exports ``executive_summary`` and ``mission_done``. Without one, every robot's
+``robotK.command`` input is exported (drive it with :class:`diagrams.driver.PrimitiveDriver`),
+as is its optional ``robotK.victim_tags`` input of the FrontierMap (``[serial, row, col]``,
 :func:`systems.frontier_map.victim_tag`).
 
 Layout: the :func:`diagrams.rescue.MakeRescueDiagram` diagram (scenario with ``senses`` on) is
@@ -25,6 +28,8 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from diagrams.rescue import MakeRescueDiagram, RescueDiagram
 from diagrams.scenario import Scenario
 from systems.frontier_map import FrontierMap, FrontierMapConfig
+from maxq.domains.usar.task import TaskConfig
+from systems.maxq_executive import MaxqExecutive, MaxqExecutiveConfig
 from systems.map_visualizer import MapVisualizer, MapVisualizerConfig
 from systems.mission_monitor import MissionMonitor, MissionMonitorConfig, collision_labels
 
@@ -44,6 +49,7 @@ class MissionDiagram:
     monitor: MissionMonitor
     visualizer: MapVisualizer | None = None
     meshcat: Meshcat | None = None
+    executive: MaxqExecutive | None = None
 
     @property
     def robots(self):
@@ -76,11 +82,15 @@ def MakeMissionDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
                        frontier_map: FrontierMapConfig | None = None,
                        monitor: MissionMonitorConfig | None = None,
                        map_visualizer: MapVisualizerConfig | None = None,
-                       point_clouds: bool = False) -> MissionDiagram:
+                       point_clouds: bool = False, learner=None,
+                       executive: MaxqExecutiveConfig | None = None,
+                       task: TaskConfig | None = None) -> MissionDiagram:
     """Builds the mission diagram of ``scenario`` (which is not modified; its ``senses`` is
     turned on in a copy). With ``scenario.meshcat`` (a localhost Meshcat is made when none is
     given) or a given ``meshcat``, the robots and the team map are drawn in it, and with
-    ``point_clouds`` also every robot's latest depth scan."""
+    ``point_clouds`` also every robot's latest depth scan. With ``learner``, a MaxqExecutive
+    (``executive`` config, ``task`` settings, seeded by ``scenario.random_seed``) drives the
+    robots."""
     scenario = dataclasses.replace(scenario, senses=True)
     draw = scenario.meshcat or meshcat is not None
     if draw and meshcat is None:
@@ -90,8 +100,12 @@ def MakeMissionDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
     spec, names = rescue.spec, list(rescue.robots)
     builder = DiagramBuilder()
     inner = builder.AddNamedSystem("rescue", rescue.diagram)
+    commanded = set()
+    if learner is not None:
+        commanded = {f"{name}.command" for name in names}
     for i in range(inner.num_input_ports()):
-        builder.ExportInput(inner.get_input_port(i), inner.get_input_port(i).get_name())
+        if inner.get_input_port(i).get_name() not in commanded:
+            builder.ExportInput(inner.get_input_port(i), inner.get_input_port(i).get_name())
     for i in range(inner.num_output_ports()):
         builder.ExportOutput(inner.get_output_port(i), inner.get_output_port(i).get_name())
     starts = [spec.starts[int(name.removeprefix("robot"))] for name in names]
@@ -106,7 +120,8 @@ def MakeMissionDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
         builder.Connect(inner.GetOutputPort(f"{name}.terrain_observations"),
                         fmap.observations_input(name))
         builder.Connect(inner.GetOutputPort(f"{name}.ins_pose"), fmap.ins_pose_input(name))
-        builder.ExportInput(fmap.victim_tags_input(name), f"{name}.victim_tags")
+        if learner is None:
+            builder.ExportInput(fmap.victim_tags_input(name), f"{name}.victim_tags")
         for signal in ("ground_truth_pose", "ins_pose", "status"):
             builder.Connect(inner.GetOutputPort(f"{name}.{signal}"),
                             mon.GetInputPort(f"{name}.{signal}"))
@@ -114,6 +129,24 @@ def MakeMissionDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
     builder.ExportOutput(fmap.GetOutputPort("victim_tags"), "victim_tags")
     builder.ExportOutput(fmap.GetOutputPort("summary"), "map_summary")
     builder.ExportOutput(mon.GetOutputPort("metrics"), "metrics")
+    exe = None
+    if learner is not None:
+        exe = builder.AddNamedSystem("maxq_executive", MaxqExecutive(
+            spec, names, learner, cell_size=spec.cell_size, num_rows=spec.height,
+            config=executive, task_config=task, seed=scenario.random_seed))
+        for name in names:
+            for signal in ("status", "ins_pose", "terrain_observations", "victim_detections"):
+                builder.Connect(inner.GetOutputPort(f"{name}.{signal}"),
+                                exe.input(name, signal))
+            builder.Connect(exe.GetOutputPort(f"{name}.command"),
+                            inner.GetInputPort(f"{name}.command"))
+            builder.Connect(exe.GetOutputPort(f"{name}.victim_tags"),
+                            fmap.victim_tags_input(name))
+            builder.ExportInput(exe.input(name, "operator_status"), f"{name}.operator_status")
+            builder.ExportOutput(exe.GetOutputPort(f"{name}.help_request"),
+                                 f"{name}.help_request")
+        builder.ExportOutput(exe.GetOutputPort("summary"), "executive_summary")
+        builder.ExportOutput(exe.GetOutputPort("mission_done"), "mission_done")
     visualizer = None
     if draw:
         mounts = None
@@ -137,7 +170,8 @@ def MakeMissionDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
     diagram = builder.Build()
     diagram.set_name("mission")
     return MissionDiagram(diagram=diagram, rescue=rescue, frontier_map=fmap, monitor=mon,
-                          visualizer=visualizer, meshcat=meshcat if draw else None)
+                          visualizer=visualizer, meshcat=meshcat if draw else None,
+                          executive=exe)
 
 
 __all__ = ["LocalMeshcat", "MakeMissionDiagram", "MissionDiagram"]

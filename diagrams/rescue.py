@@ -148,7 +148,10 @@ def MakeSimulator(*, rescue: RescueDiagram, scenario: Scenario,
     context = simulator.get_mutable_context()
     if idle_commands:
         for robot in rescue.robots.values():
-            port = rescue.diagram.GetInputPort(robot.port_name("command"))
+            name = robot.port_name("command")
+            if not rescue.diagram.HasInputPort(name):
+                continue  # commanded inside the diagram (an executive)
+            port = rescue.diagram.GetInputPort(name)
             if not port.HasValue(context):
                 port.FixValue(context, command(Primitive.NONE, 0))
     return simulator

@@ -37,6 +37,8 @@ Speed: tables are kept as nested Python float lists while learning (a list eleme
 
 from __future__ import annotations
 
+import copy
+
 import dataclasses
 from collections.abc import Callable
 
@@ -123,6 +125,31 @@ class MaxqLearner:
         self._varies = [not (isinstance(self._explore_sched[i], Constant)
                              and isinstance(self._rate_sched[i], Constant)) for i in range(self._n)]
         self.reset_tables()
+
+    # Built once from the hierarchy and never changed: shared by copies.
+    _STRUCTURE = frozenset({"hierarchy", "exploration", "learning_rate", "_prim", "_avail", "_act",
+                            "_abs", "_term", "_goal", "_npr", "_kids", "_kids_prim", "_single",
+                            "_kids_single", "_explore_sched", "_rate_sched", "_varies"})
+
+    def __deepcopy__(self, memo):
+        """A copy with its own tables and counts that shares the (immutable) compiled hierarchy.
+        Fast (list slices of floats), because a Drake Context holding a learner is cloned at
+        every update of the system that owns it."""
+        new = copy.copy(self)
+        memo[id(self)] = new
+        for key, value in self.__dict__.items():
+            if key in self._STRUCTURE:
+                continue
+            if key in ("_V", "_C", "_Ci"):
+                continue
+            setattr(new, key, copy.deepcopy(value, memo))
+        new._V = [None if t is None else t[:] for t in self._V]
+        new._C = [None if t is None else [row[:] for row in t] for t in self._C]
+        new._Ci = (new._C if self._Ci is self._C else
+                   [None if t is None else (new._C[i] if t is self._C[i] else
+                                            [row[:] for row in t])
+                    for i, t in enumerate(self._Ci)])
+        return new
 
     # ---- tables --------------------------------------------------------------------------
     def reset_tables(self) -> None:

@@ -1,0 +1,529 @@
+"""MaxqExecutive: the trained USAR task hierarchy driving the 3D robots, learning online.
+
+One system for the team (one set of ports per robot), because the team learns into one set of
+MAXQ value tables (the thesis: robots learn from the other members' experience) and those
+tables, like every other piece of the executive's state, must live in the Context: a system per
+robot could share them only through a Python object outside the Context.
+
+What it runs is the cell-level task itself, not a re-implementation: a
+:class:`maxq.domains.usar.task.UsarTeam` (team map, features, Table 2 / Table 6 rewards), one
+:class:`maxq.domains.usar.executor.StackExecutor` per robot over a shared
+:class:`maxq.maxq_q.MaxqLearner` (the MAXQ-Q updates), and the team's sensing and acting through a
+:class:`systems.replay_interface.ReplayRescue` (see there how a synchronous ``step`` runs over
+primitives that take seconds of simulated time).
+
+Every ``period`` seconds (an unrestricted update), per robot:
+
+1. if the primitive it commanded has finished (the move controller's status carries its seq
+   and DONE or STUCK; for a SCAN also the categorizer's observation of that scan has arrived),
+   its outcome is recorded (:meth:`MaxqExecutive.outcome_of`) and the robot's step runs again;
+2. when the step commits, its reward goes to the robot's StackExecutor (the MAXQ-Q updates of
+   every subtask that ended), which then chooses the next action from the map; actions that need
+   no primitive (tag, dismiss, ...) commit at once, so several may run in one update;
+3. the first primitive whose outcome is unknown is commanded on ``<robot>.command``.
+
+Outcomes from the robot's own sensors (never ground truth): a FORWARD/BACKWARD that ends with
+the INS in a new cell is MOVED, or CLIMBED if the chassis tilted more than ``climb_tilt`` on the
+way; one that ends in the same cell (the controller's stall protection gave up, or the robot
+bumped back) is BLOCKED (a collision); a robot whose INS height fell by more than ``fall_drop``
+or that tilted past ``flip_tilt`` has FELL. Rotations are ROTATED and a SCAN is SCANNED with the
+categorizer's neighbour classes and the victim detections reported during the sweep.
+
+Ports (``<name>`` = robot1, robot2, ...):
+
+* in ``<name>.status`` [state, seq, elapsed (s)] of the move controller
+  (:mod:`systems.primitives`); ``<name>.ins_pose`` [x, y, z (m), roll, pitch, yaw (rad)];
+  ``<name>.terrain_observations`` (:data:`systems.terrain_categorizer.OBS_SIZE`);
+  ``<name>.victim_detections`` (:func:`systems.victim_sensor.decode_detections`);
+  ``<name>.operator_status`` [served_serial, active] (optional; semi-autonomous only).
+* out ``<name>.command`` [code, seq] for the move controller; ``<name>.victim_tags``
+  [serial, row, col] for the FrontierMap; ``<name>.help_request`` [serial, reason] for an
+  operator; ``summary``: per robot [done, decisions, primitives, return] (:data:`SUMMARY_FIELDS`);
+  ``mission_done`` [1 when every robot's mission is over, else 0].
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from maxq.domains.usar.interface import Detection, Observation, Outcome, Primitive as TaskPrimitive
+from maxq.domains.usar.operator import ScriptedOperator
+from maxq.domains.usar.task import CONTROL_MODES, TaskConfig, UsarTeam, mission_over
+from systems.primitives import COMMAND_SIZE, STATUS_SIZE, Primitive, Status, primitive_by_name
+from systems.replay_interface import (
+    HAND_OVER,
+    WAIT,
+    NeedHandOver,
+    NeedPrimitive,
+    NeedWait,
+    PrimitiveRecord,
+    RemoteOperator,
+    ReplayRescue,
+    snap_pose,
+)
+from systems.terrain_categorizer import OBS_SIZE, cell_of, decode_observations
+from systems.victim_sensor import decode_detections
+
+POSE_SIZE = 6
+SUMMARY_FIELDS = ("done", "decisions", "primitives", "return")
+HELP_REASONS = {"stuck": 1, "no_frontier": 2, "other": 3}
+_INIT = -1  # the pseudo action of a robot's first scan
+
+
+@dataclasses.dataclass
+class MaxqExecutiveConfig:
+    """Timing, outcome thresholds and learning switches of the executive."""
+
+    # Update period (in seconds): how often finished primitives are noticed.
+    period: float = 0.1
+    # "autonomous" or "semi-autonomous" (Human Control through the operator ports).
+    control_mode: str = "autonomous"
+    # Apply the MAXQ-Q updates online (False: the loaded tables stay as they are).
+    learn: bool = True
+    # Choose children by the learner's exploration policy instead of greedily.
+    explore: bool = False
+    # A move tilting the chassis by more than this (in radians) climbed something.
+    climb_tilt: float = 0.12
+    # The robot fell when its INS height dropped by more than this (in metres) ...
+    fall_drop: float = 0.12
+    # ... or it tilted by more than this (in radians).
+    flip_tilt: float = 1.0
+    # A detection at least this certain is "high certainty" (Table 6).
+    high_certainty: float = 0.5
+    # A primitive not finished after this long (in simulated seconds) is abandoned.
+    primitive_timeout: float = 90.0
+    # A SCAN's categorizer observation may arrive this long (in s) after the sweep ended.
+    observation_timeout: float = 2.0
+    # Categorizer points needed beyond a blocked edge to read the cell behind it (as the
+    # FrontierMap's min_points_beyond_edge).
+    min_points_beyond_edge: int = 12
+    # Decisions without a primitive one robot may take in one update before it must wait.
+    max_instant_decisions: int = 50
+
+    def validate(self) -> None:
+        if self.control_mode not in CONTROL_MODES:
+            raise ValueError(f"MaxqExecutiveConfig.control_mode must be one of {CONTROL_MODES}, "
+                             f"got {self.control_mode!r}")
+        for name in ("period", "climb_tilt", "fall_drop", "flip_tilt", "primitive_timeout",
+                     "observation_timeout"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"MaxqExecutiveConfig.{name} must be > 0, "
+                                 f"got {getattr(self, name)!r}")
+        if not 0 <= self.high_certainty <= 1:
+            raise ValueError(f"MaxqExecutiveConfig.high_certainty must be in [0, 1], "
+                             f"got {self.high_certainty!r}")
+
+
+@dataclasses.dataclass
+class RobotRun:
+    """Per-robot bookkeeping of the executive (part of :class:`ExecutiveState`)."""
+
+    action: int | None = None  # the action whose step is running (None: decide next)
+    waiting: str = ""  # "", "primitive", "wait", "hand_over"
+    primitive: Primitive = Primitive.NONE  # last primitive commanded
+    task_primitive: int = -1  # the same as the task's Primitive
+    seq: int = 0  # its sequence number
+    started: float = 0.0  # when the primitive / wait began (s)
+    until: float = 0.0  # end of a wait (s)
+    finished_at: float = -1.0  # when the controller reported the primitive finished (s)
+    start_pose: tuple = ()  # INS pose when the primitive began
+    max_tilt: float = 0.0  # largest |roll|, |pitch| seen during it (rad)
+    obs_serial: int = 0  # the categorizer serial merged last
+    detections: dict = dataclasses.field(default_factory=dict)  # cell -> max certainty
+    detection_time: float = -1.0  # time of the last victim-sensor update used
+    tag_serial: int = 0
+    tag_cell: tuple = (0, 0)
+    help_serial: int = 0
+    help_reason: int = 0
+    handover_scans: list = dataclasses.field(default_factory=list)
+    yield_now: bool = False  # a tag was made: let the FrontierMap see it before the next one
+    done: bool = False
+    decisions: int = 0
+    primitives: int = 0
+    total_reward: float = 0.0
+
+
+@dataclasses.dataclass
+class ExecutiveState:
+    """The executive's abstract state: the task, the learner, the stacks, the bookkeeping."""
+
+    team: UsarTeam
+    learner: object
+    executors: list
+    operator: RemoteOperator | None
+    runs: list[RobotRun]
+
+
+class MaxqExecutive(LeafSystem):
+    """The USAR MAXQ hierarchy commanding a team of 3D robots (see the module docstring).
+
+    Args:
+        spec: the world (its ground truth enters only the rewards and the necessity check of
+            Human Control requests, as in the cell-level task).
+        robots: the robots' names (port prefixes), in the order of the spec's robot numbers.
+        learner: a :class:`maxq.maxq_q.MaxqLearner` (e.g. from
+            :func:`maxq.domains.usar.experiments.load_policy`); it is copied into the Context.
+        cell_size / num_rows: the grid (spec.cell_size, spec.height).
+        config: :class:`MaxqExecutiveConfig`.
+        task_config: the task's settings (its control_mode is set from ``config``).
+        seed: seeds the executors' exploration streams.
+        status_seq: maps a command seq to the seq the controller's status reports for it
+            (identity; a :class:`~systems.command_arbiter.CommandArbiter` between the two
+            re-encodes it).
+    """
+
+    def __init__(self, spec, robots, learner, *, cell_size: float, num_rows: int,
+                 config: MaxqExecutiveConfig | None = None,
+                 task_config: TaskConfig | None = None, seed: int = 0, status_seq=None):
+        super().__init__()
+        from maxq.domains.usar.executor import StackExecutor
+
+        self._config = cfg = dataclasses.replace(config) if config else MaxqExecutiveConfig()
+        cfg.validate()
+        self._robots = [str(r) for r in robots]
+        if not self._robots or len(set(self._robots)) != len(self._robots):
+            raise ValueError(f"MaxqExecutive: robot names must be distinct and at least one, "
+                             f"got {self._robots}")
+        numbers = [int(name.removeprefix("robot")) for name in self._robots]
+        missing = [n for n in numbers if n not in spec.starts]
+        if missing:
+            raise ValueError(f"MaxqExecutive: world {spec.name!r} has no start for robot(s) "
+                             f"{missing}")
+        self._spec = spec
+        self._cell_size, self._num_rows = float(cell_size), int(num_rows)
+        self._status_seq = status_seq or (lambda seq: seq)
+        task_config = dataclasses.replace(task_config or TaskConfig(),
+                                          control_mode=cfg.control_mode)
+        n = len(self._robots)
+        starts = [self._start_pose(number) for number in numbers]
+        iface = ReplayRescue(spec, starts)
+        iface.bootstrapping = True  # the first scans run for real, as each robot's first step
+        if numbers != list(range(1, n + 1)):
+            raise ValueError(f"MaxqExecutive: the team's robots must be robot1..robot{n} "
+                             f"(UsarTeam numbers them from the spec's starts 1..n), got "
+                             f"{self._robots}")
+        team = UsarTeam(spec, num_robots=n, config=task_config,
+                        interface=iface)
+        iface.bootstrapping = False
+        for k in range(n):
+            iface.begin_step(k)
+        operator = None
+        if cfg.control_mode == "semi-autonomous":
+            operator = RemoteOperator(ScriptedOperator(delay_s=task_config.operator_delay_s,
+                                                       max_steps=task_config.operator_steps))
+            team.operator = operator
+        learner = copy.deepcopy(learner)
+        executors = [StackExecutor(learner, seed=seed * 1000 + k, learn=cfg.learn,
+                                   explore=cfg.explore) for k in range(n)]
+        runs = [RobotRun(action=_INIT) for _ in range(n)]
+        initial = ExecutiveState(team=team, learner=learner, executors=executors,
+                                 operator=operator, runs=runs)
+        self._state_index = self.DeclareAbstractState(Value[object](initial))
+        self._inputs = []
+        for name in self._robots:
+            self._inputs.append(dict(
+                status=self.DeclareVectorInputPort(f"{name}.status", STATUS_SIZE),
+                ins_pose=self.DeclareVectorInputPort(f"{name}.ins_pose", POSE_SIZE),
+                observations=self.DeclareVectorInputPort(f"{name}.terrain_observations",
+                                                         OBS_SIZE),
+                detections=self.DeclareVectorInputPort(f"{name}.victim_detections",
+                                                       self._detection_size()),
+                operator_status=self.DeclareVectorInputPort(f"{name}.operator_status", 2)))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(cfg.period, 0.0, self._update)
+        ticket = {self.abstract_state_ticket(self._state_index)}
+        for k, name in enumerate(self._robots):
+            self.DeclareVectorOutputPort(
+                f"{name}.command", BasicVector(COMMAND_SIZE),
+                lambda context, out, k=k: out.SetFromVector(self._command(context, k)),
+                prerequisites_of_calc=ticket)
+            self.DeclareVectorOutputPort(
+                f"{name}.victim_tags", BasicVector(3),
+                lambda context, out, k=k: out.SetFromVector(self._tag(context, k)),
+                prerequisites_of_calc=ticket)
+            self.DeclareVectorOutputPort(
+                f"{name}.help_request", BasicVector(2),
+                lambda context, out, k=k: out.SetFromVector(self._help(context, k)),
+                prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("summary", BasicVector(n * len(SUMMARY_FIELDS)),
+                                     self._calc_summary, prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("mission_done", BasicVector(1), self._calc_done,
+                                     prerequisites_of_calc=ticket)
+
+    # ---- construction helpers ------------------------------------------------------------------
+    def _start_pose(self, number: int) -> tuple[int, int, int]:
+        r, c = self._spec.starts[number]
+        return int(r), int(c), 0
+
+    @staticmethod
+    def _detection_size() -> int:
+        from systems.victim_sensor import VictimSensorConfig, detection_size
+
+        return detection_size(VictimSensorConfig())
+
+    # ---- accessors -----------------------------------------------------------------------------
+    @property
+    def config(self) -> MaxqExecutiveConfig:
+        return dataclasses.replace(self._config)
+
+    @property
+    def robots(self) -> list[str]:
+        return list(self._robots)
+
+    def get_state(self, context) -> ExecutiveState:
+        """The executive's state in ``context`` (read only)."""
+        return context.get_abstract_state(self._state_index).get_value()
+
+    def input(self, robot: str, signal: str):
+        """The input port ``<robot>.<signal>``."""
+        return self.GetInputPort(f"{robot}.{signal}")
+
+    # ---- outputs -------------------------------------------------------------------------------
+    def _command(self, context, k):
+        run = self.get_state(context).runs[k]
+        code = run.primitive if run.waiting == "primitive" else Primitive.NONE
+        return np.array([float(code), float(run.seq)])
+
+    def _tag(self, context, k):
+        run = self.get_state(context).runs[k]
+        return np.array([float(run.tag_serial), float(run.tag_cell[0]), float(run.tag_cell[1])])
+
+    def _help(self, context, k):
+        run = self.get_state(context).runs[k]
+        return np.array([float(run.help_serial), float(run.help_reason)])
+
+    def _calc_summary(self, context, output):
+        out = []
+        for run in self.get_state(context).runs:
+            out += [float(run.done), float(run.decisions), float(run.primitives),
+                    run.total_reward]
+        output.SetFromVector(out)
+
+    def _calc_done(self, context, output):
+        output.SetFromVector([float(all(r.done for r in self.get_state(context).runs))])
+
+    # ---- the update ----------------------------------------------------------------------------
+    def _update(self, context, state):
+        s: ExecutiveState = state.get_mutable_abstract_state(self._state_index).get_value()
+        t = float(context.get_time())
+        for k in range(len(self._robots)):
+            run = s.runs[k]
+            if run.done:
+                continue
+            if run.waiting == "primitive":
+                rec = self._poll_primitive(context, s, k, t)
+                if rec is None:
+                    continue
+                s.team.iface.record(k, rec)
+                run.waiting = ""
+            elif run.waiting == "wait":
+                if t + 1e-9 < run.until:
+                    continue
+                s.team.iface.record(k, self._plain_record(context, s, k, WAIT, t))
+                run.waiting = ""
+            elif run.waiting == "hand_over":
+                rec = self._poll_hand_over(context, s, k, t)
+                if rec is None:
+                    continue
+                s.team.iface.record(k, rec)
+                run.waiting = ""
+            self._advance(context, s, k, t)
+
+    def _pose(self, context, k) -> np.ndarray:
+        return np.asarray(self._inputs[k]["ins_pose"].Eval(context), dtype=float)
+
+    def _snapped(self, pose) -> tuple[int, int, int]:
+        return snap_pose(pose[0], pose[1], pose[5], cell_size=self._cell_size,
+                         num_rows=self._num_rows)
+
+    def _plain_record(self, context, s, k, what, t) -> PrimitiveRecord:
+        view = s.team.iface._views[k]
+        return PrimitiveRecord(primitive=what, outcome=None, pose=view.pose, clock=t,
+                               stuck=view.stuck, fallen=view.fallen)
+
+    def _collect_detections(self, context, run: RobotRun, k) -> None:
+        t_det, dets = decode_detections(self._inputs[k]["detections"].Eval(context))
+        if t_det <= run.detection_time or t_det < run.started:
+            return
+        run.detection_time = t_det
+        for d in dets:
+            cell = cell_of(d["x"], d["y"], self._cell_size, self._num_rows)
+            run.detections[cell] = max(run.detections.get(cell, 0.0), float(d["certainty"]))
+
+    def _new_observation(self, context, run: RobotRun, k):
+        obs = np.asarray(self._inputs[k]["observations"].Eval(context), dtype=float)
+        if int(obs[0]) <= run.obs_serial:
+            return None
+        run.obs_serial = int(obs[0])
+        return self.observation_of(obs)
+
+    def observation_of(self, obs_vector) -> Observation:
+        """The task's :class:`Observation` of a categorizer ``observations`` vector: a blocked
+        edge is a wall (the cell behind stays unknown unless enough points were seen over it,
+        as the FrontierMap reads it); otherwise the neighbour's class (-1 unknown)."""
+        _, _, cells = decode_observations(obs_vector)
+        classes, walls = [], []
+        for cell in cells:
+            blocked = bool(cell["blocked"])
+            beyond = cell["n_points"] >= self._config.min_points_beyond_edge
+            walls.append(blocked and not beyond)
+            classes.append(int(cell["terrain"]) if (not blocked or beyond) else -1)
+        return Observation(classes=tuple(classes), walls=tuple(walls))
+
+    def _detections(self, run: RobotRun) -> tuple[Detection, ...]:
+        hi = self._config.high_certainty
+        return tuple(Detection(row=r, col=c, high_certainty=cert >= hi)
+                     for (r, c), cert in sorted(run.detections.items())
+                     if 0 <= r < self._spec.height and 0 <= c < self._spec.width)
+
+    def outcome_of(self, primitive: Primitive, start_pose, end_pose, max_tilt: float,
+                   status: Status) -> Outcome:
+        """The outcome of a finished primitive from the INS (see the module docstring)."""
+        cfg = self._config
+        fell = (end_pose[2] < start_pose[2] - cfg.fall_drop or
+                max(abs(end_pose[3]), abs(end_pose[4])) > cfg.flip_tilt)
+        if primitive in (Primitive.FORWARD, Primitive.BACKWARD):
+            before, after = self._snapped(start_pose)[:2], self._snapped(end_pose)[:2]
+            if fell:
+                return Outcome.FELL
+            if after == before:
+                return Outcome.BLOCKED
+            return Outcome.CLIMBED if max_tilt > cfg.climb_tilt else Outcome.MOVED
+        if fell:
+            return Outcome.FELL
+        return Outcome.SCANNED if primitive == Primitive.SCAN else Outcome.ROTATED
+
+    def _poll_primitive(self, context, s, k, t) -> PrimitiveRecord | None:
+        cfg, run = self._config, s.runs[k]
+        pose = self._pose(context, k)
+        run.max_tilt = max(run.max_tilt, abs(pose[3]), abs(pose[4]))
+        if run.primitive == Primitive.SCAN:
+            self._collect_detections(context, run, k)
+        state, seq, _ = self._inputs[k]["status"].Eval(context)
+        finished = int(seq) == self._status_seq(run.seq) and int(state) in (Status.DONE,
+                                                                             Status.STUCK)
+        timed_out = t - run.started > cfg.primitive_timeout
+        if not (finished or timed_out):
+            return None
+        observation = None
+        if run.primitive == Primitive.SCAN:
+            if run.finished_at < 0:
+                run.finished_at = t
+            observation = self._new_observation(context, run, k)
+            if observation is None and t - run.finished_at < cfg.observation_timeout:
+                return None  # the categorizer is still on it
+        run.finished_at = -1.0
+        outcome = self.outcome_of(run.primitive, run.start_pose, pose, run.max_tilt,
+                                  Status(int(state)) if finished else Status.BUSY)
+        view = s.team.iface._views[k]
+        fallen = view.fallen or outcome == Outcome.FELL
+        snapped = self._snapped(pose)
+        if run.primitive in (Primitive.FORWARD, Primitive.BACKWARD) and \
+                outcome == Outcome.BLOCKED:
+            snapped = (view.pose[0], view.pose[1], snapped[2])  # still in its cell
+        rec = PrimitiveRecord(
+            primitive=TaskPrimitive(run.task_primitive), outcome=outcome, pose=snapped,
+            clock=t, observation=observation,
+            detections=self._detections(run) if run.primitive == Primitive.SCAN else (),
+            stuck=view.stuck, fallen=fallen)
+        run.primitives += 1
+        return rec
+
+    def _poll_hand_over(self, context, s, k, t) -> PrimitiveRecord | None:
+        run = s.runs[k]
+        served, active = self._inputs[k]["operator_status"].Eval(context)
+        if int(served) >= run.help_serial and int(active):
+            # The operator drives: keep what its scans see, as the robot's own readings.
+            run.started = min(run.started, t)
+            self._collect_detections(context, run, k)
+            observation = self._new_observation(context, run, k)
+            if observation is not None:
+                run.handover_scans.append(PrimitiveRecord(
+                    primitive=TaskPrimitive.SCAN, outcome=Outcome.SCANNED,
+                    pose=self._snapped(self._pose(context, k)), clock=t,
+                    observation=observation, detections=self._detections(run)))
+                run.detections = {}
+            return None
+        if int(served) < run.help_serial:
+            return None
+        pose = self._pose(context, k)
+        view = s.team.iface._views[k]
+        rec = PrimitiveRecord(primitive=HAND_OVER, outcome=None, pose=self._snapped(pose),
+                              clock=t, stuck=False, fallen=view.fallen,
+                              scans=tuple(run.handover_scans))
+        run.handover_scans = []
+        return rec
+
+    def _advance(self, context, s: ExecutiveState, k: int, t: float) -> None:
+        """Runs robot k's task until it needs something that takes time, or its mission ends."""
+        team, run, iface = s.team, s.runs[k], s.team.iface
+        for _ in range(self._config.max_instant_decisions):
+            if run.action is None:
+                team.states[k] = team.analyse(k)  # teammates changed the map meanwhile
+                if mission_over(team.states[k], self._config.control_mode):
+                    s.executors[k].end(team, k)
+                    run.done = True
+                    return
+                run.action = int(s.executors[k].act(team, k))
+                iface.begin_step(k)
+                run.decisions += 1
+            iface.begin_pass(k)
+            try:
+                if run.action == _INIT:
+                    team._sense(k)
+                    team.states[k] = team.analyse(k)
+                    reward, term, trunc = None, False, False
+                else:
+                    reward, term, trunc = team.step(k, run.action)
+            except NeedPrimitive as need:
+                self._command_primitive(context, run, k, need.primitive, t)
+                return
+            except NeedWait as need:
+                run.waiting, run.started, run.until = "wait", t, t + need.duration_s
+                return
+            except NeedHandOver:
+                run.help_serial += 1
+                r_state = team.states[k]
+                run.help_reason = HELP_REASONS["stuck" if r_state.disabled else "no_frontier"]
+                run.waiting, run.started = "hand_over", t
+                run.handover_scans, run.detections = [], {}
+                return
+            # The step is committed.
+            if s.operator is not None:
+                s.operator.forget(k)
+            run.action = None
+            if reward is not None:
+                run.total_reward += reward
+                s.executors[k].observe(team, k, reward, term, trunc)
+                if term or trunc:
+                    run.done = True
+                    return
+            if self._new_tag(iface, k, run):
+                return  # one tag per update, so the FrontierMap merges every one
+
+    def _new_tag(self, iface, k, run) -> bool:
+        mine = [tag for tag in iface.tags if tag[0] == k]
+        if len(mine) > run.tag_serial:
+            run.tag_serial = len(mine)
+            run.tag_cell = (mine[-1][1], mine[-1][2])
+            return True
+        return False
+
+    def _command_primitive(self, context, run: RobotRun, k, primitive, t) -> None:
+        run.primitive = primitive_by_name(TaskPrimitive(primitive).name)
+        run.task_primitive = int(primitive)
+        run.seq += 1
+        run.waiting, run.started = "primitive", t
+        run.start_pose = tuple(self._pose(context, k))
+        run.max_tilt = 0.0
+        run.detections = {}
+        run.finished_at = -1.0
+
+
+__all__ = ["ExecutiveState", "HELP_REASONS", "MaxqExecutive", "MaxqExecutiveConfig",
+           "RobotRun", "SUMMARY_FIELDS"]
