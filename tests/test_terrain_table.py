@@ -3,7 +3,8 @@
 Every ordering of the thesis's Table 5 is asserted except "roughness highest for the rubble
 piles": the office chair's Equation (7) roughness exceeds the rubble's (see the script's
 docstring); what of that claim holds (the rubble rougher than the wall and the flat plane) is
-asserted instead.
+asserted instead, with why no climbable rubble pile can close the gap (the bound of
+:func:`test_no_climbable_pile_reaches_the_chairs_roughness`).
 """
 
 import importlib.util
@@ -12,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from systems.terrain_categorizer import CategorizerConfig
+from systems.terrain_categorizer import CategorizerConfig, TerrainThresholds
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "terrain_table.py"
 SEEDS = 3  # object layouts averaged, as ``--seeds 3``
@@ -27,8 +28,15 @@ def module():
 
 
 @pytest.fixture(scope="module")
-def rows(module):
-    return {r["terrain"]: r for r in module.measure_mean(SEEDS)}
+def per_seed(module):
+    """One :func:`measure` per layout seed 0..SEEDS-1, each a dict terrain -> row."""
+    return [{r["terrain"]: r for r in module.measure(seed)} for seed in range(SEEDS)]
+
+
+@pytest.fixture(scope="module")
+def rows(module, per_seed):
+    """The rows averaged over the seeds (as ``measure_mean(SEEDS)``)."""
+    return {r["terrain"]: r for r in module.mean_rows([list(p.values()) for p in per_seed])}
 
 
 def test_classes_match_the_thesis(rows):
@@ -53,6 +61,35 @@ def test_the_thesis_orderings_that_hold(module, rows):
     R = {t: r["roughness_R"] for t, r in rows.items()}
     for rubble in ("small rubble", "large rubble"):
         assert R[rubble] > 2.0 * R["wall"] > 2.0 * R["flat plane"]
+
+
+def test_no_climbable_pile_reaches_the_chairs_roughness(per_seed):
+    """Why the rubble was not made rougher to pass: Eq. (7)'s R of n voxels with heights in
+    [0, h] is at most n h / 2 (the principal-axes plane misfits no more, in squares, than the
+    horizontal plane through the centroid; Cauchy-Schwarz), so a pile still climbable (top
+    below ``climb_height``) over the small rubble's scanned footprint stays far below the
+    chair's R, for every layout."""
+    h = TerrainThresholds().climb_height
+    for seed, by in enumerate(per_seed):
+        rubble, chair = by["small rubble"], by["office chair"]
+        bound = rubble["n_voxels"] * h / 2
+        assert rubble["class"] == "climbable" and rubble["roughness_R"] < bound, seed
+        assert chair["roughness_R"] > 1.5 * bound, (seed, chair["roughness_R"], bound)
+        # Like for like, per voxel, the chair is still the rougher.
+        assert chair["mean_residual"] > 2.0 * rubble["mean_residual"], seed
+
+
+def test_chairs_plane_is_the_scans_lateral_sheet(per_seed):
+    """The rotating scan sees a cell through a +-10 deg wedge, so the chair's principal-axes
+    plane is the vertical sheet along the view: its gradient is lateral (A), not the slope B
+    the robot faces (the script's docstring: the chair's slope ordering is weaker than it
+    looks). The wall's plane is its face, across the view."""
+    for seed, by in enumerate(per_seed):
+        chair, wall = by["office chair"], by["wall"]
+        lateral = math.sqrt(max(chair["slope"] ** 2 - chair["slope_B"] ** 2, 0.0))
+        assert lateral > 3.0 * abs(chair["slope_B"]), (seed, lateral, chair["slope_B"])
+        wall_lateral = math.sqrt(max(wall["slope"] ** 2 - wall["slope_B"] ** 2, 0.0))
+        assert abs(wall["slope_B"]) > 100.0 * wall_lateral, seed
 
 
 def test_wall_is_steep_and_smooth_flat_plane_level_and_smooth(rows):
