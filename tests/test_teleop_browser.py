@@ -1,0 +1,167 @@
+"""Teleoperation as a user does it: a teleop session of the mission diagram running in real time,
+its Meshcat page open in headless Chromium (Debian's ``chromium``, driven by Playwright; ``.ci/run``
+installs both), keys pressed on the page, and the robots' ground-truth poses checked in the
+simulation.
+
+Drake's Meshcat must be called from the thread that made it, so the simulator runs in the test's
+thread (in 0.05 s steps at a real-time rate of 1) and the browser in a worker thread of its own
+(Playwright's sync API stays on the thread that started it).
+"""
+
+import concurrent.futures
+import time
+
+import numpy as np
+import pytest
+
+from diagrams.scenario import RobotConfig, Scenario
+from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
+from systems.command_arbiter import OPERATOR, encode_seq
+from systems.primitives import Status
+from systems.teleop import TeleopConfig
+from worlds.spec import parse_world_spec
+
+CHROMIUM = "/usr/bin/chromium"
+# Two robots facing east in two rows of open floor.
+WORLD = """name: teleop_browser
+cell_size: 0.6
+wall_height: 1.0
+floor: |
+  #########
+  #1 . . .#
+  #       #
+  #2 . . .#
+  #########
+"""
+STEP = 0.05  # s of simulated time per simulator step
+
+
+class Browser:
+    """Headless Chromium on one page, on a worker thread; every call returns a Future."""
+
+    def __init__(self):
+        self._executor = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="browser")
+        self._pw = self._browser = self.page = None
+
+    def open(self, url: str, wait_for_text: str, timeout_s: float = 30.0):
+        def run():
+            from playwright.sync_api import sync_playwright
+
+            self._pw = sync_playwright().start()
+            self._browser = self._pw.chromium.launch(
+                executable_path=CHROMIUM, headless=True,
+                args=["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"])
+            self.page = self._browser.new_page()
+            self.page.set_default_timeout(timeout_s * 1000)
+            self.page.goto(url, wait_until="load")
+            # The controls panel is built from the websocket messages: wait for a teleop button.
+            self.page.get_by_text(wait_for_text, exact=True).wait_for(state="visible")
+        return self._executor.submit(run)
+
+    def press(self, key: str):
+        """A key press (keydown + keyup) on the page body, which Meshcat's window listener sees."""
+        return self._executor.submit(lambda: self.page.locator("body").press(key))
+
+    def close(self):
+        def run():
+            if self._browser is not None:
+                self._browser.close()
+            if self._pw is not None:
+                self._pw.stop()
+        try:
+            self._executor.submit(run).result(timeout=30)
+        finally:
+            self._executor.shutdown(wait=False)
+
+
+def _run_until(simulator, done, *, what: str, wall_timeout: float = 30.0):
+    """Advances the (real-time) simulator in STEP steps until ``done()``; fails after
+    ``wall_timeout`` seconds of wall time."""
+    context = simulator.get_context()
+    end = time.monotonic() + wall_timeout
+    while not done():
+        if time.monotonic() > end:
+            raise AssertionError(f"timed out after {wall_timeout} s (wall) waiting for {what}, "
+                                 f"at simulated t = {context.get_time():.2f} s")
+        simulator.AdvanceTo(context.get_time() + STEP)
+
+
+def _future_done(future):
+    def done():
+        if future.done():
+            future.result()  # raises the browser's exception, if any
+            return True
+        return False
+    return done
+
+
+@pytest.fixture
+def session(tmp_path):
+    spec = parse_world_spec(WORLD)
+    path = tmp_path / f"{spec.name}.yaml"
+    path.write_text(WORLD)
+    scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east"),
+                                                  RobotConfig(number=2, heading="east")])
+    teleop = MakeTeleopDiagram(scenario=scenario, teleop=TeleopConfig(initial_human=True))
+    simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
+    simulator.set_target_realtime_rate(1.0)
+    simulator.Initialize()
+    browser = Browser()
+    try:
+        yield spec, teleop, simulator, browser
+    finally:
+        browser.close()
+
+
+def test_arrow_keys_in_the_browser_drive_the_selected_robot(session):
+    spec, teleop, simulator, browser = session
+    diagram, context = teleop.diagram, simulator.get_context()
+    truth = {n: diagram.GetOutputPort(f"{n}.ground_truth_pose") for n in ("robot1", "robot2")}
+    status = {n: diagram.GetOutputPort(f"{n}.status") for n in ("robot1", "robot2")}
+    url = teleop.meshcat.web_url()
+    assert url.startswith("http://localhost:"), url
+
+    _run_until(simulator, _future_done(browser.open(url, teleop.teleop.button("forward"))),
+               what=f"the Meshcat page {url} to load")
+    assert teleop.meshcat.GetNumActiveConnections() >= 1
+
+    def pose(name):
+        return np.array(truth[name].Eval(context))
+
+    def cell(name):
+        return spec.cell_at(*pose(name)[:2])
+
+    def finished(name):
+        """The operator's last primitive on ``name`` reported DONE."""
+        k = teleop.teleop.robots.index(name)
+        r = teleop.teleop_state(context).robots[k]
+        state, seq, _ = status[name].Eval(context)
+        return (r.sent >= 1 and int(seq) == encode_seq(r.seq, OPERATOR)
+                and int(state) == Status.DONE)
+
+    def press_and_drive(key, name):
+        before = {n: pose(n) for n in truth}
+        sent = teleop.teleop_state(context).robots[teleop.teleop.robots.index(name)].sent
+        _run_until(simulator, _future_done(browser.press(key)), what=f"the browser to press {key}")
+        _run_until(simulator, lambda: teleop.teleop_state(context).robots[
+            teleop.teleop.robots.index(name)].sent > sent, what=f"{key} to reach the teleop")
+        _run_until(simulator, lambda: finished(name), what=f"{name}'s FORWARD to finish")
+        return before
+
+    assert (cell("robot1"), cell("robot2")) == ((0, 0), (1, 0))
+    before = press_and_drive("ArrowUp", "robot1")
+    # Robot 1 (selected at the start) moved one cell east; robot 2 did not move.
+    assert cell("robot1") == (0, 1)
+    moved = pose("robot1")[:2] - before["robot1"][:2]
+    assert abs(moved[0] - spec.cell_size) < 0.1 and abs(moved[1]) < 0.1, moved
+    assert np.linalg.norm(pose("robot2")[:2] - before["robot2"][:2]) < 0.02
+
+    _run_until(simulator, _future_done(browser.press("Digit2")), what="the browser to press 2")
+    _run_until(simulator, lambda: diagram.GetOutputPort("teleop_selected").Eval(context)[0] == 2,
+               what="robot 2 to be selected")
+    before = press_and_drive("ArrowUp", "robot2")
+    assert cell("robot2") == (1, 1)
+    moved = pose("robot2")[:2] - before["robot2"][:2]
+    assert abs(moved[0] - spec.cell_size) < 0.1 and abs(moved[1]) < 0.1, moved
+    assert np.linalg.norm(pose("robot1")[:2] - before["robot1"][:2]) < 0.02
+    assert cell("robot1") == (0, 1)
