@@ -1,0 +1,358 @@
+"""MeshcatTeleop without a browser: key handling through a fake click source, the Human Control
+hand-over (the operator takes the robot, drives it, hands it back), and the arbiter routing the
+robot's commands by source on the 3D P3AT."""
+
+import math
+
+import numpy as np
+import pytest
+
+from diagrams.scenario import RobotConfig, Scenario
+from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
+from systems.command_arbiter import (AUTONOMY, OPERATOR, HelpReason, decode_seq, encode_seq,
+                                     help_request, request_pending, request_served)
+from systems.primitives import Primitive, Status, command
+from systems.teleop import MeshcatTeleop, TeleopConfig, cell_ahead, rotation_for
+from worlds.spec import parse_world_spec
+
+from pydrake.systems.analysis import Simulator
+
+
+class FakeClicks:
+    """A stand-in for Meshcat: buttons whose clicks the test makes; drawing calls are recorded."""
+
+    def __init__(self):
+        self.clicks, self.keys, self.calls, self.deleted = {}, {}, [], []
+
+    def AddButton(self, name, keycode=""):
+        if name in self.clicks:
+            raise RuntimeError(f"button {name!r} exists")
+        self.clicks[name], self.keys[name] = 0, keycode
+
+    def GetButtonClicks(self, name):
+        return self.clicks[name]
+
+    def DeleteButton(self, name):
+        del self.clicks[name]
+        self.deleted.append(name)
+
+    def press(self, name, times=1):
+        self.clicks[name] += times
+
+    def __getattr__(self, method):  # SetObject, SetTransform, Delete, SetCameraPose
+        return lambda *args, **kwargs: self.calls.append((method, args))
+
+
+CELL, ROWS = 0.6, 4
+
+
+class Rig:
+    """A MeshcatTeleop alone, its inputs fixed by the test (no physics)."""
+
+    def __init__(self, robots=("robot1", "robot2"), **config):
+        self.fake = FakeClicks()
+        self.teleop = MeshcatTeleop(self.fake, list(robots), cell_size=CELL, num_rows=ROWS,
+                                    config=TeleopConfig(**config))
+        self.simulator = Simulator(self.teleop)
+        self.context = self.simulator.get_mutable_context()
+        for name in robots:
+            self.set_status(name, Status.IDLE, 0)
+            self.set_pose(name, 0.3, 0.3, 0.0)
+        self.simulator.Initialize()
+
+    def set_status(self, robot, state, encoded_seq):
+        self.teleop.status_input(robot).FixValue(self.context, [float(state), encoded_seq, 0.0])
+
+    def set_pose(self, robot, x, y, yaw):
+        self.teleop.ins_pose_input(robot).FixValue(self.context, [x, y, 0.1, 0, 0, yaw])
+
+    def set_request(self, robot, serial, reason):
+        self.teleop.help_request_input(robot).FixValue(self.context,
+                                                       help_request(serial, reason))
+
+    def press(self, role, times=1):
+        self.fake.press(self.teleop.button(role), times)
+        self.step()
+
+    def step(self):
+        self.simulator.AdvanceTo(self.context.get_time() + self.teleop.config.period)
+
+    def out(self, port):
+        return np.array(self.teleop.GetOutputPort(port).Eval(self.context))
+
+    def command(self, robot):
+        return self.out(f"{robot}.operator_command")
+
+    def finish(self, robot, state=Status.DONE):
+        """The controller finished the operator's last primitive on ``robot``."""
+        _, seq = self.command(robot)
+        self.set_status(robot, state, encode_seq(int(seq), OPERATOR))
+        self.step()
+
+
+def test_buttons_have_the_documented_keys():
+    rig = Rig()
+    keys = set(rig.fake.keys.values())
+    assert {"ArrowUp", "ArrowDown", "ArrowLeft", "ArrowRight", "KeyT", "Digit1",
+            "Digit2"} <= keys
+    assert "Digit3" not in keys  # only robots that exist
+    assert rig.fake.keys["Scan"] == "KeyS" and rig.fake.keys["Tag victim ahead"] == "KeyV"
+
+
+def test_arrow_up_drives_the_selected_human_robot_forward():
+    rig = Rig(initial_human=True)
+    np.testing.assert_array_equal(rig.command("robot1"), [Primitive.NONE, 0])
+    rig.press("forward")
+    np.testing.assert_array_equal(rig.command("robot1"), [Primitive.FORWARD, 1])
+    np.testing.assert_array_equal(rig.command("robot2"), [Primitive.NONE, 0])
+    np.testing.assert_array_equal(rig.out("robot1.operator_status"), [0, 1])
+    rig.finish("robot1")
+    rig.press("backward")
+    np.testing.assert_array_equal(rig.command("robot1"), [Primitive.BACKWARD, 2])
+
+
+def test_keys_while_busy_queue_at_most_one():
+    rig = Rig(initial_human=True)
+    rig.press("forward")
+    rig.set_status("robot1", Status.BUSY, encode_seq(1, OPERATOR))
+    rig.press("forward")
+    rig.press("scan")  # replaces the queued FORWARD
+    rig.step()
+    np.testing.assert_array_equal(rig.command("robot1"), [Primitive.FORWARD, 1])
+    assert rig.teleop.get_teleop_state(rig.context).robots[0].queued == "scan"
+    rig.finish("robot1")  # DONE: the queued key goes out, and only it
+    np.testing.assert_array_equal(rig.command("robot1"), [Primitive.SCAN, 2])
+    rig.finish("robot1")
+    rig.step()
+    np.testing.assert_array_equal(rig.command("robot1"), [Primitive.SCAN, 2])
+
+
+def test_a_press_before_the_controller_accepted_the_last_command_queues():
+    rig = Rig(initial_human=True)
+    rig.fake.press(rig.teleop.button("forward"), 2)  # two presses within one poll
+    rig.step()
+    np.testing.assert_array_equal(rig.command("robot1"), [Primitive.FORWARD, 1])
+    assert rig.teleop.get_teleop_state(rig.context).robots[0].queued == "forward"
+    rig.finish("robot1", Status.STUCK)  # a STUCK primitive is finished too
+    np.testing.assert_array_equal(rig.command("robot1"), [Primitive.FORWARD, 2])
+
+
+@pytest.mark.parametrize("yaw, left, right", [
+    (0.0, Primitive.ROTATE_LEFT, Primitive.ROTATE_RIGHT),
+    (0.2, Primitive.ROTATE_LEFT, Primitive.ROTATE_RIGHT),
+    (math.pi / 2 - 0.1, Primitive.ROTATE_BACK, Primitive.ROTATE_FRONT),
+    (math.pi, Primitive.ROTATE_RIGHT, Primitive.ROTATE_LEFT),
+    (-math.pi + 0.05, Primitive.ROTATE_RIGHT, Primitive.ROTATE_LEFT),
+    (-math.pi / 2, Primitive.ROTATE_FRONT, Primitive.ROTATE_BACK),
+], ids=["front", "front+", "left-", "back", "back-wrap", "right"])
+def test_rotation_keys_turn_a_quarter_from_the_snapped_heading(yaw, left, right):
+    assert rotation_for(yaw, +1) == left and rotation_for(yaw, -1) == right
+    rig = Rig(initial_human=True)
+    rig.set_pose("robot1", 0.3, 0.3, yaw)
+    rig.press("left")
+    assert rig.command("robot1")[0] == left
+    rig.finish("robot1")
+    rig.press("right")
+    assert rig.command("robot1")[0] == right
+
+
+def test_digit_keys_select_the_robot_that_moves():
+    rig = Rig(initial_human=True)
+    rig.press("robot2")
+    np.testing.assert_array_equal(rig.out("selected"), [2])
+    rig.press("forward")
+    np.testing.assert_array_equal(rig.command("robot2"), [Primitive.FORWARD, 1])
+    np.testing.assert_array_equal(rig.command("robot1"), [Primitive.NONE, 0])
+    rig.press("robot1")
+    np.testing.assert_array_equal(rig.out("selected"), [1])
+
+
+def test_initial_robot_and_bad_configs():
+    rig = Rig(initial_robot=2)
+    np.testing.assert_array_equal(rig.out("selected"), [2])
+    with pytest.raises(ValueError, match="initial_robot"):
+        Rig(initial_robot=5)
+    with pytest.raises(ValueError, match="distinct"):
+        Rig(toggle_key="ArrowUp")
+    with pytest.raises(ValueError, match="period"):
+        Rig(period=0.0)
+    with pytest.raises(ValueError, match="robot1..robot9"):
+        MeshcatTeleop(FakeClicks(), ["scout"], cell_size=CELL, num_rows=ROWS)
+    with pytest.raises(ValueError, match="unknown role"):
+        Rig().teleop.button("jump")
+
+
+def test_autonomous_robots_ignore_motion_keys_until_taken():
+    rig = Rig(initial_human=False)
+    rig.press("forward")
+    np.testing.assert_array_equal(rig.command("robot1"), [Primitive.NONE, 0])
+    np.testing.assert_array_equal(rig.out("robot1.operator_status"), [0, 0])
+    rig.press("toggle")  # take it: the robot stops (NONE with a new seq)
+    np.testing.assert_array_equal(rig.command("robot1"), [Primitive.NONE, 1])
+    np.testing.assert_array_equal(rig.out("robot1.operator_status"), [0, 1])
+    rig.finish("robot1")
+    rig.press("forward")
+    np.testing.assert_array_equal(rig.command("robot1"), [Primitive.FORWARD, 2])
+    rig.finish("robot1")
+    rig.press("toggle")  # hand back
+    np.testing.assert_array_equal(rig.out("robot1.operator_status"), [0, 0])
+    rig.press("forward")
+    np.testing.assert_array_equal(rig.command("robot1"), [Primitive.FORWARD, 2])
+
+
+def test_tag_marks_the_cell_in_front_of_the_selected_robot():
+    spec = parse_world_spec(TELEOP_WORLD)
+    rig = Rig()
+    x, y = spec.cell_center(1, 1)
+    for yaw, expected in ((0.05, (1, 2)), (math.pi / 2, (0, 1)), (-math.pi / 2, (2, 1)),
+                          (math.pi, (1, 0))):
+        assert cell_ahead([x, y, 0, 0, 0, yaw], cell_size=CELL, num_rows=ROWS) == expected
+        assert spec.cell_at(x + CELL * math.cos(yaw), y + CELL * math.sin(yaw)) == expected
+    rig.set_pose("robot1", x + 0.04, y - 0.03, math.pi / 2 + 0.1)
+    rig.press("tag")
+    np.testing.assert_array_equal(rig.out("robot1.victim_tags"), [1, 0, 1])
+    rig.press("tag")
+    np.testing.assert_array_equal(rig.out("robot1.victim_tags"), [2, 0, 1])
+    np.testing.assert_array_equal(rig.out("robot2.victim_tags"), [0, 0, 0])
+
+
+def test_help_request_is_shown_taken_driven_and_handed_back():
+    rig = Rig(initial_human=False)
+    rig.set_request("robot1", 0, HelpReason.NONE)
+    rig.set_request("robot2", 1, HelpReason.STUCK)
+    rig.step()
+    state = rig.teleop.get_teleop_state(rig.context)
+    label = state.labels["help/robot2"]
+    assert "robot2" in label and "STUCK" in label and label in rig.fake.clicks
+    assert "help/robot1" not in state.labels
+    assert any(m == "SetObject" and a[0] == "/teleop/help/robot2" for m, a in rig.fake.calls)
+    request = help_request(1, HelpReason.STUCK)
+    assert request_pending(request, rig.out("robot2.operator_status"))
+    # The person selects robot 2 and takes it.
+    rig.press("robot2")
+    rig.press("toggle")
+    status = rig.out("robot2.operator_status")
+    np.testing.assert_array_equal(status, [1, 1])
+    assert not request_pending(request, status) and not request_served(request, status)
+    assert "help/robot2" not in rig.teleop.get_teleop_state(rig.context).labels
+    assert label in rig.fake.deleted
+    rig.finish("robot2")
+    rig.press("forward")
+    np.testing.assert_array_equal(rig.command("robot2"), [Primitive.FORWARD, 2])
+    rig.finish("robot2")
+    rig.press("toggle")  # hand back
+    status = rig.out("robot2.operator_status")
+    np.testing.assert_array_equal(status, [1, 0])
+    assert request_served(request, status)
+    # A second request from the same robot is pending again.
+    rig.set_request("robot2", 2, HelpReason.NO_FRONTIER)
+    rig.step()
+    assert "NO_FRONTIER" in rig.teleop.get_teleop_state(rig.context).labels["help/robot2"]
+
+
+def test_clicking_a_help_label_selects_and_takes_the_robot():
+    rig = Rig(initial_human=False)
+    rig.set_request("robot2", 3, HelpReason.OTHER)
+    rig.step()
+    label = rig.teleop.get_teleop_state(rig.context).labels["help/robot2"]
+    rig.fake.press(label)
+    rig.step()
+    np.testing.assert_array_equal(rig.out("selected"), [2])
+    np.testing.assert_array_equal(rig.out("robot2.operator_status"), [3, 1])
+
+
+def test_state_lives_in_the_context():
+    """Two contexts of one teleop do not share clicks seen, selection or seqs."""
+    rig = Rig(initial_human=True)
+    rig.press("robot2")
+    rig.press("forward")
+    fresh = rig.teleop.CreateDefaultContext()
+    s = rig.teleop.get_teleop_state(fresh)
+    assert s.selected == 0 and s.clicks == {} and all(r.seq == 0 for r in s.robots)
+    assert rig.teleop.get_teleop_state(rig.context).robots[1].seq == 1
+
+
+# ---- on the 3D P3AT ------------------------------------------------------------------------------
+TELEOP_WORLD = """name: teleop_corridor
+cell_size: 0.6
+wall_height: 1.0
+floor: |
+  #########
+  #. . . .#
+  #       #
+  #1 . . .#
+  #       #
+  #. . . .#
+  #       #
+  #. . . .#
+  #########
+"""
+
+
+def test_hand_over_on_the_p3at_routes_commands_by_source(tmp_path):
+    """An executive stand-in (the exported ``robot1.command``) moves the robot, asks for help;
+    the person takes it, drives it by key, hands it back; the controller's status tells each
+    side's primitives apart by the encoded seq."""
+    spec = parse_world_spec(TELEOP_WORLD)
+    path = tmp_path / f"{spec.name}.yaml"
+    path.write_text(TELEOP_WORLD)
+    scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east")])
+    fake = FakeClicks()
+    teleop = MakeTeleopDiagram(scenario=scenario, click_source=fake,
+                               teleop=TeleopConfig(initial_human=False))
+    simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
+    simulator.Initialize()
+    diagram, context = teleop.diagram, simulator.get_mutable_context()
+    autonomy = diagram.GetInputPort("robot1.command")
+    request = diagram.GetInputPort("robot1.help_request")
+    status_port = diagram.GetOutputPort("robot1.status")
+    truth = diagram.GetOutputPort("robot1.ground_truth_pose")
+    source = diagram.GetOutputPort("robot1.command_source")
+    op_status = teleop.teleop.GetOutputPort("robot1.operator_status")
+
+    def cell():
+        return spec.cell_at(*truth.Eval(context)[:2])
+
+    def wait(seq, src, timeout=20.0):
+        end = context.get_time() + timeout
+        while context.get_time() < end:
+            simulator.AdvanceTo(context.get_time() + 0.05)
+            state, s, _ = status_port.Eval(context)
+            if int(s) == encode_seq(seq, src) and int(state) in (Status.DONE, Status.STUCK):
+                return Status(int(state))
+        raise AssertionError(f"seq {seq} of source {src} did not finish within {timeout} s")
+
+    assert cell() == (1, 0)
+    # Autonomy drives: FORWARD, seq 1.
+    autonomy.FixValue(context, command(Primitive.FORWARD, 1))
+    assert wait(1, AUTONOMY) == Status.DONE and cell() == (1, 1)
+    assert source.Eval(context)[0] == AUTONOMY
+    # The executive asks for help and idles (a NONE with a new seq, harmless to re-run).
+    autonomy.FixValue(context, command(Primitive.NONE, 2))
+    request.FixValue(context, help_request(1, HelpReason.STUCK))
+    assert wait(2, AUTONOMY) == Status.DONE
+    assert request_pending([1, 1], op_status.Eval(teleop.teleop.GetMyContextFromRoot(context)))
+    # The person takes it (T), turns it left and drives one cell north.
+    fake.press(teleop.teleop.button("toggle"))
+    assert wait(1, OPERATOR) == Status.DONE  # the take-over's NONE
+    assert source.Eval(context)[0] == OPERATOR
+    fake.press(teleop.teleop.button("left"))
+    assert wait(2, OPERATOR) == Status.DONE
+    assert abs(math.remainder(truth.Eval(context)[5] - math.pi / 2, 2 * math.pi)) < 0.1
+    fake.press(teleop.teleop.button("forward"))
+    assert wait(3, OPERATOR) == Status.DONE and cell() == (0, 1)
+    # While the operator holds the robot, the executive's commands do not reach it.
+    autonomy.FixValue(context, command(Primitive.BACKWARD, 3))
+    simulator.AdvanceTo(context.get_time() + 1.0)
+    assert decode_seq(status_port.Eval(context)[1]) == (3, OPERATOR) and cell() == (0, 1)
+    autonomy.FixValue(context, command(Primitive.NONE, 3))
+    # Hand back (T): the request is served and the executive's command runs again.
+    fake.press(teleop.teleop.button("toggle"))
+    assert wait(3, AUTONOMY) == Status.DONE
+    served = op_status.Eval(teleop.teleop.GetMyContextFromRoot(context))
+    assert request_served([1, 1], served) and source.Eval(context)[0] == AUTONOMY
+    autonomy.FixValue(context, command(Primitive.BACKWARD, 4))  # facing north: back south
+    assert wait(4, AUTONOMY) == Status.DONE and cell() == (1, 1)
+    metrics = teleop.write_metrics(context, tmp_path / "out", wall_time_s=1.0,
+                                   control_mode="teleoperated")
+    assert all(p.exists() for p in metrics)
