@@ -2,20 +2,21 @@
 hand-over (the operator takes the robot, drives it, hands it back), and the arbiter routing the
 robot's commands by source on the 3D P3AT."""
 
+import json
 import math
 
 import numpy as np
 import pytest
+from pydrake.systems.analysis import Simulator
 
 from diagrams.scenario import RobotConfig, Scenario
 from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
 from systems.command_arbiter import (AUTONOMY, OPERATOR, HelpReason, decode_seq, encode_seq,
                                      help_request, request_pending, request_served)
+from systems.mission_monitor import read_timeseries
 from systems.primitives import Primitive, Status, command
 from systems.teleop import MeshcatTeleop, TeleopConfig, cell_ahead, rotation_for
 from worlds.spec import parse_world_spec
-
-from pydrake.systems.analysis import Simulator
 
 
 class FakeClicks:
@@ -356,3 +357,34 @@ def test_hand_over_on_the_p3at_routes_commands_by_source(tmp_path):
     metrics = teleop.write_metrics(context, tmp_path / "out", wall_time_s=1.0,
                                    control_mode="teleoperated")
     assert all(p.exists() for p in metrics)
+
+
+def _teleop_script():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "teleop.py"
+    spec = importlib.util.spec_from_file_location("teleop_script", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_teleop_script_writes_mission_metrics_at_the_time_limit(tmp_path, capsys):
+    world = tmp_path / "teleop_corridor.yaml"
+    world.write_text(TELEOP_WORLD)
+    out = tmp_path / "run"
+    script = _teleop_script()
+    metrics = script.main(["--world", str(world), "--robots", "1", "--max-sim-time", "0.5",
+                           "--no-wait", "--realtime-rate", "0", "--out", str(out)])
+    printed = capsys.readouterr().out
+    assert "http://localhost:" in printed and "time limit" in printed
+    data = json.loads((out / "metrics.json").read_text())
+    assert data == metrics
+    assert data["control_mode"] == "teleoperated" and data["robots"] == ["robot1"]
+    assert data["sim_time_s"] == pytest.approx(0.5) and "format_version" in data
+    series = read_timeseries(out / "timeseries.csv")
+    assert "explored_fraction" in series and len(series["explored_fraction"]) >= 1
+    with pytest.raises(SystemExit):
+        script.main(["--world", str(world), "--robots", "2", "--no-wait", "--out", str(out)])
+    assert "no start cell for robot(s) [2]" in capsys.readouterr().err

@@ -1,0 +1,119 @@
+"""Teleoperation: a person explores a world by keyboard in Meshcat (the thesis's Table 7 and
+Figure 18 human runs), recorded with the same metrics as the missions.
+
+The mission diagram (:func:`diagrams.mission.MakeMissionDiagram`: the P3AT team with its
+senses, the team's FrontierMap, the MissionMonitor, the map drawing) runs in real time with a
+:class:`systems.teleop.MeshcatTeleop` driving every robot through its
+:class:`systems.command_arbiter.CommandArbiter`; every robot starts under human control (no
+executive is in the loop, so a robot toggled to autonomous control stands still). Meshcat
+listens on localhost only; the script prints its URL and waits for a browser to connect before
+the clock starts (``--no-wait`` starts at once).
+
+Keys: arrows drive the selected robot (up FORWARD, down BACKWARD, left/right a quarter turn),
+1-9 select a robot, T toggles human/autonomous control, S scans, V tags a victim in the cell
+ahead; the "Finish" button ends the run. The run also ends at ``--max-sim-time`` or on Ctrl-C;
+in all three cases ``metrics.json`` and ``timeseries.csv`` are written to ``--out`` exactly as
+missions write them (:meth:`diagrams.mission.MissionDiagram.write_metrics`, control mode
+``teleoperated``).
+
+Usage:
+    python scripts/teleop.py --world world3 --robots 1 [--out out/teleop] [--max-sim-time 1800]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from diagrams.rescue import resolve_world
+from diagrams.scenario import HEADINGS, RobotConfig, Scenario
+from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
+from systems.teleop import TeleopConfig
+from worlds.spec import load_world_spec
+
+FINISH = "Finish"
+STEP = 0.1  # s of simulated time between checks of the Finish button and the time limit
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--world", default="world3",
+                   help="world name (world1..world4), spec stem in worlds/, or spec file")
+    p.add_argument("--robots", type=int, default=1,
+                   help="team size K: robots 1..K start on the plan's digits 1..K")
+    p.add_argument("--heading", default="east", choices=HEADINGS,
+                   help="every robot's start heading")
+    p.add_argument("--out", default="out/teleop", help="directory for metrics.json etc.")
+    p.add_argument("--max-sim-time", type=float, default=1800.0,
+                   help="time limit (in simulated seconds)")
+    p.add_argument("--seed", type=int, default=0, help="the scenario's random seed")
+    p.add_argument("--no-wait", action="store_true",
+                   help="start at once instead of waiting for a browser to connect")
+    p.add_argument("--realtime-rate", type=float, default=1.0,
+                   help="target real-time rate (1 = real time, as a person drives)")
+    return p
+
+
+def build_scenario(args) -> Scenario:
+    """The Scenario of the command line; raises ValueError naming the bad option."""
+    spec = load_world_spec(resolve_world(args.world))
+    if not 1 <= args.robots <= 9:
+        raise ValueError(f"--robots must be 1..9, got {args.robots}")
+    missing = [k for k in range(1, args.robots + 1) if k not in spec.starts]
+    if missing:
+        raise ValueError(f"--robots {args.robots}: world {spec.name!r} has no start cell for "
+                         f"robot(s) {missing} (its plan has starts {sorted(spec.starts)})")
+    if not args.max_sim_time > 0:
+        raise ValueError(f"--max-sim-time must be > 0 (in s), got {args.max_sim_time}")
+    return Scenario(world=args.world, random_seed=args.seed,
+                    robots=[RobotConfig(number=k, heading=args.heading)
+                            for k in range(1, args.robots + 1)])
+
+
+def main(argv=None) -> dict:
+    args = _parser().parse_args(argv)
+    try:
+        scenario = build_scenario(args)
+    except ValueError as e:
+        _parser().error(str(e))
+    teleop = MakeTeleopDiagram(scenario=scenario, teleop=TeleopConfig(initial_human=True))
+    meshcat = teleop.meshcat
+    meshcat.AddButton(FINISH)
+    simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
+    simulator.set_target_realtime_rate(args.realtime_rate)
+    context = simulator.get_context()
+    print(f"Meshcat: {meshcat.web_url()}  (open it in a browser; keys: arrows drive, 1-9 "
+          f"select, T human/autonomous, S scan, V tag victim ahead; '{FINISH}' ends the run)",
+          flush=True)
+    if not args.no_wait:
+        print("waiting for a browser to connect ...", flush=True)
+        while meshcat.GetNumActiveConnections() == 0:
+            time.sleep(0.1)
+    simulator.Initialize()
+    start = time.monotonic()
+    reason = "time limit"
+    try:
+        while context.get_time() < args.max_sim_time:
+            if meshcat.GetButtonClicks(FINISH) > 0:
+                reason = "finished by the operator"
+                break
+            simulator.AdvanceTo(min(args.max_sim_time, context.get_time() + STEP))
+    except KeyboardInterrupt:
+        reason = "interrupted (Ctrl-C)"
+    wall = time.monotonic() - start
+    paths = teleop.write_metrics(context, args.out, wall_time_s=wall,
+                                 control_mode="teleoperated")
+    metrics = json.loads(paths[0].read_text())
+    print(f"{reason} at t = {context.get_time():.1f} s (wall {wall:.1f} s): explored "
+          f"{100 * metrics['explored_fraction']:.1f}%, victims {metrics['victims_found']}/"
+          f"{metrics['victims_total']}, false tags {metrics['false_tags']}, collisions "
+          f"{metrics['collisions']}, incapacitations {metrics['incapacitations']}")
+    print(f"wrote {paths[0]} and {paths[1]}")
+    return metrics
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
