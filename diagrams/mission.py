@@ -29,6 +29,8 @@ from diagrams.rescue import MakeRescueDiagram, RescueDiagram
 from diagrams.scenario import Scenario
 from systems.frontier_map import FrontierMap, FrontierMapConfig
 from maxq.domains.usar.task import TaskConfig
+from systems.command_arbiter import AUTONOMY, CommandArbiter, encode_seq
+from systems.human_operator import HumanOperator, HumanOperatorConfig
 from systems.maxq_executive import MaxqExecutive, MaxqExecutiveConfig
 from systems.map_visualizer import MapVisualizer, MapVisualizerConfig
 from systems.mission_monitor import MissionMonitor, MissionMonitorConfig, collision_labels
@@ -84,13 +86,18 @@ def MakeMissionDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
                        map_visualizer: MapVisualizerConfig | None = None,
                        point_clouds: bool = False, learner=None,
                        executive: MaxqExecutiveConfig | None = None,
-                       task: TaskConfig | None = None) -> MissionDiagram:
+                       task: TaskConfig | None = None,
+                       operator: HumanOperatorConfig | None = None) -> MissionDiagram:
     """Builds the mission diagram of ``scenario`` (which is not modified; its ``senses`` is
     turned on in a copy). With ``scenario.meshcat`` (a localhost Meshcat is made when none is
     given) or a given ``meshcat``, the robots and the team map are drawn in it, and with
     ``point_clouds`` also every robot's latest depth scan. With ``learner``, a MaxqExecutive
     (``executive`` config, ``task`` settings, seeded by ``scenario.random_seed``) drives the
-    robots."""
+    robots through a :class:`~systems.command_arbiter.CommandArbiter` per robot; with
+    ``operator`` a scripted :class:`~systems.human_operator.HumanOperator` serves its Human
+    Control requests, otherwise each robot's ``robotK.operator_command`` and
+    ``robotK.operator_status`` inputs are exported (fix them to [0, 0] for no operator, or
+    connect a person's :class:`~systems.teleop.MeshcatTeleop`)."""
     scenario = dataclasses.replace(scenario, senses=True)
     draw = scenario.meshcat or meshcat is not None
     if draw and meshcat is None:
@@ -133,16 +140,42 @@ def MakeMissionDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
     if learner is not None:
         exe = builder.AddNamedSystem("maxq_executive", MaxqExecutive(
             spec, names, learner, cell_size=spec.cell_size, num_rows=spec.height,
-            config=executive, task_config=task, seed=scenario.random_seed))
+            config=executive, task_config=task, seed=scenario.random_seed,
+            status_seq=lambda seq: encode_seq(seq, AUTONOMY)))
+        human = None
+        if operator is not None:
+            human = builder.AddNamedSystem("human_operator", HumanOperator(
+                spec, names, operator))
+            builder.Connect(fmap.GetOutputPort("team_map"), human.GetInputPort("team_map"))
         for name in names:
             for signal in ("status", "ins_pose", "terrain_observations", "victim_detections"):
                 builder.Connect(inner.GetOutputPort(f"{name}.{signal}"),
                                 exe.input(name, signal))
+            arbiter = builder.AddNamedSystem(f"{name}.command_arbiter", CommandArbiter())
             builder.Connect(exe.GetOutputPort(f"{name}.command"),
+                            arbiter.GetInputPort("autonomy_command"))
+            builder.Connect(arbiter.GetOutputPort("command"),
                             inner.GetInputPort(f"{name}.command"))
             builder.Connect(exe.GetOutputPort(f"{name}.victim_tags"),
                             fmap.victim_tags_input(name))
-            builder.ExportInput(exe.input(name, "operator_status"), f"{name}.operator_status")
+            if human is not None:
+                for signal in ("operator_command", "operator_status"):
+                    builder.Connect(human.GetOutputPort(f"{name}.{signal}"),
+                                    arbiter.GetInputPort(signal))
+                builder.Connect(human.GetOutputPort(f"{name}.operator_status"),
+                                exe.input(name, "operator_status"))
+                builder.Connect(exe.GetOutputPort(f"{name}.help_request"),
+                                human.GetInputPort(f"{name}.help_request"))
+                builder.Connect(inner.GetOutputPort(f"{name}.status"),
+                                human.GetInputPort(f"{name}.status"))
+                builder.Connect(inner.GetOutputPort(f"{name}.ground_truth_pose"),
+                                human.GetInputPort(f"{name}.ground_truth_pose"))
+            else:
+                builder.ExportInput(arbiter.GetInputPort("operator_command"),
+                                    f"{name}.operator_command")
+                status_in = builder.ExportInput(arbiter.GetInputPort("operator_status"),
+                                                f"{name}.operator_status")
+                builder.ConnectInput(status_in, exe.input(name, "operator_status"))
             builder.ExportOutput(exe.GetOutputPort(f"{name}.help_request"),
                                  f"{name}.help_request")
         builder.ExportOutput(exe.GetOutputPort("summary"), "executive_summary")
