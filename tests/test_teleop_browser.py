@@ -16,7 +16,8 @@ import pytest
 
 from diagrams.scenario import RobotConfig, Scenario
 from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
-from systems.command_arbiter import OPERATOR, encode_seq
+from systems.command_arbiter import (OPERATOR, HelpReason, encode_seq, help_request,
+                                     request_pending)
 from systems.primitives import Status
 from systems.teleop import TeleopConfig
 from worlds.spec import parse_world_spec
@@ -57,6 +58,11 @@ class Browser:
             # The controls panel is built from the websocket messages: wait for a teleop button.
             self.page.get_by_text(wait_for_text, exact=True).wait_for(state="visible")
         return self._executor.submit(run)
+
+    def wait_text(self, text: str, state: str = "visible"):
+        """Waits until ``text`` is a visible (or, with state="detached", gone) element."""
+        return self._executor.submit(
+            lambda: self.page.get_by_text(text, exact=False).first.wait_for(state=state))
 
     def press(self, key: str):
         """A key press (keydown + keyup) on the page body, which Meshcat's window listener sees."""
@@ -165,3 +171,30 @@ def test_arrow_keys_in_the_browser_drive_the_selected_robot(session):
     assert abs(moved[0] - spec.cell_size) < 0.1 and abs(moved[1]) < 0.1, moved
     assert np.linalg.norm(pose("robot1")[:2] - before["robot1"][:2]) < 0.02
     assert cell("robot1") == (0, 1)
+
+
+def test_help_request_shows_on_the_page_and_the_person_takes_the_robot(session):
+    spec, teleop, simulator, browser = session
+    diagram, context = teleop.diagram, simulator.get_context()
+    op_status = teleop.teleop.GetOutputPort("robot1.operator_status")
+
+    def status():
+        return op_status.Eval(teleop.teleop.GetMyContextFromRoot(context))
+
+    _run_until(simulator, _future_done(browser.open(teleop.meshcat.web_url(),
+                                                    teleop.teleop.button("forward"))),
+               what="the Meshcat page to load")
+    # Robot 1 (selected) goes back to autonomous control, then its executive asks for help.
+    _run_until(simulator, _future_done(browser.press("KeyT")), what="the browser to press T")
+    _run_until(simulator, lambda: status()[1] == 0, what="robot1 to be autonomous")
+    request = help_request(1, HelpReason.STUCK)
+    diagram.GetInputPort("robot1.help_request").FixValue(simulator.get_mutable_context(),
+                                                          request)
+    _run_until(simulator, _future_done(browser.wait_text("HELP robot1: STUCK")),
+               what="the help request to show on the page")
+    assert request_pending(request, status())
+    _run_until(simulator, _future_done(browser.press("KeyT")), what="the browser to press T")
+    _run_until(simulator, lambda: status()[1] == 1, what="the operator to take robot1")
+    assert list(status()) == [1, 1]
+    _run_until(simulator, _future_done(browser.wait_text("HELP robot1", state="detached")),
+               what="the help label to go")
