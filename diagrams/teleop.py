@@ -65,13 +65,13 @@ def MakeTeleopDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
         meshcat = LocalMeshcat()
     mission = MakeMissionDiagram(scenario=scenario, meshcat=meshcat, **mission_kwargs)
     names = list(mission.robots)
-    inner_diagram = mission.diagram
     builder = DiagramBuilder()
-    inner = builder.AddNamedSystem("mission", inner_diagram)
+    inner = builder.AddNamedSystem("mission", mission.diagram)
     detections = inner.GetOutputPort(f"{names[0]}.victim_detections").size()
     op = builder.AddNamedSystem("teleop", MeshcatTeleop(
-        meshcat if click_source is None else click_source, names, cell_size=mission.spec.cell_size, num_rows=mission.spec.height,
-        config=teleop, detection_size=detections))
+        meshcat if click_source is None else click_source, names,
+        cell_size=mission.spec.cell_size, num_rows=mission.spec.height, config=teleop,
+        detection_size=detections))
     arbiters = {}
     for name in names:
         arb = arbiters[name] = builder.AddNamedSystem(f"{name}.command_arbiter",

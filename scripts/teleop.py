@@ -5,7 +5,8 @@ The mission diagram (:func:`diagrams.mission.MakeMissionDiagram`: the P3AT team 
 senses, the team's FrontierMap, the MissionMonitor, the map drawing) runs in real time with a
 :class:`systems.teleop.MeshcatTeleop` driving every robot through its
 :class:`systems.command_arbiter.CommandArbiter`; every robot starts under human control (no
-executive is in the loop, so a robot toggled to autonomous control stands still). Meshcat
+executive is in the loop, so a robot toggled to autonomous control stands still). Every robot's
+latest depth scan is drawn as a point cloud (``--no-point-clouds`` turns it off). Meshcat
 listens on localhost only; the script prints its URL and waits for a browser to connect before
 the clock starts (``--no-wait`` starts at once).
 
@@ -52,6 +53,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="the scenario's random seed")
     p.add_argument("--no-wait", action="store_true",
                    help="start at once instead of waiting for a browser to connect")
+    p.add_argument("--no-point-clouds", action="store_true",
+                   help="do not draw the robots' latest depth scans as point clouds")
     p.add_argument("--realtime-rate", type=float, default=1.0,
                    help="target real-time rate (1 = real time, as a person drives)")
     return p
@@ -79,7 +82,8 @@ def main(argv=None) -> dict:
         scenario = build_scenario(args)
     except ValueError as e:
         _parser().error(str(e))
-    teleop = MakeTeleopDiagram(scenario=scenario, teleop=TeleopConfig(initial_human=True))
+    teleop = MakeTeleopDiagram(scenario=scenario, teleop=TeleopConfig(initial_human=True),
+                               point_clouds=not args.no_point_clouds)
     meshcat = teleop.meshcat
     meshcat.AddButton(FINISH)
     simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)

@@ -47,7 +47,6 @@ import copy
 import dataclasses
 import math
 
-import numpy as np
 from pydrake.common.value import Value
 from pydrake.geometry import Cylinder, Rgba, Sphere
 from pydrake.math import RigidTransform
