@@ -382,16 +382,16 @@ class MaxqExecutive(LeafSystem):
                      if 0 <= r < self._spec.height and 0 <= c < self._spec.width)
 
     def outcome_of(self, primitive: Primitive, start_pose, end_pose, max_tilt: float,
-                   status: Status) -> Outcome:
-        """The outcome of a finished primitive from the INS (see the module docstring)."""
+                   moved: bool) -> Outcome:
+        """The outcome of a finished primitive from the INS (see the module docstring);
+        ``moved``: a FORWARD/BACKWARD ended in the next cell (:meth:`_task_pose`)."""
         cfg = self._config
         fell = (end_pose[2] < start_pose[2] - cfg.fall_drop or
                 max(abs(end_pose[3]), abs(end_pose[4])) > cfg.flip_tilt)
         if primitive in (Primitive.FORWARD, Primitive.BACKWARD):
-            before, after = self._snapped(start_pose)[:2], self._snapped(end_pose)[:2]
             if fell:
                 return Outcome.FELL
-            if after == before:
+            if not moved:
                 return Outcome.BLOCKED
             return Outcome.CLIMBED if max_tilt > cfg.climb_tilt else Outcome.MOVED
         if fell:
@@ -418,14 +418,12 @@ class MaxqExecutive(LeafSystem):
             if observation is None and t - run.finished_at < cfg.observation_timeout:
                 return None  # the categorizer is still on it
         run.finished_at = -1.0
-        outcome = self.outcome_of(run.primitive, run.start_pose, pose, run.max_tilt,
-                                  Status(int(state)) if finished else Status.BUSY)
         view = s.team.iface._views[k]
+        moved = self._task_pose(view.pose, pose, run.primitive, Outcome.MOVED)[:2] != \
+            view.pose[:2]
+        outcome = self.outcome_of(run.primitive, run.start_pose, pose, run.max_tilt, moved)
         fallen = view.fallen or outcome == Outcome.FELL
-        snapped = self._snapped(pose)
-        if run.primitive in (Primitive.FORWARD, Primitive.BACKWARD) and \
-                outcome == Outcome.BLOCKED:
-            snapped = (view.pose[0], view.pose[1], snapped[2])  # still in its cell
+        snapped = self._task_pose(view.pose, pose, run.primitive, outcome)
         rec = PrimitiveRecord(
             primitive=TaskPrimitive(run.task_primitive), outcome=outcome, pose=snapped,
             clock=t, observation=observation,
@@ -433,6 +431,27 @@ class MaxqExecutive(LeafSystem):
             stuck=view.stuck, fallen=fallen)
         run.primitives += 1
         return rec
+
+    def _task_pose(self, before, pose, primitive: Primitive, outcome: Outcome):
+        """The (row, col, heading) the task continues from. The task reasons in cells: a
+        rotation or a scan leaves the robot in its cell (whatever the INS drifted over an edge),
+        a move that got anywhere ends in the cell ahead (or behind), whichever of the two cells
+        the INS position is nearer to."""
+        heading = self._snapped(pose)[2]
+        if primitive not in (Primitive.FORWARD, Primitive.BACKWARD) or \
+                outcome == Outcome.BLOCKED:
+            return before[0], before[1], heading
+        move_h = before[2] if primitive == Primitive.FORWARD else (before[2] + 2) % 4
+        dr, dc = ((0, 1), (-1, 0), (0, -1), (1, 0))[move_h]
+        ahead = (before[0] + dr, before[1] + dc)
+        cs, rows = self._cell_size, self._num_rows
+
+        def dist(cell):
+            cx, cy = (cell[1] + 0.5) * cs, (rows - cell[0] - 0.5) * cs
+            return math.hypot(pose[0] - cx, pose[1] - cy)
+
+        cell = ahead if dist(ahead) <= dist(before[:2]) else before[:2]
+        return cell[0], cell[1], heading
 
     def _poll_hand_over(self, context, s, k, t) -> PrimitiveRecord | None:
         run = s.runs[k]
