@@ -50,15 +50,19 @@ CELL, ROWS = 0.6, 4
 class Rig:
     """A MeshcatTeleop alone, its inputs fixed by the test (no physics)."""
 
-    def __init__(self, robots=("robot1", "robot2"), **config):
+    def __init__(self, robots=("robot1", "robot2"), detection_size=None, **config):
         self.fake = FakeClicks()
         self.teleop = MeshcatTeleop(self.fake, list(robots), cell_size=CELL, num_rows=ROWS,
-                                    config=TeleopConfig(**config))
+                                    config=TeleopConfig(**config),
+                                    detection_size=detection_size)
         self.simulator = Simulator(self.teleop)
         self.context = self.simulator.get_mutable_context()
         for name in robots:
             self.set_status(name, Status.IDLE, 0)
             self.set_pose(name, 0.3, 0.3, 0.0)
+            if detection_size is not None:
+                self.teleop.victim_detections_input(name).FixValue(
+                    self.context, np.zeros(detection_size))
         self.simulator.Initialize()
 
     def set_status(self, robot, state, encoded_seq):
@@ -260,6 +264,46 @@ def test_clicking_a_help_label_selects_and_takes_the_robot():
     rig.step()
     np.testing.assert_array_equal(rig.out("selected"), [2])
     np.testing.assert_array_equal(rig.out("robot2.operator_status"), [3, 1])
+
+
+def test_selected_robot_feedback_is_drawn():
+    """The INS marker, the detections, the label and the following camera."""
+    from systems.victim_sensor import DETECTION_FIELDS
+
+    size = 2 + 3 * len(DETECTION_FIELDS)
+    rig = Rig(initial_human=True, detection_size=size)
+    rig.set_pose("robot1", 0.9, 1.5, math.pi / 2)
+    detections = np.zeros(size)
+    detections[:2] = [2, 0.0]
+    detections[2:5] = [0.9, 2.1, 0.2]
+    detections[2 + len(DETECTION_FIELDS): 5 + len(DETECTION_FIELDS)] = [1.2, 2.4, 0.1]
+    rig.teleop.victim_detections_input("robot1").FixValue(rig.context, detections)
+    rig.fake.calls.clear()
+    rig.step()
+    calls = rig.fake.calls
+
+    def transform(path):
+        return [a[1].translation() for m, a in calls if m == "SetTransform" and a[0] == path]
+
+    np.testing.assert_allclose(transform("/teleop/selected")[-1], [0.9, 1.5, 0.6])
+    np.testing.assert_allclose(transform("/teleop/detections/0")[-1], [0.9, 2.1, 0.2])
+    np.testing.assert_allclose(transform("/teleop/detections/1")[-1], [1.2, 2.4, 0.1])
+    assert not transform("/teleop/detections/2")
+    camera = [a for m, a in calls if m == "SetCameraPose"][-1]
+    d, h = rig.teleop.config.camera_distance, rig.teleop.config.camera_height
+    np.testing.assert_allclose(camera[0], [0.9, 1.5 - d, h], atol=1e-9)  # behind, facing north
+    np.testing.assert_allclose(camera[1], [0.9, 1.5, 0.2])
+    label = rig.teleop.get_teleop_state(rig.context).labels["selected"]
+    # Row 1 of a 4-row world holds y in [1.2, 1.8); column 1 holds x in [0.6, 1.2).
+    assert label.startswith("robot1: HUMAN, INS cell (1, 1) facing LEFT")
+    assert "2 victim detections" in label
+    # A standing robot does not move the camera again; fewer detections delete the rest.
+    detections[0] = 1
+    rig.teleop.victim_detections_input("robot1").FixValue(rig.context, detections)
+    calls.clear()
+    rig.step()
+    assert not [m for m, _ in calls if m == "SetCameraPose"]
+    assert ("Delete", ("/teleop/detections/1",)) in calls
 
 
 def test_state_lives_in_the_context():
