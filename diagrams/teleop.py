@@ -1,6 +1,6 @@
 """MakeTeleopDiagram: the mission diagram with a person at the keyboard.
 
-Per robot a :class:`systems.command_arbiter.CommandArbiter` sits in front of the robot's move
+Without an executive (no ``learner`` in the mission arguments): per robot a :class:`systems.command_arbiter.CommandArbiter` sits in front of the robot's move
 controller; its ``autonomy_command`` is exported as ``robotK.command`` (what an executive would
 drive; :func:`MakeTeleopSimulator` fixes it to idle when nothing drives it), its operator side
 comes from one :class:`systems.teleop.MeshcatTeleop` for the whole team, which also drives the
@@ -8,6 +8,13 @@ FrontierMap's ``robotK.victim_tags``. The teleop's ``robotK.help_request`` input
 under that name (fixed to "no request" by :func:`MakeTeleopSimulator` when unconnected). Every
 output of the mission diagram is exported again under its name, plus ``robotK.command_source``
 (0 autonomy, 1 operator) and ``teleop_selected``.
+
+With an executive (``learner=...``, and no scripted ``operator``): the mission's
+:class:`systems.maxq_executive.MaxqExecutive` drives the robots through the mission's own
+arbiters, and the teleop is their operator: its ``operator_command`` / ``operator_status`` go to
+the mission's ``robotK.operator_command`` / ``robotK.operator_status`` inputs and it reads the
+executive's ``robotK.help_request`` outputs (shown in Meshcat until the person takes the robot).
+Start the teleop with ``TeleopConfig(initial_human=False)`` then.
 """
 
 from __future__ import annotations
@@ -73,7 +80,22 @@ def MakeTeleopDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
         cell_size=mission.spec.cell_size, num_rows=mission.spec.height, config=teleop,
         detection_size=detections))
     arbiters = {}
+    consumed = set()  # inner inputs the teleop diagram connects
     for name in names:
+        for signal in ("status", "ins_pose", "victim_detections"):
+            builder.Connect(inner.GetOutputPort(f"{name}.{signal}"),
+                            op.GetInputPort(f"{name}.{signal}"))
+        if mission.executive is not None:
+            # The mission's executive drives the robots through its own arbiters; the person
+            # is their operator and answers the executive's help requests. (The executive's
+            # victim tags feed the map, so the teleop's tags have no input to go to.)
+            for signal in ("operator_command", "operator_status"):
+                builder.Connect(op.GetOutputPort(f"{name}.{signal}"),
+                                inner.GetInputPort(f"{name}.{signal}"))
+                consumed.add(f"{name}.{signal}")
+            builder.Connect(inner.GetOutputPort(f"{name}.help_request"),
+                            op.GetInputPort(f"{name}.help_request"))
+            continue
         arb = arbiters[name] = builder.AddNamedSystem(f"{name}.command_arbiter",
                                                       CommandArbiter())
         builder.ExportInput(arb.GetInputPort("autonomy_command"), f"{name}.command")
@@ -84,15 +106,12 @@ def MakeTeleopDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
         builder.Connect(arb.GetOutputPort("command"), inner.GetInputPort(f"{name}.command"))
         builder.Connect(op.GetOutputPort(f"{name}.victim_tags"),
                         inner.GetInputPort(f"{name}.victim_tags"))
-        for signal in ("status", "ins_pose", "victim_detections"):
-            builder.Connect(inner.GetOutputPort(f"{name}.{signal}"),
-                            op.GetInputPort(f"{name}.{signal}"))
+        consumed |= {f"{name}.command", f"{name}.victim_tags"}
         builder.ExportInput(op.GetInputPort(f"{name}.help_request"), f"{name}.help_request")
         builder.ExportOutput(arb.GetOutputPort("source"), f"{name}.command_source")
     for i in range(inner.num_input_ports()):
         port = inner.get_input_port(i)
-        if not any(port.get_name() == f"{n}.{s}" for n in names
-                   for s in ("command", "victim_tags")):
+        if port.get_name() not in consumed:
             builder.ExportInput(port, port.get_name())
     for i in range(inner.num_output_ports()):
         builder.ExportOutput(inner.get_output_port(i), inner.get_output_port(i).get_name())
@@ -107,9 +126,12 @@ def MakeTeleopSimulator(*, teleop: TeleopDiagram, scenario: Scenario) -> Simulat
     """A Simulator of ``teleop.diagram`` (:func:`diagrams.rescue.MakeSimulator`: the scenario's
     SimulatorConfig, unconnected ``robotK.command`` inputs idle) whose unconnected
     ``robotK.help_request`` inputs are fixed to "no request"."""
-    simulator = MakeSimulator(rescue=teleop, scenario=scenario)
+    executive = teleop.mission.executive is not None
+    simulator = MakeSimulator(rescue=teleop, scenario=scenario, idle_commands=not executive)
     context = simulator.get_mutable_context()
     for name in teleop.robots:
+        if not teleop.diagram.HasInputPort(f"{name}.help_request"):
+            continue  # connected to the mission's executive
         port = teleop.diagram.GetInputPort(f"{name}.help_request")
         if not port.HasValue(context):
             port.FixValue(context, help_request(0, HelpReason.NONE))

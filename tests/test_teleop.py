@@ -432,3 +432,44 @@ def test_teleop_script_writes_mission_metrics_at_the_time_limit(tmp_path, capsys
     with pytest.raises(SystemExit):
         script.main(["--world", str(world), "--robots", "2", "--no-wait", "--out", str(out)])
     assert "no start cell for robot(s) [2]" in capsys.readouterr().err
+
+
+def test_person_is_the_operator_of_the_maxq_executive(tmp_path):
+    """With the mission's MaxqExecutive, the teleop reads its help requests and the person takes
+    a robot from it and hands it back through the mission's own arbiters."""
+    from diagrams.mission_runner import load_mission_learner
+    from maxq.domains.usar.task import TaskConfig
+    from systems.maxq_executive import MaxqExecutiveConfig
+
+    spec = parse_world_spec(TELEOP_WORLD)
+    path = tmp_path / f"{spec.name}.yaml"
+    path.write_text(TELEOP_WORLD)
+    scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east")])
+    fake = FakeClicks()
+    mode = "semi-autonomous"
+    teleop = MakeTeleopDiagram(
+        scenario=scenario, click_source=fake, teleop=TeleopConfig(initial_human=False),
+        learner=load_mission_learner(None, mode), task=TaskConfig(control_mode=mode),
+        executive=MaxqExecutiveConfig(control_mode=mode))
+    assert not teleop.arbiters and not teleop.diagram.HasInputPort("robot1.command")
+    simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
+    simulator.Initialize()
+    diagram, context = teleop.diagram, simulator.get_mutable_context()
+    status = diagram.GetOutputPort("robot1.status")
+    op_context = teleop.teleop.GetMyContextFromRoot(context)
+    simulator.AdvanceTo(12.0)
+    # The executive drives the robot.
+    assert decode_seq(status.Eval(context)[1])[1] == AUTONOMY
+    assert decode_seq(status.Eval(context)[1])[0] >= 1
+    np.testing.assert_array_equal(teleop.teleop.help_request_input("robot1").Eval(op_context),
+                                  diagram.GetOutputPort("robot1.help_request").Eval(context))
+    fake.press(teleop.teleop.button("toggle"))
+    simulator.AdvanceTo(context.get_time() + 1.0)
+    assert decode_seq(status.Eval(context)[1]) == (1, OPERATOR)  # the take-over's NONE
+    fake.press(teleop.teleop.button("right"))
+    simulator.AdvanceTo(context.get_time() + 6.0)
+    assert decode_seq(status.Eval(context)[1]) == (2, OPERATOR)
+    assert status.Eval(context)[0] == Status.DONE
+    fake.press(teleop.teleop.button("toggle"))
+    simulator.AdvanceTo(context.get_time() + 1.0)
+    assert decode_seq(status.Eval(context)[1])[1] == AUTONOMY
