@@ -5,7 +5,12 @@ The mission diagram (:func:`diagrams.mission.MakeMissionDiagram`: the P3AT team 
 senses, the team's FrontierMap, the MissionMonitor, the map drawing) runs in real time with a
 :class:`systems.teleop.MeshcatTeleop` driving every robot through its
 :class:`systems.command_arbiter.CommandArbiter`; every robot starts under human control (no
-executive is in the loop, so a robot toggled to autonomous control stands still). Every robot's
+executive is in the loop, so a robot toggled to autonomous control stands still). With
+``--mode semi-autonomous`` the MAXQ executive (``--policy``, default the shipped policy) drives
+the robots instead, learning online, and the person is its Human Control operator: a help
+request shows in Meshcat ("HELP robot2: STUCK"), the person takes the robot (T, or a click on
+the label), drives it and hands it back (T); the run also ends when every robot's mission is
+over, and the metrics count the requests as necessary or unnecessary. Every robot's
 latest depth scan is drawn as a point cloud (``--no-point-clouds`` turns it off). Meshcat
 listens on localhost only; the script prints its URL and waits for a browser to connect before
 the clock starts (``--no-wait`` starts at once).
@@ -19,6 +24,7 @@ missions write them (:meth:`diagrams.mission.MissionDiagram.write_metrics`, cont
 
 Usage:
     python scripts/teleop.py --world world3 --robots 1 [--out out/teleop] [--max-sim-time 1800]
+    python scripts/teleop.py --world world4 --robots 3 --mode semi-autonomous
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 from diagrams.rescue import resolve_world
 from diagrams.scenario import HEADINGS, RobotConfig, Scenario
@@ -53,6 +60,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="the scenario's random seed")
     p.add_argument("--no-wait", action="store_true",
                    help="start at once instead of waiting for a browser to connect")
+    p.add_argument("--mode", default="teleoperated", choices=("teleoperated", "semi-autonomous"),
+                   help="teleoperated: the person drives every robot; semi-autonomous: the "
+                        "MAXQ executive drives them and the person answers its help requests")
+    p.add_argument("--policy", type=Path, default=None,
+                   help="semi-autonomous: policy file of scripts/train_maxq.py (default: the "
+                        "shipped policy); --untrained starts from empty tables")
+    p.add_argument("--untrained", action="store_true", help="semi-autonomous: empty tables")
     p.add_argument("--no-point-clouds", action="store_true",
                    help="do not draw the robots' latest depth scans as point clouds")
     p.add_argument("--realtime-rate", type=float, default=1.0,
@@ -82,8 +96,28 @@ def main(argv=None) -> dict:
         scenario = build_scenario(args)
     except ValueError as e:
         _parser().error(str(e))
-    teleop = MakeTeleopDiagram(scenario=scenario, teleop=TeleopConfig(initial_human=True),
-                               point_clouds=not args.no_point_clouds)
+    semi = args.mode == "semi-autonomous"
+    mission_kwargs = {}
+    if semi:
+        from diagrams.mission_runner import DEFAULT_POLICY, load_mission_learner
+        from maxq.domains.usar.task import TaskConfig
+        from systems.maxq_executive import MaxqExecutiveConfig
+
+        policy = None if args.untrained else (args.policy or DEFAULT_POLICY)
+        if policy is not None and not Path(policy).is_file():
+            _parser().error(f"--policy {policy}: no such file (train one with "
+                            "scripts/train_maxq.py, or pass --untrained)")
+        from maxq.persistence import PolicyFileError
+
+        try:
+            learner = load_mission_learner(policy, args.mode)
+        except PolicyFileError as e:
+            _parser().error(f"--policy: {e} (retrain it, or pass --untrained)")
+        mission_kwargs = dict(learner=learner,
+                              task=TaskConfig(control_mode=args.mode),
+                              executive=MaxqExecutiveConfig(control_mode=args.mode))
+    teleop = MakeTeleopDiagram(scenario=scenario, teleop=TeleopConfig(initial_human=not semi),
+                               point_clouds=not args.no_point_clouds, **mission_kwargs)
     meshcat = teleop.meshcat
     meshcat.AddButton(FINISH)
     simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
@@ -104,12 +138,21 @@ def main(argv=None) -> dict:
             if meshcat.GetButtonClicks(FINISH) > 0:
                 reason = "finished by the operator"
                 break
+            if semi and teleop.diagram.GetOutputPort("mission_done").Eval(context)[0] > 0.5:
+                reason = "every robot's mission is over"
+                break
             simulator.AdvanceTo(min(args.max_sim_time, context.get_time() + STEP))
     except KeyboardInterrupt:
         reason = "interrupted (Ctrl-C)"
     wall = time.monotonic() - start
+    requests = (0, 0)
+    if semi:
+        executive = teleop.mission.executive
+        log = executive.get_state(executive.GetMyContextFromRoot(context)).team.log
+        requests = (log.human_necessary, log.human_unnecessary)
     paths = teleop.write_metrics(context, args.out, wall_time_s=wall,
-                                 control_mode="teleoperated")
+                                 control_mode=f"{args.mode} (person)" if semi else args.mode,
+                                 human_requests=requests)
     metrics = json.loads(paths[0].read_text())
     print(f"{reason} at t = {context.get_time():.1f} s (wall {wall:.1f} s): explored "
           f"{100 * metrics['explored_fraction']:.1f}%, victims {metrics['victims_found']}/"

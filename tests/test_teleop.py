@@ -473,3 +473,16 @@ def test_person_is_the_operator_of_the_maxq_executive(tmp_path):
     fake.press(teleop.teleop.button("toggle"))
     simulator.AdvanceTo(context.get_time() + 1.0)
     assert decode_seq(status.Eval(context)[1])[1] == AUTONOMY
+
+
+def test_teleop_script_semi_autonomous_with_a_person(tmp_path, capsys):
+    world = tmp_path / "teleop_corridor.yaml"
+    world.write_text(TELEOP_WORLD)
+    metrics = _teleop_script().main([
+        "--world", str(world), "--mode", "semi-autonomous", "--untrained", "--max-sim-time",
+        "1.0", "--no-wait", "--realtime-rate", "0", "--no-point-clouds", "--out",
+        str(tmp_path / "run")])
+    assert metrics["control_mode"] == "semi-autonomous (person)"
+    assert metrics["sim_time_s"] == pytest.approx(1.0)
+    assert metrics["human_requests"] == (metrics["human_requests_necessary"]
+                                         + metrics["human_requests_unnecessary"])
