@@ -104,9 +104,14 @@ def mission_scenario(options: MissionOptions) -> Scenario:
 
 @dataclasses.dataclass
 class MissionResult:
+    """What :func:`run_mission` measured and wrote, and the diagram and simulator it ran (to
+    inspect the final Context: ``simulator.get_context()``)."""
+
     metrics: dict
     finished: bool
     paths: dict
+    mission: object = None
+    simulator: object = None
 
 
 def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
@@ -196,7 +201,8 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
         tmp.write_text(meshcat.StaticHtml())
         os.replace(tmp, html)
         paths["html"] = html
-    return MissionResult(metrics=metrics, finished=finished, paths=paths)
+    return MissionResult(metrics=metrics, finished=finished, paths=paths, mission=mission,
+                         simulator=simulator)
 
 
 def time_to_coverage(series: dict, fractions=(0.5, 0.9, 0.925, 0.938, 1.0)) -> dict:
