@@ -99,7 +99,9 @@ def test_small_training_clearly_beats_the_untrained_policy():
     result = E.train("maxq", maps=10, trials=80, seed=1, control_mode="semi-autonomous",
                      progress=False)
     after = mean_explored("maxq-frozen", result.learner, scenes)
-    assert before < 0.3
+    # Untrained (all values 0: first child wins ties) the robot still explores some: Turn is
+    # offered only across the planned axis, so it turns onto it and then drives (0.37 measured).
+    assert before < 0.45
     assert after > before + 0.4, (before, after)
 
 

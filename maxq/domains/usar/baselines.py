@@ -68,6 +68,8 @@ class GreedyFrontier:
         # The task's Navigate actions are in the D_E frame of its own aim; express the absolute
         # heading in that frame.
         r, c, h = team.iface.pose(robot)
+        if team.turn_cost > 0 and heading == (h + 2) % 4:
+            return T.nav_action(0, T.NAV_BACKWARD)  # the plan reverses along the axis
         if h != heading:
             return T.nav_action(0, (heading - h) % 4 - 1)  # turn by LEFT / BACK / RIGHT
         return T.nav_action(0, T.NAV_FORWARD)
@@ -87,7 +89,8 @@ class GreedyFrontier:
             self._goal[robot] = goal = None
             self._since[robot] = 0
         others = {team.iface.pose(k)[:2] for k in range(team.num_robots) if k != robot}
-        dm = distance_map(grid, (r, c), climb_cost=team.config.climb_cost, blocked=others)
+        dm = distance_map(grid, (r, c), climb_cost=team.config.climb_cost, blocked=others,
+                          turn_cost=team.turn_cost, heading=team.iface.pose(robot)[2])
         best = (math.inf, None, None)
         for fr in frontier_clusters(grid):
             cells = [x for x in fr.cells if x not in team.blacklist[robot]]

@@ -9,8 +9,9 @@ The graph (Max nodes; primitive actions of :mod:`maxq.domains.usar.task` in brac
     |   |   `-- Navigate(D_E), D_E in East, North, West, South (grounded)
     |   |         S(C_j, D_E, D_xy, L_V/R): heading in the D_E frame, front / left / right
     |   |         cells (free-new / free-seen / climbable-or-ramp / blocked)
-    |   |         `-- [rotate by theta = LEFT / BACK / RIGHT], [F], [B] (B's V table also
-    |   |             reads the cell behind the robot)
+    |   |         |-- Turn(D_E)  (offered only across D_E's axis; ends on the axis)
+    |   |         |   `-- [rotate by theta = LEFT / RIGHT]
+    |   |         `-- [F], [B] (B's V table also reads the cell behind the robot)
     |   |-- VictimIdentification  S(L_V/R, M_i): evidence bucket x scans of the candidate
     |   |   `-- [tag], [scan], [dismiss]
     |   `-- HumanControl      (no state)
@@ -26,6 +27,13 @@ the first leg of the planned path to the nearest frontier of the claimed sub-sce
 cone, and the features are expressed in that frame, so one table serves every heading. Of the
 8 cells C_j the features keep the three the robot can drive into next (front, left, right);
 D_xy enters through the map classes (climbable rubble and ramps are "risky").
+
+Turning: the P3AT drives backward as fast as forward (``Durations``), and the planned path
+counts quarter turns, not reversals (``TaskConfig.turn_aware``), so a half turn never helps:
+BACKWARD does it without the 7.6 s of rotation. Turn(D_E) holds the two quarter turns and is
+offered only when the robot stands across D_E's axis, where no move follows D_E without a
+turn; it ends as soon as the robot is on the axis. (Without it the learned Navigate spent more
+rotations than moves, spinning between headings none of which it then drove along.)
 
 Termination (a subtask whose predicate holds is not offered to its parent):
     Root: mission complete (no reachable frontier, no candidate; semi-autonomously after asking
@@ -48,7 +56,8 @@ mission complete) are transition rewards of the task (paid on the transition tha
 last reachable frontier cell); the negative exits are the pseudo-rewards above.
 
 State abstractions (sizes): Root 196, SearchSubscene 4, NavigateToUnvisitedRegions 81,
-Navigate(D_E) 193 each, VictimIdentification 25: small enough to learn in 500 trials.
+Navigate(D_E) and Turn(D_E) 193 each, VictimIdentification 25: small enough to learn in 500
+trials.
 :func:`draw_hierarchy` renders the graph with pydot (``scripts/draw_hierarchy.py``).
 """
 
@@ -58,6 +67,14 @@ from maxq.domains.usar import task as T
 from maxq.hierarchy import Abstraction, Hierarchy, MaxNode
 
 NAV_PRIMITIVE_NAMES = ("RotateLeft", "RotateBack", "RotateRight", "F", "B")
+_NAV_HEADING_STRIDE = T.NAV_SIZE // 4  # nav index = heading in the D_E frame * stride + codes
+
+
+def off_axis(s, d: int) -> bool:
+    """Navigate(d) has a target and the robot is across D_E's axis (facing its LEFT or RIGHT):
+    it must turn to move along D_E; on the axis (FRONT or BACK) F or B moves along it."""
+    x = s.nav[d]
+    return x >= 0 and (x // _NAV_HEADING_STRIDE) % 2 == 1
 
 
 def _backward_abstraction(d: int) -> Abstraction:
@@ -143,16 +160,24 @@ def build_hierarchy(control_mode: str = "autonomous") -> Hierarchy:
     ]
     for d, dname in enumerate(T.DIRECTIONS):
         nav_abs = _nav_abstraction(d)
-        names = tuple(f"{p}({dname})" for p in NAV_PRIMITIVE_NAMES)
+        names = {q: f"{p}({dname})" for q, p in enumerate(NAV_PRIMITIVE_NAMES)}
+        turn = f"Turn({dname})"
         nodes.append(MaxNode.composite(
-            f"Navigate({dname})", children=names, parameter=dname, abstraction=nav_abs,
+            f"Navigate({dname})", children=(turn, names[T.NAV_FORWARD], names[T.NAV_BACKWARD]),
+            parameter=dname, abstraction=nav_abs,
             terminated=lambda s, d=d: (s.moved or s.nav[d] < 0 or s.candidate is not None
                                        or s.disabled),
             available=lambda s, d=d: s.nav[d] >= 0 and s.candidate is None and not s.disabled))
-        nodes += [MaxNode.primitive(name, action=T.nav_action(d, q),
+        nodes.append(MaxNode.composite(
+            turn, children=(names[T.NAV_TURN_LEFT], names[T.NAV_TURN_RIGHT]), parameter=dname,
+            abstraction=nav_abs,
+            terminated=lambda s, d=d: (not off_axis(s, d) or s.candidate is not None
+                                       or s.disabled),
+            available=lambda s, d=d: off_axis(s, d)))
+        nodes += [MaxNode.primitive(names[q], action=T.nav_action(d, q),
                                     abstraction=(_backward_abstraction(d)
                                                  if q == T.NAV_BACKWARD else nav_abs))
-                  for q, name in enumerate(names)]
+                  for q in (T.NAV_TURN_LEFT, T.NAV_TURN_RIGHT, T.NAV_FORWARD, T.NAV_BACKWARD)]
     return Hierarchy(nodes, root="Root", n_actions=T.N_ACTIONS)
 
 

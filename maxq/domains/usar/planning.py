@@ -4,6 +4,13 @@ Moves are the four headings; an edge known to be a wall is impassable; entering 
 costs ``climb_cost`` (its stuck risk and slower drive), other traversable cells cost 1. Cells in
 ``blocked`` (e.g. teammates' cells) are impassable. Distances are in these cost units; with
 ``climb_cost=1`` they are cell counts.
+
+Turn-aware planning (``turn_cost`` > 0 with the robot's ``heading``): a skid-steered P3AT drives
+backward as fast as forward, so what costs time is changing the *axis* of travel (a quarter
+turn, ``Durations.rotate_90_s``), not reversing along it. The search then runs over (cell, axis
+of the last move) states, the start state having the robot's axis, and a move perpendicular to
+the current axis costs ``turn_cost`` more; among equally long routes it picks the one with the
+fewest quarter turns.
 """
 
 from __future__ import annotations
@@ -36,6 +43,11 @@ class DistanceMap:
     start: tuple[int, int]
     dist: np.ndarray
     parent: np.ndarray
+    # Turn-aware maps only: per (cell, axis) state, the heading of the last move into it and
+    # the axis of the state it came from (-1 where unreached); the axis of each cell's best state.
+    state_parent: np.ndarray | None = None
+    state_prev_axis: np.ndarray | None = None
+    best_axis: np.ndarray | None = None
 
     def distance(self, row: int, col: int) -> float:
         g = self.grid
@@ -51,6 +63,16 @@ class DistanceMap:
             return []
         out = []
         i, j = row - g.row0, col - g.col0
+        if self.state_parent is not None:
+            ax = int(self.best_axis[i, j])
+            while self.state_parent[i, j, ax] >= 0:
+                out.append((i + g.row0, j + g.col0))
+                h = int(self.state_parent[i, j, ax])
+                ax = int(self.state_prev_axis[i, j, ax])
+                dr, dc = _STEPS[h]
+                i, j = i - dr, j - dc
+            out.reverse()
+            return out
         while self.parent[i, j] >= 0:
             out.append((i + g.row0, j + g.col0))
             dr, dc = _STEPS[self.parent[i, j]]
@@ -68,11 +90,15 @@ class DistanceMap:
 
 
 def distance_map(grid: OccupancyGrid, start: tuple[int, int], *, climb_cost: float = 3.0,
-                 blocked: frozenset[tuple[int, int]] | set = frozenset()) -> DistanceMap:
+                 blocked: frozenset[tuple[int, int]] | set = frozenset(),
+                 turn_cost: float = 0.0, heading: int | None = None) -> DistanceMap:
     """Dijkstra from world cell ``start`` over the known traversable cells of ``grid``.
 
     The start cell itself need not be traversable in the map (a robot may stand on a cell it
-    misread)."""
+    misread). With ``turn_cost`` > 0 and the robot's ``heading`` (0..3), the search is
+    turn-aware (module docstring)."""
+    if turn_cost > 0 and heading is not None:
+        return _turn_aware(grid, start, climb_cost, blocked, float(turn_cost), int(heading) % 2)
     n, m = grid.shape
     dist = np.full((n, m), np.inf)
     parent = np.full((n, m), -1, dtype=np.int8)
@@ -109,3 +135,53 @@ def distance_map(grid: OccupancyGrid, start: tuple[int, int], *, climb_cost: flo
                 heapq.heappush(heap, (nd, a, b))
     dist[:] = dist_l
     return DistanceMap(grid, start, dist, parent)
+
+
+def _turn_aware(grid: OccupancyGrid, start, climb_cost, blocked, turn_cost: float,
+                axis0: int) -> DistanceMap:
+    """Dijkstra over (cell, axis) states; axis 0 = east-west, 1 = north-south."""
+    n, m = grid.shape
+    dist = np.full((n, m), np.inf)
+    parent = np.full((n, m), -1, dtype=np.int8)
+    sp = np.full((n, m, 2), -1, dtype=np.int8)
+    spa = np.full((n, m, 2), -1, dtype=np.int8)
+    best_axis = np.zeros((n, m), dtype=np.int8)
+    si, sj = start[0] - grid.row0, start[1] - grid.col0
+    if not (0 <= si < n and 0 <= sj < m):
+        return DistanceMap(grid, start, dist, parent, sp, spa, best_axis)
+    cost_of = dict(_COST_LUT_BASE)
+    cost_of[int(Terrain.CLIMBABLE)] = float(climb_cost)
+    cls = grid.cls.tolist()
+    wall = grid.wall.tolist()
+    blocked_idx = {(r - grid.row0, c - grid.col0) for r, c in blocked}
+    inf = float("inf")
+    d_l = [[[inf, inf] for _ in range(m)] for _ in range(n)]
+    d_l[si][sj][axis0] = 0.0
+    heap = [(0.0, si, sj, axis0)]
+    while heap:
+        d, i, j, ax = heapq.heappop(heap)
+        if d > d_l[i][j][ax]:
+            continue
+        wij = wall[i][j]
+        for h in range(4):
+            if wij[h]:
+                continue
+            dr, dc = _STEPS[h]
+            a, b = i + dr, j + dc
+            if not (0 <= a < n and 0 <= b < m):
+                continue
+            step = cost_of.get(cls[a][b])
+            if step is None or (a, b) in blocked_idx:
+                continue
+            nax = h & 1
+            nd = d + step + (turn_cost if nax != ax else 0.0)
+            if nd < d_l[a][b][nax]:
+                d_l[a][b][nax] = nd
+                sp[a, b, nax] = h
+                spa[a, b, nax] = ax
+                heapq.heappush(heap, (nd, a, b, nax))
+    arr = np.array(d_l)  # n x m x 2
+    best_axis[:] = np.argmin(arr, axis=2)
+    dist[:] = np.min(arr, axis=2)
+    parent[:] = np.take_along_axis(sp, best_axis[..., None].astype(np.int64), axis=2)[..., 0]
+    return DistanceMap(grid, start, dist, parent, sp, spa, best_axis)

@@ -152,8 +152,8 @@ class TaskConfig:
         lookahead: the waypoint of D_E is this many cells along the planned path.
         climb_cost: planning cost of entering climbable rubble (a flat cell costs 1).
         navigate_budget: Navigate primitives without progress (a new known cell, or a step
-            along the planned path) before that direction is stalled (not offered again until
-            something new is seen).
+            along the planned path from nearer the target than ever since the map last grew)
+            before that direction is stalled (not offered again until something new is seen).
         claim_s: duration of a CLAIM (in seconds).
         max_primitives: truncation per robot and mission (None: 6 per cell of the plan + 50).
         share_map: robots plan on the merged team map (True) or on their own map.
@@ -161,6 +161,9 @@ class TaskConfig:
             and how many cells it drives a robot (see :mod:`maxq.domains.usar.operator`).
         scan_after_move: ``"informative"`` (SCAN after a move only when the sweep can add to
             the map: :meth:`UsarTeam.scan_informative`) or ``"always"`` (after every move).
+        turn_aware: plan paths that count quarter turns (``Durations.rotate_90_s`` over
+            ``move_s`` flat moves each; reversing is free, the robot drives backward; see
+            :mod:`maxq.domains.usar.planning`) instead of cells only.
         rewards: the reward table.
     """
 
@@ -175,6 +178,7 @@ class TaskConfig:
     operator_delay_s: float = 30.0
     operator_steps: int = 6
     scan_after_move: str = "informative"
+    turn_aware: bool = True
     rewards: Rewards = dataclasses.field(default_factory=Rewards)
 
     def validate(self) -> None:
@@ -295,6 +299,7 @@ class UsarTeam:
         self.stalled: list[set[int]] = [set() for _ in range(num_robots)]
         self.blacklist: list[set[tuple[int, int]]] = [set() for _ in range(num_robots)]
         self.since_progress = [0] * num_robots
+        self.closest = [math.inf] * num_robots  # see step(): the Navigate progress measure
         self.steps = [0] * num_robots
         self.candidate_scans: dict[tuple[int, int], int] = {}
         self.served = [False] * num_robots
@@ -309,6 +314,10 @@ class UsarTeam:
         self.max_primitives = int(max_p) if max_p else 6 * spec.num_cells + 50
         self._llr = _evidence_model(self.domain_config)
         self._sensor_range = self.domain_config.detection_range
+        d = self.domain_config.durations
+        # Planning cost of a quarter turn in flat-move units (0: turn-blind planning).
+        self.turn_cost = d.rotate_90_s / d.move_s if self.config.turn_aware and d.move_s > 0 \
+            else 0.0
         from maxq.domains.usar.operator import ScriptedOperator  # local: operator uses UsarTeam
         self.operator = ScriptedOperator(delay_s=self.config.operator_delay_s,
                                          max_steps=self.config.operator_steps)
@@ -403,7 +412,8 @@ class UsarTeam:
         grid = self.map.view(robot)
         r, c, heading = iface.pose(robot)
         others = {iface.pose(k)[:2] for k in range(self.num_robots) if k != robot}
-        dm = distance_map(grid, (r, c), climb_cost=cfg.climb_cost, blocked=others)
+        dm = distance_map(grid, (r, c), climb_cost=cfg.climb_cost, blocked=others,
+                          turn_cost=self.turn_cost, heading=heading)
         fmask = frontier_mask(grid)
         for (br, bc) in self.blacklist[robot]:
             if grid.contains(br, bc):
@@ -645,9 +655,13 @@ class UsarTeam:
                    s.desired_heading[nav_dir])
         if known_after > known_before:
             self.since_progress[robot] = 0
+            self.closest[robot] = math.inf
             self.stalled[robot].clear()
-        elif on_path:
-            self.since_progress[robot] = 0  # a step along the planned path is progress
+        elif on_path and s.cones[nav_dir] < self.closest[robot]:
+            # A step along the planned path from a point nearer the target than any since the
+            # map last grew is progress (a cycle of moves cannot keep resetting the budget).
+            self.closest[robot] = s.cones[nav_dir]
+            self.since_progress[robot] = 0
         elif nav_dir >= 0:
             self.since_progress[robot] += 1
             if self.since_progress[robot] > self.config.navigate_budget:
