@@ -121,6 +121,7 @@ def MakeRescueDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None) -> 
                 builder=builder, plant=plant, scene_graph=scene_graph, name=r.name,
                 model_instance=instances[r.name], renderer_name=renderers[r.name],
                 scan_capture_port=robots[r.name].move_controller.GetOutputPort("scan_capture"),
+                scanning_port=robots[r.name].move_controller.GetOutputPort("scanning"),
                 ins_pose_port=robots[r.name].ins.GetOutputPort("ins_pose"),
                 cell_size=spec.cell_size, num_rows=spec.height, seed=scenario.random_seed,
                 stream=r.number)

@@ -149,15 +149,51 @@ class RobotRun:
     total_reward: float = 0.0
 
 
-@dataclasses.dataclass
 class ExecutiveState:
-    """The executive's abstract state: the task, the learner, the stacks, the bookkeeping."""
+    """The executive's abstract state: the task, the learner, the stacks (the "decision" part)
+    and the per-robot bookkeeping (``runs``).
 
-    team: UsarTeam
-    learner: object
-    executors: list
-    operator: RemoteOperator | None
-    runs: list[RobotRun]
+    Drake clones a system's abstract state at each of its updates (twice), and the decision part
+    (the value tables above all) is large while it changes only when a primitive finishes, every
+    few seconds. So a copy shares the decision part copy-on-write: :meth:`own` gives this copy
+    its own deep copy before anything in it is changed (the update calls it first), and the
+    shared original is never written. ``runs`` (small, changed every update) is always copied.
+    """
+
+    def __init__(self, team: UsarTeam, learner, executors: list,
+                 operator: RemoteOperator | None, runs: list[RobotRun]):
+        self._decision = (team, learner, executors, operator)
+        self._shared = False
+        self.runs = runs
+
+    @property
+    def team(self) -> UsarTeam:
+        return self._decision[0]
+
+    @property
+    def learner(self):
+        return self._decision[1]
+
+    @property
+    def executors(self) -> list:
+        return self._decision[2]
+
+    @property
+    def operator(self) -> RemoteOperator | None:
+        return self._decision[3]
+
+    def own(self) -> None:
+        """Makes the decision part this copy's own (before changing it)."""
+        if self._shared:
+            self._decision = copy.deepcopy(self._decision)
+            self._shared = False
+
+    def __deepcopy__(self, memo):
+        new = ExecutiveState.__new__(ExecutiveState)
+        new._decision = self._decision
+        new._shared = self._shared = True
+        new.runs = copy.deepcopy(self.runs, memo)
+        return new
 
 
 class MaxqExecutive(LeafSystem):
@@ -319,19 +355,23 @@ class MaxqExecutive(LeafSystem):
                 rec = self._poll_primitive(context, s, k, t)
                 if rec is None:
                     continue
+                s.own()
                 s.team.iface.record(k, rec)
                 run.waiting = ""
             elif run.waiting == "wait":
                 if t + 1e-9 < run.until:
                     continue
+                s.own()
                 s.team.iface.record(k, self._plain_record(context, s, k, WAIT, t))
                 run.waiting = ""
             elif run.waiting == "hand_over":
                 rec = self._poll_hand_over(context, s, k, t)
                 if rec is None:
                     continue
+                s.own()
                 s.team.iface.record(k, rec)
                 run.waiting = ""
+            s.own()
             self._advance(context, s, k, t)
 
     def _pose(self, context, k) -> np.ndarray:

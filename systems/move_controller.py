@@ -223,6 +223,7 @@ class MoveController(LeafSystem):
         - scan_capture
         - target
         - stall
+        - scanning
 
     ``command`` = [code, seq] (see :mod:`systems.primitives`); a new ``seq`` starts a new
     primitive, preempting the current one. ``ins_pose`` = [x, y, z (m), roll, pitch, yaw (rad)].
@@ -230,7 +231,9 @@ class MoveController(LeafSystem):
     [state, seq, elapsed_s] (see :class:`Status`). ``scan_capture`` = [k] while settled at scan
     step k, else [-1]. ``target`` = [x (m), y (m), yaw (rad)] of the current primitive's target
     (cell centre and heading). ``stall`` = [stopped by the stall protection now (0 or 1), stalls
-    in the current primitive]. All outputs come from the discrete state, updated every ``period``
+    in the current primitive]. ``scanning`` = [1 while a SCAN sweep runs, else 0] (the victim
+    sensor of a robot runs only then, see :func:`systems.scan_assembler.AddRobotSenses`). All
+    outputs come from the discrete state, updated every ``period``
     seconds: no direct feedthrough.
 
     Args:
@@ -262,6 +265,10 @@ class MoveController(LeafSystem):
                                      prerequisites_of_calc=xd)
         self.DeclareVectorOutputPort("target", BasicVector(3), self._calc_target,
                                      prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort(
+            "scanning", BasicVector(1),
+            lambda context, out: out.SetFromVector([float(self._state(context)[_MODE] == _SCAN)]),
+            prerequisites_of_calc=xd)
         self.DeclareVectorOutputPort("stall", BasicVector(2), self._calc_stall,
                                      prerequisites_of_calc=xd)
 

@@ -428,7 +428,7 @@ SENSES_INPUTS = {"terrain_thresholds_command": ("categorizer", "thresholds")}
 def AddRobotSenses(*, builder, plant, scene_graph, name: str, model_instance, renderer_name: str,
                    scan_capture_port, ins_pose_port, cell_size: float, num_rows: int,
                    seed: int = 0, stream: int = 0, scanner=None, scan: ScanConfig | None = None,
-                   categorizer=None, thresholds=None, victim=None,
+                   categorizer=None, thresholds=None, victim=None, scanning_port=None,
                    export: bool = True) -> RobotSenses:
     """Adds one robot's range scanners, ScanAssembler, TerrainCategorizer and VictimSensor.
 
@@ -437,7 +437,9 @@ def AddRobotSenses(*, builder, plant, scene_graph, name: str, model_instance, re
     and INS output ports. ``cell_size`` / ``num_rows``: the world's grid (``spec.cell_size``,
     ``spec.height``). With ``export``, the ports of :data:`SENSES_OUTPUTS` / :data:`SENSES_INPUTS`
     are exported as ``<name>.<signal>`` (``<name>.terrain_thresholds_command`` is optional:
-    leave it unconnected to keep the calibrated thresholds)."""
+    leave it unconnected to keep the calibrated thresholds). ``scanning_port`` (the move
+    controller's ``scanning`` output), when given, enables the victim sensor during SCAN sweeps
+    only; otherwise it runs all the time."""
     from systems.range_scanner import scanner_mounts
     from systems.terrain_categorizer import CategorizerConfig, TerrainCategorizer
     from systems.victim_sensor import AddVictimSensor
@@ -457,6 +459,8 @@ def AddRobotSenses(*, builder, plant, scene_graph, name: str, model_instance, re
         builder=builder, plant=plant, scene_graph=scene_graph, model_instance=model_instance,
         renderer_name=renderer_name, config=victim, seed=seed, stream=stream)
     builder.Connect(ins_pose_port, victim_sensor.GetInputPort("ins_pose"))
+    if scanning_port is not None:
+        builder.Connect(scanning_port, victim_sensor.GetInputPort("enabled"))
     senses = RobotSenses(scanners=pairs, assembler=assembler, categorizer=terrain,
                          victim_camera=camera, victim_sensor=victim_sensor)
     if export:

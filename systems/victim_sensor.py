@@ -194,6 +194,7 @@ class VictimSensor(LeafSystem):
         - label_image
         - depth_image
         - ins_pose
+        - enabled (optional)
         output_ports:
         - detections
         - ground_truth_sources
@@ -205,6 +206,10 @@ class VictimSensor(LeafSystem):
     (0..1), range (m), bearing (rad, left positive), parts seen], strongest first; decode with
     :func:`decode_detections`. ``ground_truth_sources``: per detection [row, col, is_victim] of
     the object that caused it, for metrics and tests only (never for the executive).
+    ``enabled`` (optional): [0 or 1]; while connected and 0 the sensor neither renders nor
+    updates (the outputs keep the last update). The rescue diagram enables it during its robot's
+    SCAN sweeps only (the sweep is when the robot looks around; rendering the label image every
+    period all mission long cost a third of a mission's wall time).
 
     State (discrete): the detection vector, the sources and the update counter.
 
@@ -241,6 +246,7 @@ class VictimSensor(LeafSystem):
         self._depth_input = self.DeclareAbstractInputPort(
             "depth_image", Value[ImageDepth32F](ImageDepth32F(w, h)))
         self._pose_input = self.DeclareVectorInputPort("ins_pose", POSE_SIZE)
+        self._enabled_input = self.DeclareVectorInputPort("enabled", 1)
         self.DeclarePeriodicDiscreteUpdateEvent(config.period, 0.0, self._update)
         self.DeclareForcedDiscreteUpdateEvent(self._update)
         self.DeclareStateOutputPort("detections", self._det_index)
@@ -252,6 +258,8 @@ class VictimSensor(LeafSystem):
 
     def _update(self, context, discrete_state):
         cfg = self._config
+        if self._enabled_input.HasValue(context) and self._enabled_input.Eval(context)[0] < 0.5:
+            return
         counter = int(context.get_discrete_state(self._counter_index).get_value()[0])
         rng = np.random.default_rng([self._seed, self._stream, counter])
         labels = np.asarray(self._label_input.Eval(context).data)[:, :, 0]
