@@ -1,0 +1,163 @@
+"""Table 7 of the thesis, with MAXQ-driven 3D missions beside the teleoperated runs.
+
+    python scripts/table7.py --out out/table7                 # Worlds 1-4, three configurations
+    python scripts/table7.py --worlds world3 --configs 1-auto --out out/t7_w3
+
+Runs every world of ``--worlds`` in every configuration of ``--configs``: ``1-auto`` (one robot,
+autonomous), ``1-semi`` (one robot, semi-autonomous with the scripted operator) and ``3-auto``
+(three robots, autonomous), with the shipped policy (``--policy``), each mission in its own
+folder ``DIR/<world>_<config>/`` (``metrics.json``, ``timeseries.csv``, ``explored.png``). Writes
+
+* ``DIR/table7.csv`` and ``DIR/table7.md``: per world and configuration the explored percentage,
+  the simulated time of the mission, the time at which it reached the thesis's teleoperated
+  coverage of that world, victims found / total, false tags, collisions, human requests, the
+  real-time factor; beside the thesis's teleoperated time and coverage (Table 7: World 1 432 s
+  100 %, World 2 526 s 100 %, World 3 920 s 93.8 %, World 4 1226 s 92.5 %) and whether the run
+  beat it (reached that coverage in less time);
+* ``DIR/table7_explored.png``: explored percentage over simulated time, one panel per world.
+
+Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
+"""
+
+import argparse
+import concurrent.futures
+import csv
+import io
+import json
+import os
+import sys
+from pathlib import Path
+
+from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
+from systems.mission_monitor import read_timeseries
+
+# Thesis Table 7: teleoperated time (s) and explored fraction per world.
+THESIS_TELEOP = {"world1": (432.0, 1.0), "world2": (526.0, 1.0), "world3": (920.0, 0.938),
+                 "world4": (1226.0, 0.925)}
+CONFIGS = {"1-auto": (1, "autonomous"), "1-semi": (1, "semi-autonomous"),
+           "3-auto": (3, "autonomous")}
+COLUMNS = ("world", "config", "robots", "mode", "explored_pct", "sim_time_s", "finished",
+           "time_to_thesis_coverage_s", "thesis_teleop_time_s", "thesis_coverage_pct",
+           "beats_teleop", "victims_found", "victims_total", "false_tags", "collisions",
+           "incapacitations", "human_requests", "real_time_factor")
+
+
+def _time_to(series, fraction):
+    t, f = series["time_s"], series["explored_fraction"]
+    for ti, fi in zip(t, f):
+        if fi >= fraction - 1e-9:
+            return float(ti)
+    return None
+
+
+def run_one(world: str, config: str, policy, seed: int, max_sim_time: float, out: Path) -> dict:
+    robots, mode = CONFIGS[config]
+    folder = out / f"{world}_{config}"
+    result = run_mission(MissionOptions(world=world, robots=robots, mode=mode, policy=policy,
+                                        seed=seed, max_sim_time=max_sim_time, out=folder,
+                                        progress=False))
+    m = result.metrics
+    teleop_t, teleop_f = THESIS_TELEOP.get(world, (None, None))
+    reach = (_time_to(read_timeseries(result.paths["timeseries"]), teleop_f)
+             if teleop_f is not None else None)
+    return {"world": world, "config": config, "robots": robots, "mode": mode,
+            "explored_pct": round(100 * m["explored_fraction"], 1),
+            "sim_time_s": round(m["sim_time_s"], 1), "finished": m["finished"],
+            "time_to_thesis_coverage_s": reach, "thesis_teleop_time_s": teleop_t,
+            "thesis_coverage_pct": None if teleop_f is None else round(100 * teleop_f, 1),
+            "beats_teleop": (reach is not None and teleop_t is not None and reach < teleop_t),
+            "victims_found": m["victims_found"], "victims_total": m["victims_total"],
+            "false_tags": m["false_tags"], "collisions": m["collisions"],
+            "incapacitations": m["incapacitations"], "human_requests": m["human_requests"],
+            "real_time_factor": round(m["real_time_factor"], 2)}
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_table(rows: list[dict], out: Path) -> None:
+    text = io.StringIO()
+    w = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    _write_atomic(out / "table7.csv", text.getvalue())
+    lines = ["| world | config | explored % | mission time (s) | time to thesis coverage (s) | "
+             "thesis teleop (s, %) | beats teleop | victims | false tags | collisions | "
+             "human requests | RTF |", "|" + "---|" * 12]
+    for r in rows:
+        lines.append(
+            f"| {r['world']} | {r['config']} | {r['explored_pct']} | {r['sim_time_s']}"
+            f"{'' if r['finished'] else ' (limit)'} | {r['time_to_thesis_coverage_s']} | "
+            f"{r['thesis_teleop_time_s']}, {r['thesis_coverage_pct']} | {r['beats_teleop']} | "
+            f"{r['victims_found']}/{r['victims_total']} | {r['false_tags']} | {r['collisions']} "
+            f"| {r['human_requests']} | {r['real_time_factor']} |")
+    _write_atomic(out / "table7.md", "\n".join(lines) + "\n")
+
+
+def plot(rows: list[dict], out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    worlds = sorted({r["world"] for r in rows})
+    fig, axes = plt.subplots(1, len(worlds), figsize=(4 * len(worlds), 3.2), squeeze=False)
+    for ax, world in zip(axes[0], worlds):
+        for r in rows:
+            if r["world"] != world:
+                continue
+            s = read_timeseries(out / f"{world}_{r['config']}" / "timeseries.csv")
+            ax.plot(s["time_s"], 100 * s["explored_fraction"], label=r["config"])
+        if world in THESIS_TELEOP:
+            t, f = THESIS_TELEOP[world]
+            ax.plot([t], [100 * f], "k*", ms=10, label="thesis teleop")
+        ax.set_title(world)
+        ax.set_xlabel("simulated time (s)")
+        ax.set_ylim(0, 102)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("explored (%)")
+    axes[0][-1].legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "table7_explored.png"
+    tmp = out / "table7_explored.tmp.png"
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--worlds", nargs="+", default=list(THESIS_TELEOP))
+    p.add_argument("--configs", nargs="+", default=list(CONFIGS), choices=list(CONFIGS))
+    p.add_argument("--policy", type=Path, default=DEFAULT_POLICY)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--max-sim-time", type=float, default=2500.0)
+    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--out", type=Path, required=True)
+    args = p.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    jobs = [(w, c) for w in args.worlds for c in args.configs]
+    rows = {}
+    from tqdm import tqdm
+
+    with concurrent.futures.ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        futures = {pool.submit(run_one, w, c, args.policy, args.seed, args.max_sim_time,
+                               args.out): (w, c) for w, c in jobs}
+        for f in tqdm(concurrent.futures.as_completed(futures), total=len(futures),
+                      unit="mission", desc="table 7"):
+            rows[futures[f]] = f.result()
+    ordered = [rows[j] for j in jobs]
+    write_table(ordered, args.out)
+    plot(ordered, args.out)
+    print((args.out / "table7.md").read_text())
+    print(json.dumps({"wrote": [str(args.out / n) for n in
+                                ("table7.csv", "table7.md", "table7_explored.png")]}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
