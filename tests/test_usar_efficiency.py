@@ -1,0 +1,172 @@
+"""Time efficiency of the cell-level USAR missions: calibrated durations, informative SCANs,
+turn-aware planning, the Navigate progress measure, the Turn subtask."""
+
+import math
+
+import pytest
+
+from maxq.domains.usar import task as T
+from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig, Durations, UsarDomain
+from maxq.domains.usar.hierarchy import build_hierarchy, off_axis
+from maxq.domains.usar.interface import Primitive
+from maxq.domains.usar.planning import distance_map
+from maxq.domains.usar.team_map import OccupancyGrid
+from worlds.spec import EAST, NORTH, SOUTH, WEST, Terrain, parse_world_spec
+
+PERFECT = DomainConfig(confusion=PERFECT_CONFUSION, stuck_probability=0.0)
+
+
+def spec(plan: str):
+    body = "\n".join("  " + line for line in plan.strip("\n").split("\n"))
+    return parse_world_spec(f"name: t\nfloor: |\n{body}\n")
+
+
+CORRIDOR = spec("""
+#################
+#1 . . . . . . .#
+#################
+""")
+
+
+def count_scans(team):
+    """Wraps the team's interface so every SCAN it runs is counted."""
+    counter = {"scans": 0}
+    execute = team.iface.execute
+
+    def counted(robot, primitive):
+        if primitive == Primitive.SCAN:
+            counter["scans"] += 1
+        return execute(robot, primitive)
+
+    team.iface.execute = counted
+    return counter
+
+
+def test_rotation_durations_by_quarter_turns():
+    d = UsarDomain(CORRIDOR, config=PERFECT, seed=0)
+    dur = PERFECT.durations
+    for target, expected in ((Primitive.ROTATE_RIGHT, dur.rotate_90_s),  # -90 deg: one quarter
+                             (Primitive.ROTATE_LEFT, dur.rotate_180_s),
+                             (Primitive.ROTATE_LEFT, dur.idle_s),
+                             (Primitive.ROTATE_FRONT, dur.rotate_90_s)):
+        t0 = d.clock(0)
+        d.execute(0, target)
+        assert d.clock(0) - t0 == pytest.approx(expected)
+
+
+def test_durations_are_the_3d_calibration():
+    # The values measured by scripts/calibrate_durations.py (see the Durations docstring); the
+    # slow test below re-measures them on the diagram.
+    d = Durations()
+    assert (d.move_s, d.climb_s, d.rotate_90_s, d.rotate_180_s, d.scan_s, d.bump_s) == \
+        (2.4, 2.4, 4.65, 7.65, 13.35, 3.4)
+
+
+@pytest.mark.slow
+def test_durations_match_the_3d_robot():
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from scripts.calibrate_durations import measure
+
+    kinds = measure("world3", senses=True)["kinds"]
+    d = Durations()
+    for kind, value in (("move", d.move_s), ("climb", d.climb_s), ("rotate_90", d.rotate_90_s),
+                        ("rotate_180", d.rotate_180_s), ("scan", d.scan_s),
+                        ("blocked", d.bump_s)):
+        assert kinds[kind]["mean_s"] == pytest.approx(value, rel=0.1), kind
+
+
+def test_no_scan_after_a_move_onto_a_cell_whose_neighbours_are_all_known():
+    team = T.UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)
+    scans = count_scans(team)
+    fwd, back = T.nav_action(0, T.NAV_FORWARD), T.nav_action(0, T.NAV_BACKWARD)
+    team.step(0, fwd)  # onto (0, 1): (0, 2) is unknown -> SCAN
+    assert scans["scans"] == 1
+    team.step(0, fwd)  # onto (0, 2): (0, 3) unknown -> SCAN
+    assert scans["scans"] == 2
+    team.step(0, back)  # back onto (0, 1): its four edges and neighbours are known
+    assert team.iface.pose(0)[:2] == (0, 1)
+    assert scans["scans"] == 2
+    # The old rule scans after every move.
+    always = T.UsarTeam(CORRIDOR, config=T.TaskConfig(scan_after_move="always"),
+                        domain_config=PERFECT, seed=0)
+    scans = count_scans(always)
+    for a in (fwd, fwd, back):
+        always.step(0, a)
+    assert scans["scans"] == 3
+
+
+def test_scan_after_a_move_when_a_victim_candidate_is_in_range():
+    team = T.UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)
+    fwd, back = T.nav_action(0, T.NAV_FORWARD), T.nav_action(0, T.NAV_BACKWARD)
+    team.step(0, fwd)
+    team.step(0, fwd)
+    # Weak evidence of a victim at (0, 3) (known open here, but the sensor may know better).
+    team.map.record_victim_evidence(0, 0, 3, 0.5)
+    scans = count_scans(team)
+    team.step(0, back)  # (0, 1): all neighbours known, but the candidate is 2 cells away
+    assert scans["scans"] == 1
+
+
+def test_scan_rule_is_validated():
+    with pytest.raises(ValueError, match="scan_after_move"):
+        T.TaskConfig(scan_after_move="sometimes").validate()
+
+
+def open_grid(n: int = 4) -> OccupancyGrid:
+    g = OccupancyGrid()
+    for r in range(n):
+        for c in range(n):
+            g.set_class(r, c, int(Terrain.OPEN))
+    return g
+
+
+def test_turn_aware_paths_keep_the_robot_on_its_axis_and_reverse_for_free():
+    g = open_grid()
+    east = distance_map(g, (0, 0), climb_cost=8.0, turn_cost=2.0, heading=EAST)
+    assert east.path_to(2, 2)[:2] == [(0, 1), (0, 2)]  # along the current axis first
+    assert east.distance(2, 2) == pytest.approx(4 + 2.0)  # one quarter turn
+    south = distance_map(g, (0, 0), climb_cost=8.0, turn_cost=2.0, heading=SOUTH)
+    assert south.path_to(2, 2)[:2] == [(1, 0), (2, 0)]
+    # Facing east, a cell to the west is reached backward: no turn.
+    west = distance_map(g, (0, 3), climb_cost=8.0, turn_cost=2.0, heading=EAST)
+    assert west.distance(0, 0) == pytest.approx(3.0)
+    assert west.first_heading(0, 0) == WEST
+    # Turn-blind planning counts cells only.
+    blind = distance_map(g, (0, 0), climb_cost=8.0)
+    assert blind.distance(2, 2) == pytest.approx(4.0)
+    assert math.isinf(east.distance(9, 9))
+
+
+def test_a_back_and_forth_cycle_stalls_the_direction():
+    team = T.UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)
+    team.step(0, T.CLAIM_0)
+    fwd, back = T.nav_action(0, T.NAV_FORWARD), T.nav_action(0, T.NAV_BACKWARD)
+    team.step(0, fwd)  # new cells: progress
+    for k in range(2 * team.config.navigate_budget + 4):
+        if k % 2 == 1:
+            assert team.states[0].desired_heading[EAST] == EAST  # FORWARD follows the plan
+        team.step(0, back if k % 2 == 0 else fwd)
+        if EAST in team.stalled[0]:
+            break
+    # Each FORWARD is along the plan but starts as far from the frontier as the last one: no
+    # progress, so the budget runs out (the old rule reset it on every step along the plan).
+    assert EAST in team.stalled[0]
+    assert team.states[0].nav[EAST] < 0
+
+
+def test_turn_is_offered_only_across_the_planned_axis_and_there_is_no_half_turn():
+    h = build_hierarchy("autonomous")
+    names = {n.name: n for n in h.nodes}
+    assert names["Navigate(East)"].children == ("Turn(East)", "F(East)", "B(East)")
+    assert names["Turn(East)"].children == ("RotateLeft(East)", "RotateRight(East)")
+    assert "RotateBack(East)" not in names
+    team = T.UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)
+    team.step(0, T.CLAIM_0)
+    s = team.states[0]
+    assert s.nav[EAST] >= 0 and not off_axis(s, EAST)  # facing east along the corridor
+    team.step(0, T.nav_action(EAST, T.NAV_TURN_LEFT))  # now facing north, across the axis
+    assert team.iface.pose(0)[2] == NORTH
+    assert off_axis(team.states[0], EAST)
