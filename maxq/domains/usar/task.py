@@ -2,9 +2,12 @@
 
 Description:
     :class:`UsarTeam` couples a :class:`RescueInterface` (the cell-level domain, later the 3D
-    adapter) with a :class:`TeamMap`, keeps every robot's map up to date from its scans (every
-    move is followed by a SCAN), and computes, after each primitive, the features the hierarchy
-    and the flat learner need (:class:`RobotState`). :class:`UsarRobotMDP` is one robot's view:
+    adapter) with a :class:`TeamMap`, keeps every robot's map up to date from its scans (a move
+    is followed by a SCAN when the sweep can add to the map: an unknown neighbour behind no
+    known wall, or a victim candidate in range; :meth:`UsarTeam.scan_informative`), and
+    computes, after each primitive, the features the hierarchy and the flat learner need
+    (:class:`RobotState`). Paths are planned turn-aware (quarter turns cost time, reversing is
+    a BACKWARD; :mod:`maxq.domains.usar.planning`). :class:`UsarRobotMDP` is one robot's view:
     ``step(action)`` runs one of the actions below for that robot and returns the transition
     reward of Table 2 / Table 6.
 
@@ -228,6 +231,7 @@ class RobotState:
         served: the last action was REQUEST_HUMAN.
         frontier_cells: reachable frontier cells in the robot's map.
         moved: the last action was a FORWARD/BACKWARD attempt (one Navigate step is over).
+        nav_target: per direction, the frontier cell Navigate(d) heads for (None if none).
     """
 
     robot: int
@@ -251,6 +255,7 @@ class RobotState:
     served: bool
     frontier_cells: int
     moved: bool
+    nav_target: tuple = (None, None, None, None)
 
     __hash__ = object.__hash__
     __eq__ = object.__eq__
@@ -299,7 +304,10 @@ class UsarTeam:
         self.stalled: list[set[int]] = [set() for _ in range(num_robots)]
         self.blacklist: list[set[tuple[int, int]]] = [set() for _ in range(num_robots)]
         self.since_progress = [0] * num_robots
-        self.closest = [math.inf] * num_robots  # see step(): the Navigate progress measure
+        # Per robot and target frontier cell, the nearest planned distance from which a step
+        # along the plan started since the map last grew (the Navigate progress measure).
+        self.closest: list[dict] = [{} for _ in range(num_robots)]
+        self.swept: list[set[tuple[int, int]]] = [set() for _ in range(num_robots)]  # scanned at
         self.steps = [0] * num_robots
         self.candidate_scans: dict[tuple[int, int], int] = {}
         self.served = [False] * num_robots
@@ -341,6 +349,7 @@ class UsarTeam:
         if not terrain:
             self._apply_detections(robot, r, c, iface.detect_victims(robot))
             return 0
+        self.swept[robot].add((r, c))
         before = int((self.map.merged.cls != UNKNOWN).sum())
         here = self.map.view(robot).class_at(r, c)
         self.map.record_visit(robot, r, c, here if here in TRAVERSABLE else int(Terrain.OPEN))
@@ -523,7 +532,9 @@ class UsarTeam:
             root=root, ss=ss, vi=vi, candidate=candidate, claim=claim,
             claim_slots=slots, cones=tuple(cones),
             mission_done=not frontier and candidate is None, served=self.served[robot],
-            frontier_cells=len(frontier), moved=self.moved[robot])
+            frontier_cells=len(frontier), moved=self.moved[robot],
+            nav_target=tuple(ct[0] if ct is not None and nav[h] >= 0 else None
+                             for h, ct in enumerate(cone_target)))
 
     @staticmethod
     def _cell_code(grid, r, c, h, others) -> int:
@@ -655,12 +666,13 @@ class UsarTeam:
                    s.desired_heading[nav_dir])
         if known_after > known_before:
             self.since_progress[robot] = 0
-            self.closest[robot] = math.inf
+            self.closest[robot].clear()
             self.stalled[robot].clear()
-        elif on_path and s.cones[nav_dir] < self.closest[robot]:
-            # A step along the planned path from a point nearer the target than any since the
+        elif on_path and s.cones[nav_dir] < self.closest[robot].get(s.nav_target[nav_dir],
+                                                                    math.inf):
+            # A step along the planned path from a point nearer its target than any since the
             # map last grew is progress (a cycle of moves cannot keep resetting the budget).
-            self.closest[robot] = s.cones[nav_dir]
+            self.closest[robot][s.nav_target[nav_dir]] = s.cones[nav_dir]
             self.since_progress[robot] = 0
         elif nav_dir >= 0:
             self.since_progress[robot] += 1
@@ -735,19 +747,33 @@ class UsarTeam:
             self._sense(robot)
         return reward
 
+    def _swept_by(self, robot: int) -> set[tuple[int, int]]:
+        """Cells whose sweep is in the robot's map (every robot's with a shared map)."""
+        if not self.config.share_map:
+            return self.swept[robot]
+        return set().union(*self.swept)
+
     def scan_informative(self, robot: int) -> bool:
         """Whether a SCAN at the robot's cell can add anything to its map: a 4-neighbour of
-        unknown class behind no known wall (the terrain categorizer would read it), or an open
-        victim candidate in sensor range and sight (the victim sensor would add evidence).
-        Otherwise every cell the sweep reads is already in the map, and it is skipped
-        (``TaskConfig.scan_after_move``)."""
+        unknown class behind no known wall (the terrain categorizer would read it), an edge of
+        the cell that no sweep has looked at from either side (a wall there is not in the map
+        yet), or an open victim candidate in sensor range and sight (the victim sensor would add
+        evidence). Otherwise everything the sweep reads is already in the map, and it is
+        skipped (``TaskConfig.scan_after_move``)."""
         if self.config.scan_after_move == "always":
             return True
         grid = self.map.view(robot)
         r, c, _ = self.iface.pose(robot)
+        swept = self._swept_by(robot)
+        here_swept = (r, c) in swept
         for h, (dr, dc) in enumerate(HEADING_STEPS):
-            if not grid.wall_at(r, c, h) and grid.class_at(r + dr, c + dc) == UNKNOWN:
+            if grid.wall_at(r, c, h):
+                continue
+            n = (r + dr, c + dc)
+            if grid.class_at(*n) == UNKNOWN:
                 return True
+            if not here_swept and n not in swept:
+                return True  # nobody swept either side of this edge: a wall may stand there
         rng = self._sensor_range
         return any(max(abs(cr - r), abs(cc - c)) <= rng and self._in_sight(grid, r, c, cr, cc)
                    for cr, cc in self._open_candidates(grid))
