@@ -170,3 +170,29 @@ def test_turn_is_offered_only_across_the_planned_axis_and_there_is_no_half_turn(
     team.step(0, T.nav_action(EAST, T.NAV_TURN_LEFT))  # now facing north, across the axis
     assert team.iface.pose(0)[2] == NORTH
     assert off_axis(team.states[0], EAST)
+
+
+def test_victim_identification_never_acts_against_its_evidence():
+    from types import SimpleNamespace
+
+    from maxq.domains.usar.hierarchy import dismiss_supported, tag_supported
+
+    def state(llr, scans):
+        bucket = T._evidence_bucket(llr)
+        return SimpleNamespace(vi=bucket * T.VI_SCAN_BUCKETS + min(scans, T.VI_SCAN_BUCKETS - 1),
+                               candidate_llr=llr)
+
+    # One high-certainty report (what a decoy's false alarm gives too) is not enough to tag.
+    single_high = math.log(0.98 * 0.8 / (0.2 * 0.25))
+    assert not tag_supported(state(single_high, 1)) and not dismiss_supported(
+        state(single_high, 1))
+    assert tag_supported(state(3.5, 1)) and not dismiss_supported(state(3.5, 1))
+    assert dismiss_supported(state(-3.7, 1)) and not tag_supported(state(-3.7, 1))
+    assert not tag_supported(state(0.3, 1)) and not dismiss_supported(state(0.3, 1))
+    # After three scans the sign decides.
+    assert tag_supported(state(0.3, 3)) and not dismiss_supported(state(0.3, 3))
+    assert dismiss_supported(state(-0.3, 3)) and not tag_supported(state(-0.3, 3))
+    assert not tag_supported(SimpleNamespace(vi=-1, candidate_llr=0.0))
+    names = {n.name: n for n in build_hierarchy("autonomous").nodes}
+    assert names["VictimIdentification"].children == ("TagCandidate", "Scan",
+                                                      "DismissCandidate")

@@ -13,7 +13,11 @@ The graph (Max nodes; primitive actions of :mod:`maxq.domains.usar.task` in brac
     |   |         |   `-- [rotate by theta = LEFT / RIGHT]
     |   |         `-- [F], [B] (B's V table also reads the cell behind the robot)
     |   |-- VictimIdentification  S(L_V/R, M_i): evidence bucket x scans of the candidate
-    |   |   `-- [tag], [scan], [dismiss]
+    |   |   |-- TagCandidate      (offered only when the evidence supports a victim)
+    |   |   |   `-- [tag]
+    |   |   |-- [scan]
+    |   |   `-- DismissCandidate  (offered only when the evidence supports "not a victim")
+    |   |       `-- [dismiss]
     |   `-- HumanControl      (no state)
     |       `-- [request_human]
     |-- ClaimSubscene(k), k = 0, 1 (offered only without a claim: a claim is kept until
@@ -34,6 +38,13 @@ BACKWARD does it without the 7.6 s of rotation. Turn(D_E) holds the two quarter 
 offered only when the robot stands across D_E's axis, where no move follows D_E without a
 turn; it ends as soon as the robot is on the axis. (Without it the learned Navigate spent more
 rotations than moves, spinning between headings none of which it then drove along.)
+
+Victim Identification never acts against its evidence: TagCandidate is offered when the
+candidate's log-likelihood ratio (victim : decoy, from the calibrated sensor model) is at least
+3 (high certainty), DismissCandidate when it is below -1, and after three scans of the candidate either one by
+the sign of the ratio; what is learned is when to stop scanning and decide. (Without this, the
+values of rarely seen evidence buckets, learned from few samples, tagged decoys at strongly
+negative evidence: 6 false tags on 40 held-out maps.)
 
 Termination (a subtask whose predicate holds is not offered to its parent):
     Root: mission complete (no reachable frontier, no candidate; semi-autonomously after asking
@@ -56,8 +67,8 @@ mission complete) are transition rewards of the task (paid on the transition tha
 last reachable frontier cell); the negative exits are the pseudo-rewards above.
 
 State abstractions (sizes): Root 196, SearchSubscene 4, NavigateToUnvisitedRegions 81,
-Navigate(D_E) and Turn(D_E) 193 each, VictimIdentification 25: small enough to learn in 500
-trials.
+Navigate(D_E) and Turn(D_E) 193 each, VictimIdentification (and its Tag/Dismiss wrappers) 25:
+small enough to learn in 500 trials.
 :func:`draw_hierarchy` renders the graph with pydot (``scripts/draw_hierarchy.py``).
 """
 
@@ -98,6 +109,28 @@ def _vi_index(s) -> int:
 
 def _human_index(s) -> int:
     return int(s.disabled) * 2 + int(s.frontier_cells == 0)
+
+
+DECIDE_AFTER_SCANS = T.VI_SCAN_BUCKETS - 1  # scans of a candidate after which either sign decides
+
+
+def tag_supported(s) -> bool:
+    """The evidence supports tagging the candidate: its log-likelihood ratio (victim : decoy)
+    is of high certainty (llr >= 3: one high-certainty report, llr 2.75, is what a decoy's
+    false alarm also gives), or it has been scanned ``DECIDE_AFTER_SCANS`` times and the ratio
+    is positive."""
+    if s.vi < 0:
+        return False
+    bucket, scans = divmod(s.vi, T.VI_SCAN_BUCKETS)
+    return bucket >= T.HIGH_CERTAINTY_BUCKET or (scans >= DECIDE_AFTER_SCANS and s.candidate_llr > 0)
+
+
+def dismiss_supported(s) -> bool:
+    """The evidence supports dismissing the candidate (llr < -1, or scanned enough and <= 0)."""
+    if s.vi < 0:
+        return False
+    bucket, scans = divmod(s.vi, T.VI_SCAN_BUCKETS)
+    return bucket <= 1 or (scans >= DECIDE_AFTER_SCANS and s.candidate_llr <= 0)
 
 
 def build_hierarchy(control_mode: str = "autonomous") -> Hierarchy:
@@ -143,8 +176,15 @@ def build_hierarchy(control_mode: str = "autonomous") -> Hierarchy:
             goal=lambda s: s.claim is None, abstraction=ntu_abs,
             non_goal_pseudo_reward=T.Rewards().unvisited_regions_left),
         MaxNode.composite(
-            "VictimIdentification", children=("Tag", "Scan", "Dismiss"),
+            "VictimIdentification", children=("TagCandidate", "Scan", "DismissCandidate"),
             terminated=lambda s: s.candidate is None or s.disabled, abstraction=vi_abs),
+        MaxNode.composite(
+            "TagCandidate", children=("Tag",), abstraction=vi_abs, available=tag_supported,
+            terminated=lambda s: s.candidate is None or s.disabled or not tag_supported(s)),
+        MaxNode.composite(
+            "DismissCandidate", children=("Dismiss",), abstraction=vi_abs,
+            available=dismiss_supported,
+            terminated=lambda s: s.candidate is None or s.disabled or not dismiss_supported(s)),
         MaxNode.composite(
             "HumanControl", children=("RequestHuman",),
             terminated=(lambda s: True) if auto else (

@@ -232,6 +232,7 @@ class RobotState:
         frontier_cells: reachable frontier cells in the robot's map.
         moved: the last action was a FORWARD/BACKWARD attempt (one Navigate step is over).
         nav_target: per direction, the frontier cell Navigate(d) heads for (None if none).
+        candidate_llr: the victim : decoy log-likelihood ratio of the candidate (0 without).
     """
 
     robot: int
@@ -256,6 +257,7 @@ class RobotState:
     frontier_cells: int
     moved: bool
     nav_target: tuple = (None, None, None, None)
+    candidate_llr: float = 0.0
 
     __hash__ = object.__hash__
     __eq__ = object.__eq__
@@ -496,7 +498,7 @@ class UsarTeam:
         # the evidence is of high certainty. A weak report from farther away waits: exploration
         # brings the robot next to the cell (it stays unknown, a frontier, until then) and every
         # SCAN on the way adds evidence.
-        candidate, vi = None, -1
+        candidate, vi, cand_llr = None, -1, 0.0
         best_d = math.inf
         for cr, cc in self._open_candidates(grid):
             if max(abs(cr - r), abs(cc - c)) > self._sensor_range or \
@@ -509,7 +511,7 @@ class UsarTeam:
             if d < best_d:
                 best_d, candidate = d, (cr, cc)
         if candidate is not None:
-            llr = float(grid.victim_llr[grid.index(*candidate)])
+            llr = cand_llr = float(grid.victim_llr[grid.index(*candidate)])
             eb = _evidence_bucket(llr)
             sc = min(self.candidate_scans.get(candidate, 0), VI_SCAN_BUCKETS - 1)
             vi = eb * VI_SCAN_BUCKETS + sc
@@ -534,7 +536,8 @@ class UsarTeam:
             mission_done=not frontier and candidate is None, served=self.served[robot],
             frontier_cells=len(frontier), moved=self.moved[robot],
             nav_target=tuple(ct[0] if ct is not None and nav[h] >= 0 else None
-                             for h, ct in enumerate(cone_target)))
+                             for h, ct in enumerate(cone_target)),
+            candidate_llr=cand_llr)
 
     @staticmethod
     def _cell_code(grid, r, c, h, others) -> int:
