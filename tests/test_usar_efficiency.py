@@ -196,3 +196,23 @@ def test_victim_identification_never_acts_against_its_evidence():
     names = {n.name: n for n in build_hierarchy("autonomous").nodes}
     assert names["VictimIdentification"].children == ("TagCandidate", "Scan",
                                                       "DismissCandidate")
+
+
+def test_an_obstacle_read_by_one_sweep_gets_a_second_look():
+    world = spec("""
+#########
+#1 . R .#
+#########
+""")
+    team = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    scans = count_scans(team)
+    fwd, back = T.nav_action(0, T.NAV_FORWARD), T.nav_action(0, T.NAV_BACKWARD)
+    team.step(0, fwd)  # onto (0, 1): (0, 2) unknown -> SCAN, it reads large rubble
+    assert team.map.merged.class_at(0, 2) == Terrain.NON_CLIMBABLE and scans["scans"] == 1
+    team.step(0, back)  # (0, 0): swept, nothing new -> no SCAN
+    assert scans["scans"] == 1
+    team.step(0, fwd)  # (0, 1) again: the obstacle was read once -> a second look
+    assert scans["scans"] == 2
+    team.step(0, back)
+    team.step(0, fwd)  # read twice now: no third look
+    assert scans["scans"] == 2

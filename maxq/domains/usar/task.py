@@ -83,6 +83,7 @@ from maxq.random_stream import RandomStream
 from worlds.spec import Terrain, WorldSpec
 
 # ---- actions ---------------------------------------------------------------------------------
+_OBSTACLE_READINGS = (int(Terrain.NON_CLIMBABLE), int(Terrain.DROP))
 NAV_TURN_LEFT, NAV_TURN_BACK, NAV_TURN_RIGHT, NAV_FORWARD, NAV_BACKWARD = range(5)
 NAV_PRIMITIVES = 5
 DIRECTIONS = ("East", "North", "West", "South")
@@ -309,7 +310,8 @@ class UsarTeam:
         # Per robot and target frontier cell, the nearest planned distance from which a step
         # along the plan started since the map last grew (the Navigate progress measure).
         self.closest: list[dict] = [{} for _ in range(num_robots)]
-        self.swept: list[set[tuple[int, int]]] = [set() for _ in range(num_robots)]  # scanned at
+        # Terrain sweeps per cell and robot (scan_informative).
+        self.swept: list[dict[tuple[int, int], int]] = [{} for _ in range(num_robots)]
         self.steps = [0] * num_robots
         self.candidate_scans: dict[tuple[int, int], int] = {}
         self.served = [False] * num_robots
@@ -351,7 +353,7 @@ class UsarTeam:
         if not terrain:
             self._apply_detections(robot, r, c, iface.detect_victims(robot))
             return 0
-        self.swept[robot].add((r, c))
+        self.swept[robot][(r, c)] = self.swept[robot].get((r, c), 0) + 1
         before = int((self.map.merged.cls != UNKNOWN).sum())
         here = self.map.view(robot).class_at(r, c)
         self.map.record_visit(robot, r, c, here if here in TRAVERSABLE else int(Terrain.OPEN))
@@ -750,17 +752,33 @@ class UsarTeam:
             self._sense(robot)
         return reward
 
-    def _swept_by(self, robot: int) -> set[tuple[int, int]]:
-        """Cells whose sweep is in the robot's map (every robot's with a shared map)."""
+    @staticmethod
+    def _readings(grid, swept: dict, cell) -> int:
+        """Sweeps that read ``cell``: those at its 4-neighbours across edges with no known
+        wall (a sweep on a later visit counts again: the robot's pose is a new one)."""
+        r, c = cell
+        return sum(swept.get((r + dr, c + dc), 0) for h, (dr, dc) in enumerate(HEADING_STEPS)
+                   if not grid.wall_at(r, c, h))
+
+    def _swept_by(self, robot: int) -> dict[tuple[int, int], int]:
+        """Sweeps per cell in the robot's map (every robot's with a shared map)."""
         if not self.config.share_map:
             return self.swept[robot]
-        return set().union(*self.swept)
+        if self.num_robots == 1:
+            return self.swept[0]
+        out: dict[tuple[int, int], int] = {}
+        for sw in self.swept:
+            for cell, n in sw.items():
+                out[cell] = out.get(cell, 0) + n
+        return out
 
     def scan_informative(self, robot: int) -> bool:
         """Whether a SCAN at the robot's cell can add anything to its map: a 4-neighbour of
         unknown class behind no known wall (the terrain categorizer would read it), an edge of
         the cell that no sweep has looked at from either side (a wall there is not in the map
-        yet), or an open victim candidate in sensor range and sight (the victim sensor would add
+        yet), a neighbour mapped as an obstacle (non-climbable or drop) by one sweep only (a
+        second, independent view of it; misreads must not close the map), or an open victim
+        candidate in sensor range and sight (the victim sensor would add
         evidence). Otherwise everything the sweep reads is already in the map, and it is
         skipped (``TaskConfig.scan_after_move``)."""
         if self.config.scan_after_move == "always":
@@ -773,10 +791,15 @@ class UsarTeam:
             if grid.wall_at(r, c, h):
                 continue
             n = (r + dr, c + dc)
-            if grid.class_at(*n) == UNKNOWN:
+            k = grid.class_at(*n)
+            if k == UNKNOWN:
                 return True
             if not here_swept and n not in swept:
                 return True  # nobody swept either side of this edge: a wall may stand there
+            if k in _OBSTACLE_READINGS and not grid.is_visited(*n) and \
+                    self._readings(grid, swept, n) < 2:
+                return True  # an obstacle read by one sweep only: the categorizer misreads
+                # rubble as non-climbable 6 % of the time, and one misread can close the map
         rng = self._sensor_range
         return any(max(abs(cr - r), abs(cc - c)) <= rng and self._in_sight(grid, r, c, cr, cc)
                    for cr, cc in self._open_candidates(grid))
