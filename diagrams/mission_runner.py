@@ -171,6 +171,10 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
         human_requests=(log.human_necessary, log.human_unnecessary))
     metrics["real_time_factor"] = context.get_time() / wall if wall > 0 else math.nan
     metrics["finished"] = finished
+    for name, run in zip(mission.robots, state.runs):
+        per_robot[name]["time_by_primitive"] = {
+            k: [v[0], round(v[1], 2)] for k, v in sorted(run.time_by_primitive.items())}
+        per_robot[name]["actions"] = dict(sorted(run.actions.items()))
     metrics["executive"] = per_robot
     metrics["policy"] = str(options.policy) if options.policy is not None else None
     metrics["seed"] = options.seed

@@ -54,7 +54,13 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from maxq.domains.usar.interface import Detection, Observation, Outcome, Primitive as TaskPrimitive
 from maxq.domains.usar.operator import ScriptedOperator
-from maxq.domains.usar.task import CONTROL_MODES, TaskConfig, UsarTeam, mission_over
+from maxq.domains.usar.task import (
+    ACTION_NAMES,
+    CONTROL_MODES,
+    TaskConfig,
+    UsarTeam,
+    mission_over,
+)
 from systems.primitives import COMMAND_SIZE, STATUS_SIZE, Primitive, Status, primitive_by_name
 from systems.replay_interface import (
     HAND_OVER,
@@ -147,6 +153,15 @@ class RobotRun:
     decisions: int = 0
     primitives: int = 0
     total_reward: float = 0.0
+    # Per primitive name (and "wait", "hand_over"): [count, simulated seconds].
+    time_by_primitive: dict = dataclasses.field(default_factory=dict)
+    # Per action name: times chosen.
+    actions: dict = dataclasses.field(default_factory=dict)
+
+    def spent(self, what: str, seconds: float) -> None:
+        entry = self.time_by_primitive.setdefault(what, [0, 0.0])
+        entry[0] += 1
+        entry[1] += float(seconds)
 
 
 class ExecutiveState:
@@ -362,12 +377,14 @@ class MaxqExecutive(LeafSystem):
                 if t + 1e-9 < run.until:
                     continue
                 s.own()
+                run.spent("wait", t - run.started)
                 s.team.iface.record(k, self._plain_record(context, s, k, WAIT, t))
                 run.waiting = ""
             elif run.waiting == "hand_over":
                 rec = self._poll_hand_over(context, s, k, t)
                 if rec is None:
                     continue
+                run.spent("hand_over", t - run.started)
                 s.own()
                 s.team.iface.record(k, rec)
                 run.waiting = ""
@@ -458,6 +475,7 @@ class MaxqExecutive(LeafSystem):
             if observation is None and t - run.finished_at < cfg.observation_timeout:
                 return None  # the categorizer is still on it
         run.finished_at = -1.0
+        run.spent(run.primitive.name, t - run.started)
         view = s.team.iface._views[k]
         moved = self._task_pose(view.pose, pose, run.primitive, Outcome.MOVED)[:2] != \
             view.pose[:2]
@@ -531,6 +549,8 @@ class MaxqExecutive(LeafSystem):
                 run.action = int(s.executors[k].act(team, k))
                 iface.begin_step(k)
                 run.decisions += 1
+                name = ACTION_NAMES[run.action]
+                run.actions[name] = run.actions.get(name, 0) + 1
             iface.begin_pass(k)
             try:
                 if run.action == _INIT:

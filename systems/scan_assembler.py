@@ -429,7 +429,7 @@ def AddRobotSenses(*, builder, plant, scene_graph, name: str, model_instance, re
                    scan_capture_port, ins_pose_port, cell_size: float, num_rows: int,
                    seed: int = 0, stream: int = 0, scanner=None, scan: ScanConfig | None = None,
                    categorizer=None, thresholds=None, victim=None, scanning_port=None,
-                   export: bool = True) -> RobotSenses:
+                   victim_frames=None, export: bool = True) -> RobotSenses:
     """Adds one robot's range scanners, ScanAssembler, TerrainCategorizer and VictimSensor.
 
     Call :func:`systems.range_scanner.AddSensorRenderers` once for all robots first and pass
@@ -439,7 +439,8 @@ def AddRobotSenses(*, builder, plant, scene_graph, name: str, model_instance, re
     are exported as ``<name>.<signal>`` (``<name>.terrain_thresholds_command`` is optional:
     leave it unconnected to keep the calibrated thresholds). ``scanning_port`` (the move
     controller's ``scanning`` output), when given, enables the victim sensor during SCAN sweeps
-    only; otherwise it runs all the time."""
+    only; otherwise it runs all the time. ``victim_frames``: the model frames of the victim
+    sensor's cameras (default: the single forward ``camera`` frame)."""
     from systems.range_scanner import scanner_mounts
     from systems.terrain_categorizer import CategorizerConfig, TerrainCategorizer
     from systems.victim_sensor import AddVictimSensor
@@ -457,7 +458,8 @@ def AddRobotSenses(*, builder, plant, scene_graph, name: str, model_instance, re
     builder.Connect(assembler.GetOutputPort("depth_scan"), terrain.GetInputPort("depth_scan"))
     camera, victim_sensor = AddVictimSensor(
         builder=builder, plant=plant, scene_graph=scene_graph, model_instance=model_instance,
-        renderer_name=renderer_name, config=victim, seed=seed, stream=stream)
+        renderer_name=renderer_name, config=victim, seed=seed, stream=stream,
+        frame_names=victim_frames)
     builder.Connect(ins_pose_port, victim_sensor.GetInputPort("ins_pose"))
     if scanning_port is not None:
         builder.Connect(scanning_port, victim_sensor.GetInputPort("enabled"))

@@ -221,13 +221,16 @@ class VictimSensor(LeafSystem):
         seed: the scenario's seed; stream: the robot number.
     """
 
-    def __init__(self, part_labels: dict[int, tuple], X_BC: RigidTransform,
+    def __init__(self, part_labels: dict[int, tuple], X_BC,
                  config: VictimSensorConfig | None = None, *, seed: int = 0, stream: int = 0):
         super().__init__()
         self._config = config = dataclasses.replace(config) if config else VictimSensorConfig()
         config.validate()
         self._seed, self._stream = int(seed), int(stream)
-        self._X_BC = X_BC.GetAsMatrix4()
+        views = list(X_BC) if isinstance(X_BC, (list, tuple)) else [X_BC]
+        if not views:
+            raise ValueError("VictimSensor needs at least one camera pose X_BC")
+        self._X_BC = [X.GetAsMatrix4() for X in views]
         # Render label -> (kind code, row, col, part name) (see LabelVictimParts).
         self._parts = {int(label): (_KIND_VICTIM if kind == "victim" else _KIND_DECOY, row, col,
                                     part)
@@ -241,10 +244,13 @@ class VictimSensor(LeafSystem):
         self._det_index = self.DeclareDiscreteState(np.zeros(detection_size(config)))
         self._src_index = self.DeclareDiscreteState(np.full(n * len(SOURCE_FIELDS), -1.0))
         self._counter_index = self.DeclareDiscreteState(np.zeros(1))
-        self._label_input = self.DeclareAbstractInputPort(
-            "label_image", Value[ImageLabel16I](ImageLabel16I(w, h)))
-        self._depth_input = self.DeclareAbstractInputPort(
-            "depth_image", Value[ImageDepth32F](ImageDepth32F(w, h)))
+        self._label_inputs, self._depth_inputs = [], []
+        for v in range(len(views)):
+            suffix = "" if v == 0 else f"_{v}"
+            self._label_inputs.append(self.DeclareAbstractInputPort(
+                f"label_image{suffix}", Value[ImageLabel16I](ImageLabel16I(w, h))))
+            self._depth_inputs.append(self.DeclareAbstractInputPort(
+                f"depth_image{suffix}", Value[ImageDepth32F](ImageDepth32F(w, h))))
         self._pose_input = self.DeclareVectorInputPort("ins_pose", POSE_SIZE)
         self._enabled_input = self.DeclareVectorInputPort("enabled", 1)
         self.DeclarePeriodicDiscreteUpdateEvent(config.period, 0.0, self._update)
@@ -262,32 +268,41 @@ class VictimSensor(LeafSystem):
             return
         counter = int(context.get_discrete_state(self._counter_index).get_value()[0])
         rng = np.random.default_rng([self._seed, self._stream, counter])
-        labels = np.asarray(self._label_input.Eval(context).data)[:, :, 0]
-        depth = np.asarray(self._depth_input.Eval(context).data)[:, :, 0].astype(float)
         X_WB = pose_to_matrix(np.asarray(self._pose_input.Eval(context)))
-        X_WC = X_WB @ self._X_BC
+        # Per object: its hit points in the body frame and the part labels hit, over all views.
+        objects: dict[tuple, tuple[list, set]] = {}
+        for v, X_BC in enumerate(self._X_BC):
+            labels = np.asarray(self._label_inputs[v].Eval(context).data)[:, :, 0]
+            depth = np.asarray(self._depth_inputs[v].Eval(context).data)[:, :, 0].astype(float)
+            valid = np.isfinite(depth) & (depth > 0)
+            for label in np.unique(labels[valid]):
+                part = self._parts.get(int(label))
+                if part is None:
+                    continue
+                mask = valid & (labels == label)
+                P_C = np.stack([self._ray_x[mask] * depth[mask],
+                                self._ray_y[mask] * depth[mask], depth[mask]], axis=1)
+                keep = np.linalg.norm(P_C, axis=1) <= cfg.max_range
+                if not keep.any():
+                    continue
+                P_B = P_C[keep] @ X_BC[:3, :3].T + X_BC[:3, 3]
+                points, parts = objects.setdefault(part[:3], ([], set()))
+                points.append(P_B)
+                parts.add(int(label))
         found = []  # (certainty, point_W, range, bearing, row, col, is_victim, parts)
-        valid = np.isfinite(depth) & (depth > 0)
-        objects: dict[tuple, list[int]] = {}
-        for label in np.unique(labels[valid]):
-            part = self._parts.get(int(label))
-            if part is not None:
-                objects.setdefault(part[:3], []).append(int(label))
-        for (kind, row, col), part_labels in sorted(objects.items()):
-            mask = valid & np.isin(labels, part_labels)
-            P_C = np.stack([self._ray_x[mask] * depth[mask], self._ray_y[mask] * depth[mask],
-                            depth[mask]], axis=1)
-            ranges = np.linalg.norm(P_C, axis=1)
-            keep = ranges <= cfg.max_range
-            hits = int(keep.sum())
+        origin_B = self._X_BC[0][:3, 3]  # the cameras share the sensor head's position
+        for (kind, row, col), (points, parts) in sorted(objects.items()):
+            P_B = np.concatenate(points)
+            hits = len(P_B)
             if hits < cfg.min_hits:
                 continue
-            parts_seen = len(np.unique(labels[mask][keep]))
-            centroid_C = P_C[keep].mean(axis=0)
-            distance = float(np.linalg.norm(centroid_C))
-            point_W = (X_WC @ np.append(centroid_C, 1.0))[:3]
+            parts_seen = len(parts)
+            centroid_B = P_B.mean(axis=0)
+            offset = centroid_B - origin_B
+            distance = float(np.linalg.norm(offset))
+            point_W = (X_WB @ np.append(centroid_B, 1.0))[:3]
             point_W = point_W + rng.normal(0.0, cfg.location_noise * distance, size=3)
-            bearing = math.atan2(-centroid_C[0], centroid_C[2])
+            bearing = math.atan2(offset[1], offset[0])
             draw = rng.random()  # always drawn, so decoys do not shift the victims' noise
             if kind == _KIND_VICTIM:
                 certainty = (1.0 - math.exp(-hits / cfg.hits_scale)) * \
@@ -316,38 +331,50 @@ class VictimSensor(LeafSystem):
 def AddVictimSensor(*, builder: DiagramBuilder, plant: MultibodyPlant, scene_graph,
                     model_instance, renderer_name: str,
                     config: VictimSensorConfig | None = None, seed: int = 0, stream: int = 0,
-                    frame_name: str = "camera", body_name: str = "chassis"):
+                    frame_name: str = "camera", body_name: str = "chassis",
+                    frame_names=None):
     """Adds the victim sensor of one robot: an RgbdSensor (label + depth) on the model's
     ``frame_name`` frame (x forward, z up) rendered by ``renderer_name`` and a
-    :class:`VictimSensor` reading it. Returns (rgbd_sensor, victim_sensor); the victim
-    sensor's ``ins_pose`` input is left for the caller."""
+    :class:`VictimSensor` reading it. With ``frame_names`` (e.g. the four scanner frames), one
+    camera per frame, all read by the one sensor (their traces pooled, as one USARSim sensor
+    with a wider field of view). Returns (rgbd_sensor, victim_sensor) (the first camera; the
+    others are named ``<model>.victim_camera_<k>``); the victim sensor's ``ins_pose`` input is
+    left for the caller."""
     config = dataclasses.replace(config) if config else VictimSensorConfig()
     config.validate()
     if not scene_graph.HasRenderer(renderer_name):
         raise ValueError(f"renderer {renderer_name!r} is not registered with the SceneGraph; "
                          "call systems.range_scanner.AddSensorRenderers first")
     model_name = plant.GetModelInstanceName(model_instance)
-    if not plant.HasFrameNamed(frame_name, model_instance):
-        valid = sorted(plant.get_frame(i).name() for i in plant.GetFrameIndices(model_instance))
-        raise ValueError(f"model {model_name!r} has no frame {frame_name!r} for the victim "
-                         f"sensor; its frames are: {', '.join(valid)}")
-    frame = plant.GetFrameByName(frame_name, model_instance)
     body = plant.GetBodyByName(body_name, model_instance)
-    if frame.body().index() != body.index():
-        raise ValueError(f"frame {frame_name!r} is not attached to the INS body {body_name!r}")
-    X_BF = frame.GetFixedPoseInBodyFrame()
-    X_BC = X_BF @ RigidTransform(R_SCANNER_CAMERA)
+    poses = []
+    for name in (list(frame_names) if frame_names else [frame_name]):
+        if not plant.HasFrameNamed(name, model_instance):
+            valid = sorted(plant.get_frame(i).name()
+                           for i in plant.GetFrameIndices(model_instance))
+            raise ValueError(f"model {model_name!r} has no frame {name!r} for the victim "
+                             f"sensor; its frames are: {', '.join(valid)}")
+        frame = plant.GetFrameByName(name, model_instance)
+        if frame.body().index() != body.index():
+            raise ValueError(f"frame {name!r} is not attached to the INS body {body_name!r}")
+        poses.append(frame.GetFixedPoseInBodyFrame() @ RigidTransform(R_SCANNER_CAMERA))
     core = RenderCameraCore(renderer_name, config.camera_info(),
                             ClippingRange(0.01, config.max_range + 0.5), RigidTransform())
     color = ColorRenderCamera(core, False)
     depth = DepthRenderCamera(core, DepthRange(0.02, config.max_range + 0.4))
-    sensor = builder.AddSystem(RgbdSensor(plant.GetBodyFrameIdOrThrow(body.index()), X_BC,
-                                          color, depth))
-    sensor.set_name(f"{model_name}.victim_camera")
-    builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
-    victim = builder.AddSystem(VictimSensor(LabelVictimParts(plant, scene_graph), X_BC, config,
+    victim = builder.AddSystem(VictimSensor(LabelVictimParts(plant, scene_graph), poses, config,
                                             seed=seed, stream=stream))
     victim.set_name(f"{model_name}.victim_sensor")
-    builder.Connect(sensor.label_image_output_port(), victim.GetInputPort("label_image"))
-    builder.Connect(sensor.depth_image_32F_output_port(), victim.GetInputPort("depth_image"))
-    return sensor, victim
+    cameras = []
+    for v, X_BC in enumerate(poses):
+        sensor = builder.AddSystem(RgbdSensor(plant.GetBodyFrameIdOrThrow(body.index()), X_BC,
+                                              color, depth))
+        sensor.set_name(f"{model_name}.victim_camera" + (f"_{v}" if v else ""))
+        builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
+        suffix = "" if v == 0 else f"_{v}"
+        builder.Connect(sensor.label_image_output_port(),
+                        victim.GetInputPort(f"label_image{suffix}"))
+        builder.Connect(sensor.depth_image_32F_output_port(),
+                        victim.GetInputPort(f"depth_image{suffix}"))
+        cameras.append(sensor)
+    return cameras[0], victim
