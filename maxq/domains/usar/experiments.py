@@ -18,15 +18,42 @@ Methods compared (``METHODS``):
 Scenes: training maps are ``random_world_spec(seed)`` for seeds ``train_seed .. +maps``; held-out
 maps use seeds from ``HELD_OUT_SEED`` on, which no training run uses.
 
-Measured (2-core machine; ``python scripts/evaluate.py --policy policies/usar_maxq.npz
---flat-policy policies/usar_flat_q.npz --maps 100 --seed 0 --out out/usar_eval``, policies from
-``scripts/train_maxq.py ... --robots 1 --seed 0``), semi-autonomous / autonomous:
-maxq explored 0.973 / 0.881, victims identified 0.980 / 0.900, collisions 0.09 / 0.07, time to
-90 % 1911 / 1893 s; frontier 0.949 / 0.896, 0.935 / 0.880, 0.11 / 0.10, 1550 / 1527 s;
-flat-q 0.896 / 0.775, 0.730 / 0.645, 1.07 / 0.88. MAXQ stays short of 0.99 victims (the misses
-are cells never explored) and is slower to 90 % than frontier (about 70 moves into visited
-cells per mission against 47: sub-scene by sub-scene order). Training seeds 1 and 2 give
-maxq victims 0.980 and 0.945 (semi-autonomous), explored 0.961 and 0.973.
+Measured (2-core machine, 2026-12-13; durations calibrated on the 3D P3AT, see
+``maxq.domains.usar.domain.Durations``; SCAN only when informative, turn-aware planning, the
+Turn and Tag/Dismiss wrappers of :mod:`maxq.domains.usar.hierarchy`). Training:
+``python scripts/train_maxq.py --maps 100 --trials 500 --robots 1 --seed 0 --out
+policies/usar_maxq.npz``: 105,986 primitive steps in 57 s (1,850 steps/s); flat-q
+(``--method flat-q``): 151,277 steps in 75 s (2,007 steps/s).
+
+Held-out maps (``python scripts/evaluate.py --policy policies/usar_maxq.npz --flat-policy
+policies/usar_flat_q.npz --maps 100 --seed 0 --out out/usar_eval``, 110 s), semi-autonomous /
+autonomous: maxq explored 0.960 / 0.893, victims identified 0.975 / 0.925, false tags per
+mission 0.04 / 0.04, collisions 0.25 / 0.22, time to 90 % 1245 / 1212 s (88 / 74 missions
+reach 90 %), mission 1547 / 1346 s; frontier 0.978 / 0.906, 0.965 / 0.895, 0.08 / 0.07,
+0.14 / 0.13, 1120 / 1085 s (89 / 72), 1406 / 1214 s; flat-q 0.874 / 0.848, 0.625 / 0.600,
+0.16 / 0.16, 9.56 / 9.55, 1542 / 1530 s; maxq-frozen 0.963 / 0.885, 0.965 / 0.920,
+collisions 0.82 / 0.77. Where MAXQ loses: victims stay short of 0.99 (the misses are cells
+never explored: a mission ends when the robot's map has no reachable frontier, and a misread
+or a sub-scene given up hides some), it is about 11 % slower to 90 % than greedy frontier
+(it drives more cells, 104 moves against 90 on World 3, sub-scene by sub-scene), and greedy
+frontier explores a little more. It beats frontier on victims and false tags, and flat Q on
+everything.
+
+Worlds (``python scripts/evaluate.py --policy policies/usar_maxq.npz --world world1 world2
+world3 world4 --methods maxq frontier --robots 1 3 --repeats 3 --out /tmp/ev34``), autonomous,
+maxq one robot / three robots (mean mission time; time to 90 % per mission): World 3 explored
+0.971 / 1.000, mission 1370 / 555 s, t90 878, 1175, 1155 / 436, 404, 444 s, victims 3, 3, 2 of
+3 with one robot and 3, 3, 3 with three, no false tags; World 4 explored 1.000 / 1.000, mission
+2078 / 1074 s, t90 1822, 1785, 1731 / 844, 848, 788 s, all victims, no false tags (frontier,
+one robot: World 3 1211 s, explored 0.951; World 4 1678 s, explored 0.951, 3 false tags in 3
+missions). Before this calibration and the scan/turn rules (issue 5's code, 4 s moves and a
+10 s SCAN after every move): World 3 about 2480 s, World 4 about 3100 s. Where the time goes
+(World 3, one robot, 3 missions): 66 SCANs per mission (877 s), 46 rotations (212 s), 105
+moves (251 s); on World 4 83 SCANs (1113 s), 63 rotations (293 s), 132 moves (318 s).
+Skipped SCANs (the new cell's neighbours and edges already swept): 56 per mission on World 3,
+90 on World 4. The teleoperated times of Table 7 (World 3 920 s at 93.8 %, World 4 1226 s at
+92.5 %) are not reached by one robot: World 3 reaches 93.8 % after 1150-1250 s; three robots
+are well under both.
 """
 
 from __future__ import annotations
