@@ -50,10 +50,10 @@ missions). Before this calibration and the scan/turn rules (issue 5's code, 4 s 
 10 s SCAN after every move): World 3 about 2480 s, World 4 about 3100 s. Where the time goes
 (World 3, one robot, 3 missions): 66 SCANs per mission (877 s), 46 rotations (212 s), 105
 moves (251 s); on World 4 83 SCANs (1113 s), 63 rotations (293 s), 132 moves (318 s).
-Skipped SCANs (the new cell's neighbours and edges already swept): 56 per mission on World 3,
-90 on World 4. The teleoperated times of Table 7 (World 3 920 s at 93.8 %, World 4 1226 s at
-92.5 %) are not reached by one robot: World 3 reaches 93.8 % after 1150-1250 s; three robots
-are well under both.
+SCANs skipped after a move (nothing the sweep reads is new): 49 per mission on World 3, 62 on
+World 4 (about 650 and 830 s). The teleoperated times of Table 7 (World 3 920 s at 93.8 %, World 4 1226 s at
+92.5 %) are not reached by one robot: World 3 reaches 93.8 % after 1150-1250 s (seeds 0-2);
+three robots are well under both.
 """
 
 from __future__ import annotations
