@@ -41,10 +41,10 @@ rotations than moves, spinning between headings none of which it then drove alon
 
 Victim Identification never acts against its evidence: TagCandidate is offered when the
 candidate's log-likelihood ratio (victim : decoy, from the calibrated sensor model) is at least
-3 (high certainty), DismissCandidate when it is below -1, and after three scans of the candidate either one by
-the sign of the ratio; what is learned is when to stop scanning and decide. (Without this, the
-values of rarely seen evidence buckets, learned from few samples, tagged decoys at strongly
-negative evidence: 6 false tags on 40 held-out maps.)
+3 (high certainty), DismissCandidate when it is below -1, and after three scans of the candidate
+either one by the sign of the ratio; what is learned is when to stop scanning and decide.
+(Without this, the values of rarely seen evidence buckets, learned from few samples, tagged
+decoys at strongly negative evidence: 6 false tags on 40 held-out maps.)
 
 Termination (a subtask whose predicate holds is not offered to its parent):
     Root: mission complete (no reachable frontier, no candidate; semi-autonomously after asking
@@ -56,9 +56,12 @@ Termination (a subtask whose predicate holds is not offered to its parent):
     range, disabled, or no direction left (non-goal, -10, "exit into standby when there are
     still accessible unvisited regions"). Navigate(D_E) is one local step: it ends after a
     FORWARD/BACKWARD attempt, or when no frontier is left in D_E's cone (or the direction
-    stalled: ``TaskConfig.navigate_budget`` moves without a new cell), a candidate is in range
-    or the robot is disabled; it is offered whenever D_E's cone has a frontier (the library's
-    ``available`` predicate), so it can follow itself. VictimIdentification: no candidate in range, or disabled. HumanControl:
+    stalled: ``TaskConfig.navigate_budget`` primitives without progress), a candidate is in
+    range or the robot is disabled; it is offered whenever D_E's cone has a frontier (the
+    library's ``available`` predicate), so it can follow itself. Turn(D_E): the robot is on
+    D_E's axis. VictimIdentification: no candidate in range, or disabled; TagCandidate /
+    DismissCandidate: the evidence no longer supports their action (after it ran, the next
+    candidate's evidence decides). HumanControl:
     autonomous mode, or just served; it is offered only when a request could be necessary (the
     robot is disabled, or its map has no reachable frontier left).
 
@@ -122,7 +125,8 @@ def tag_supported(s) -> bool:
     if s.vi < 0:
         return False
     bucket, scans = divmod(s.vi, T.VI_SCAN_BUCKETS)
-    return bucket >= T.HIGH_CERTAINTY_BUCKET or (scans >= DECIDE_AFTER_SCANS and s.candidate_llr > 0)
+    return bucket >= T.HIGH_CERTAINTY_BUCKET or (scans >= DECIDE_AFTER_SCANS
+                                                 and s.candidate_llr > 0)
 
 
 def dismiss_supported(s) -> bool:
