@@ -175,6 +175,7 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
         per_robot[name]["time_by_primitive"] = {
             k: [v[0], round(v[1], 2)] for k, v in sorted(run.time_by_primitive.items())}
         per_robot[name]["actions"] = dict(sorted(run.actions.items()))
+        per_robot[name]["outcomes"] = dict(sorted(run.outcomes.items()))
     metrics["executive"] = per_robot
     metrics["policy"] = str(options.policy) if options.policy is not None else None
     metrics["seed"] = options.seed

@@ -157,6 +157,8 @@ class RobotRun:
     time_by_primitive: dict = dataclasses.field(default_factory=dict)
     # Per action name: times chosen.
     actions: dict = dataclasses.field(default_factory=dict)
+    # Per "<primitive>:<outcome>": how often.
+    outcomes: dict = dataclasses.field(default_factory=dict)
 
     def spent(self, what: str, seconds: float) -> None:
         entry = self.time_by_primitive.setdefault(what, [0, 0.0])
@@ -480,6 +482,8 @@ class MaxqExecutive(LeafSystem):
         moved = self._task_pose(view.pose, pose, run.primitive, Outcome.MOVED)[:2] != \
             view.pose[:2]
         outcome = self.outcome_of(run.primitive, run.start_pose, pose, run.max_tilt, moved)
+        key = f"{run.primitive.name}:{outcome.name}"
+        run.outcomes[key] = run.outcomes.get(key, 0) + 1
         fallen = view.fallen or outcome == Outcome.FELL
         snapped = self._task_pose(view.pose, pose, run.primitive, outcome)
         rec = PrimitiveRecord(
