@@ -37,7 +37,9 @@ never explored: a mission ends when the robot's map has no reachable frontier, a
 or a sub-scene given up hides some), it is about 11 % slower to 90 % than greedy frontier
 (it drives more cells, 104 moves against 90 on World 3, sub-scene by sub-scene), and greedy
 frontier explores a little more. It beats frontier on victims and false tags, and flat Q on
-everything.
+everything. Training seeds 1 and 2 (same commands, ``--seed 1`` / ``--seed 2``; 82 s and 60 s
+on the loaded machine) give maxq semi-autonomous explored 0.958 / 0.953, victims 0.965 /
+0.960, collisions 0.24 / 0.32, time to 90 % 1256 / 1331 s.
 
 Worlds (``python scripts/evaluate.py --policy policies/usar_maxq.npz --world world1 world2
 world3 world4 --methods maxq frontier --robots 1 3 --repeats 3 --out /tmp/ev34``), autonomous,
