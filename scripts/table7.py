@@ -20,7 +20,6 @@ Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machin
 """
 
 import argparse
-import concurrent.futures
 import csv
 import io
 import json
@@ -28,6 +27,7 @@ import os
 import sys
 from pathlib import Path
 
+from diagrams.mission_batch import run_jobs, write_atomic
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
 from systems.mission_monitor import read_timeseries
 
@@ -72,18 +72,12 @@ def run_one(world: str, config: str, policy, seed: int, max_sim_time: float, out
             "real_time_factor": round(m["real_time_factor"], 2)}
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def write_table(rows: list[dict], out: Path) -> None:
     text = io.StringIO()
     w = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
     w.writeheader()
     w.writerows(rows)
-    _write_atomic(out / "table7.csv", text.getvalue())
+    write_atomic(out / "table7.csv", text.getvalue())
     lines = ["| world | config | explored % | mission time (s) | time to thesis coverage (s) | "
              "thesis teleop (s, %) | beats teleop | victims | false tags | collisions | "
              "human requests | RTF |", "|" + "---|" * 12]
@@ -94,7 +88,7 @@ def write_table(rows: list[dict], out: Path) -> None:
             f"{r['thesis_teleop_time_s']}, {r['thesis_coverage_pct']} | {r['beats_teleop']} | "
             f"{r['victims_found']}/{r['victims_total']} | {r['false_tags']} | {r['collisions']} "
             f"| {r['human_requests']} | {r['real_time_factor']} |")
-    _write_atomic(out / "table7.md", "\n".join(lines) + "\n")
+    write_atomic(out / "table7.md", "\n".join(lines) + "\n")
 
 
 def plot(rows: list[dict], out: Path) -> Path:
@@ -141,16 +135,8 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     jobs = [(w, c) for w in args.worlds for c in args.configs]
-    rows = {}
-    from tqdm import tqdm
-
-    with concurrent.futures.ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        futures = {pool.submit(run_one, w, c, args.policy, args.seed, args.max_sim_time,
-                               args.out): (w, c) for w, c in jobs}
-        for f in tqdm(concurrent.futures.as_completed(futures), total=len(futures),
-                      unit="mission", desc="table 7"):
-            rows[futures[f]] = f.result()
-    ordered = [rows[j] for j in jobs]
+    ordered = run_jobs(run_one, [(w, c, args.policy, args.seed, args.max_sim_time, args.out)
+                                 for w, c in jobs], jobs=max(1, args.jobs), desc="table 7")
     write_table(ordered, args.out)
     plot(ordered, args.out)
     print((args.out / "table7.md").read_text())

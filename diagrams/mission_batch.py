@@ -1,0 +1,48 @@
+"""Helpers shared by the scripts that run batches of 3D missions (``scripts/table7.py``,
+``scripts/experiments.py``): atomic text writes and a process pool over mission jobs.
+
+:func:`run_jobs` calls a picklable, module-level function once per argument tuple, ``jobs`` at
+a time in separate processes (each mission builds its own Drake diagram; 2 processes on this
+2-core machine), with a progress bar, and returns the results in the order of the tuples.
+With ``jobs=1`` it runs in this process (no pool; tests and debugging).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import os
+from pathlib import Path
+from typing import Callable, Sequence
+
+
+def write_atomic(path: Path, text: str) -> Path:
+    """Writes ``text`` to ``path`` through a temporary file renamed over it (a reader never
+    sees a half-written file). Returns ``path``."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+    return path
+
+
+def run_jobs(fn: Callable, args: Sequence[tuple], *, jobs: int = 2, desc: str = "missions",
+             progress: bool = True) -> list:
+    """``[fn(*a) for a in args]``, ``jobs`` processes at a time (see the module docstring).
+    An exception in a job is raised here, after the pool shuts down."""
+    if int(jobs) != jobs or jobs < 1:
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    from tqdm import tqdm
+
+    args = [tuple(a) for a in args]
+    if jobs == 1:
+        return [fn(*a) for a in tqdm(args, unit="mission", desc=desc, disable=not progress)]
+    results = {}
+    with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures = {pool.submit(fn, *a): i for i, a in enumerate(args)}
+        for f in tqdm(concurrent.futures.as_completed(futures), total=len(futures),
+                      unit="mission", desc=desc, disable=not progress):
+            results[futures[f]] = f.result()
+    return [results[i] for i in range(len(args))]
+
+
+__all__ = ["run_jobs", "write_atomic"]

@@ -1,0 +1,292 @@
+"""The four experiments of the thesis's section 6.1, as MAXQ-driven 3D missions.
+
+    python scripts/experiments.py --out out/experiments                  # 2 jobs, 1 seed
+    python scripts/experiments.py --out out/exp --seeds 3 --max-sim-time 1800
+
+Section 6.1 lists four tests of MAXQ HRL in USARSim:
+
+1. ``1-auto-struct``: one robot, autonomous, in structured worlds;
+2. ``1-semi-unstruct``: one robot, semi-autonomous (human assistance), in unstructured worlds;
+3. ``3-auto-struct``: a team of three robots, autonomous, in structured worlds;
+4. ``3-semi-unstruct``: the team, semi-autonomous, in unstructured worlds.
+
+Structured / unstructured: the thesis's footnote 15 says "structured environments have little to
+no obstacles". Of Table 3's worlds, World 1 (open hall) and World 2 (rooms with doors) have walls
+only: they are the structured worlds (``--worlds-structured``, default ``world1 world2``). World 3
+and World 4 hold rubble, holes, a ramp, furniture, victims and decoys: the unstructured worlds
+(``--worlds-unstructured``, default ``world3 world4``). In semi-autonomous missions the scripted
+:class:`systems.human_operator.HumanOperator` stands in for the person: the executive requests
+Human Control, the operator answers after a delay, drives a few cells and hands the robot back.
+
+Experiments 1-4 alone change two things at once (world kind and control mode, or team size and
+world kind), so the script also runs the two matching control configurations:
+
+* ``1-auto-unstruct``: one robot, autonomous, in the unstructured worlds;
+* ``3-auto-unstruct``: the team, autonomous, in the unstructured worlds.
+
+and checks the claims of issue 7 on like-for-like rows (same worlds, same seeds):
+
+* semi-autonomous control explores at least as much as autonomous control, with fewer
+  incapacitations: ``1-semi-unstruct`` vs ``1-auto-unstruct`` and ``3-semi-unstruct`` vs
+  ``3-auto-unstruct``;
+* a team finishes sooner than one robot: ``3-auto-struct`` vs ``1-auto-struct``,
+  ``3-auto-unstruct`` vs ``1-auto-unstruct`` and ``3-semi-unstruct`` vs ``1-semi-unstruct``.
+  "Finishes sooner" holds when the team finished at least as many trials as the single robot and
+  its mean trial time is lower. A trial that hits ``--max-sim-time`` counts its limit as its
+  time (it did not finish); the mean time to 90 % explored is reported beside it.
+
+Every mission (the shipped policy ``--policy``, learning online, seed ``0..--seeds-1``) writes
+into ``DIR/<config>/<world>_s<seed>/`` (``metrics.json``, ``timeseries.csv``, ``explored.png``).
+Per configuration the section 6.1 metrics (control mode, mean trial time in simulated seconds,
+mean explored fraction, mean victims identified, collisions, incapacitations, human requests
+necessary / unnecessary) go to ``DIR/experiments.csv``, ``DIR/experiments.md`` and
+``DIR/experiments.json`` (with ``format_version``, the per-trial rows and the claims), each
+written atomically. The table and the claims, with their numbers, are printed.
+
+Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import io
+import json
+import math
+import sys
+from pathlib import Path
+
+from diagrams.mission_batch import run_jobs, write_atomic
+from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
+
+FORMAT_VERSION = 1
+STRUCTURED = ("world1", "world2")
+UNSTRUCTURED = ("world3", "world4")
+TEAM = 3
+COVERAGE_MARK = 0.9  # the supplementary "time to 90 % explored" column
+
+
+@dataclasses.dataclass(frozen=True)
+class Config:
+    """One configuration of the experiments: team size, control mode, world kind."""
+
+    name: str
+    robots: int
+    mode: str
+    kind: str  # "structured" or "unstructured"
+    experiment: str  # "1".."4" for section 6.1's list, "control" for the matching runs
+
+
+CONFIGS = (
+    Config("1-auto-struct", 1, "autonomous", "structured", "1"),
+    Config("1-semi-unstruct", 1, "semi-autonomous", "unstructured", "2"),
+    Config("3-auto-struct", TEAM, "autonomous", "structured", "3"),
+    Config("3-semi-unstruct", TEAM, "semi-autonomous", "unstructured", "4"),
+    Config("1-auto-unstruct", 1, "autonomous", "unstructured", "control"),
+    Config("3-auto-unstruct", TEAM, "autonomous", "unstructured", "control"),
+)
+BY_NAME = {c.name: c for c in CONFIGS}
+# (claim, better row, baseline row): the like-for-like comparisons of the module docstring.
+SEMI_CLAIMS = (("1-semi-unstruct", "1-auto-unstruct"), ("3-semi-unstruct", "3-auto-unstruct"))
+TEAM_CLAIMS = (("3-auto-struct", "1-auto-struct"), ("3-auto-unstruct", "1-auto-unstruct"),
+               ("3-semi-unstruct", "1-semi-unstruct"))
+
+TRIAL_COLUMNS = ("config", "world", "seed", "robots", "mode", "finished", "trial_time_s",
+                 "explored_fraction", "victims_found", "victims_total", "false_tags",
+                 "collisions", "incapacitations", "human_requests_necessary",
+                 "human_requests_unnecessary", "time_to_90_s", "real_time_factor")
+COLUMNS = ("config", "experiment", "robots", "control_mode", "worlds", "trials", "finished",
+           "mean_trial_time_s", "mean_time_to_90_s", "mean_explored_fraction",
+           "mean_victims_found", "mean_victims_identified_fraction", "false_tags", "collisions",
+           "incapacitations", "human_requests_necessary", "human_requests_unnecessary")
+
+
+def run_trial(config: str, world: str, seed: int, policy, max_sim_time: float,
+              out: Path | None) -> dict:
+    """One mission of configuration ``config`` (a :data:`CONFIGS` name) as a trial row."""
+    c = BY_NAME[config]
+    folder = None if out is None else Path(out) / config / f"{Path(world).stem}_s{seed}"
+    result = run_mission(MissionOptions(world=world, robots=c.robots, mode=c.mode,
+                                        policy=policy, seed=seed, max_sim_time=max_sim_time,
+                                        out=folder, progress=False))
+    return trial_row(c, world, seed, result.metrics)
+
+
+def trial_row(c: Config, world: str, seed: int, m: dict) -> dict:
+    """A trial row of :data:`TRIAL_COLUMNS` from a mission's metrics (``MissionResult.metrics``;
+    ``time_to_coverage_s`` is present when the mission wrote its files)."""
+    reach = (m.get("time_to_coverage_s") or {}).get(f"{COVERAGE_MARK:g}")
+    return {"config": c.name, "world": m.get("world", Path(world).stem), "seed": seed,
+            "robots": c.robots, "mode": c.mode, "finished": bool(m["finished"]),
+            "trial_time_s": round(float(m["sim_time_s"]), 1),
+            "explored_fraction": round(float(m["explored_fraction"]), 4),
+            "victims_found": int(m["victims_found"]), "victims_total": int(m["victims_total"]),
+            "false_tags": int(m["false_tags"]), "collisions": int(m["collisions"]),
+            "incapacitations": int(m["incapacitations"]),
+            "human_requests_necessary": int(m["human_requests_necessary"]),
+            "human_requests_unnecessary": int(m["human_requests_unnecessary"]),
+            "time_to_90_s": None if reach is None else round(float(reach), 1),
+            "real_time_factor": round(float(m["real_time_factor"]), 2)}
+
+
+def _mean(xs):
+    xs = [x for x in xs if x is not None]
+    return round(sum(xs) / len(xs), 4) if xs else None
+
+
+def summarize(trials: list[dict]) -> list[dict]:
+    """Per configuration (in :data:`CONFIGS` order, those present in ``trials``) the section 6.1
+    metrics: means over trials for times, explored fraction and victims; totals for counts.
+    ``mean_time_to_90_s`` is None unless every trial reached 90 % explored."""
+    rows = []
+    for c in CONFIGS:
+        ts = [t for t in trials if t["config"] == c.name]
+        if not ts:
+            continue
+        with_victims = [t for t in ts if t["victims_total"] > 0]
+        reach = [t["time_to_90_s"] for t in ts]
+        rows.append({
+            "config": c.name, "experiment": c.experiment, "robots": c.robots,
+            "control_mode": c.mode, "worlds": " ".join(sorted({t["world"] for t in ts})),
+            "trials": len(ts), "finished": sum(t["finished"] for t in ts),
+            "mean_trial_time_s": round(_mean([t["trial_time_s"] for t in ts]), 1),
+            "mean_time_to_90_s": (None if any(r is None for r in reach)
+                                  else round(_mean(reach), 1)),
+            "mean_explored_fraction": _mean([t["explored_fraction"] for t in ts]),
+            "mean_victims_found": _mean([t["victims_found"] for t in ts]),
+            "mean_victims_identified_fraction": _mean(
+                [t["victims_found"] / t["victims_total"] for t in with_victims]),
+            **{k: sum(t[k] for t in ts) for k in (
+                "false_tags", "collisions", "incapacitations", "human_requests_necessary",
+                "human_requests_unnecessary")}})
+    return rows
+
+
+def check_claims(rows: list[dict]) -> list[dict]:
+    """Issue 7's claims on the like-for-like rows of the module docstring. Each claim is a dict
+    with ``claim``, ``compares`` ([row, baseline row]), ``holds`` (None when a row is missing)
+    and ``detail`` (the numbers)."""
+    by = {r["config"]: r for r in rows}
+    claims = []
+    for semi, auto in SEMI_CLAIMS:
+        claim = {"claim": "semi-autonomous explores at least as much as autonomous, with fewer "
+                          "incapacitations", "compares": [semi, auto], "holds": None,
+                 "detail": "not run"}
+        if semi in by and auto in by:
+            s, a = by[semi], by[auto]
+            explores = s["mean_explored_fraction"] >= a["mean_explored_fraction"]
+            fewer = s["incapacitations"] < a["incapacitations"]
+            claim["holds"] = bool(explores and fewer)
+            claim["detail"] = (
+                f"explored {100 * s['mean_explored_fraction']:.1f} % vs "
+                f"{100 * a['mean_explored_fraction']:.1f} % ({'>=' if explores else '<'}); "
+                f"incapacitations {s['incapacitations']} vs {a['incapacitations']} "
+                f"({'fewer' if fewer else 'equal' if s['incapacitations'] == a['incapacitations'] else 'more'})")
+        claims.append(claim)
+    for team, one in TEAM_CLAIMS:
+        claim = {"claim": "a team finishes sooner than one robot", "compares": [team, one],
+                 "holds": None, "detail": "not run"}
+        if team in by and one in by:
+            t, o = by[team], by[one]
+            sooner = t["mean_trial_time_s"] < o["mean_trial_time_s"]
+            enough = t["finished"] >= o["finished"]
+            claim["holds"] = bool(sooner and enough)
+            claim["detail"] = (
+                f"mean trial time {t['mean_trial_time_s']} s vs {o['mean_trial_time_s']} s "
+                f"({'sooner' if sooner else 'not sooner'}); finished {t['finished']}/"
+                f"{t['trials']} vs {o['finished']}/{o['trials']}; time to 90 % explored "
+                f"{t['mean_time_to_90_s']} s vs {o['mean_time_to_90_s']} s")
+        claims.append(claim)
+    return claims
+
+
+def _fmt(x, pct=False):
+    if x is None:
+        return "-"
+    return f"{100 * x:.1f}" if pct else f"{x:g}"
+
+
+def markdown(rows: list[dict], claims: list[dict]) -> str:
+    lines = ["| config | experiment | robots | control mode | worlds | trials (finished) | "
+             "mean trial time (s) | mean time to 90 % (s) | mean explored % | mean victims "
+             "(% identified) | false tags | collisions | incapacitations | human requests "
+             "(necessary / unnecessary) |", "|" + "---|" * 14]
+    for r in rows:
+        lines.append(
+            f"| {r['config']} | {r['experiment']} | {r['robots']} | {r['control_mode']} | "
+            f"{r['worlds']} | {r['trials']} ({r['finished']}) | {r['mean_trial_time_s']} | "
+            f"{_fmt(r['mean_time_to_90_s'])} | {_fmt(r['mean_explored_fraction'], True)} | "
+            f"{_fmt(r['mean_victims_found'])} "
+            f"({_fmt(r['mean_victims_identified_fraction'], True)}) | {r['false_tags']} | "
+            f"{r['collisions']} | {r['incapacitations']} | {r['human_requests_necessary']} / "
+            f"{r['human_requests_unnecessary']} |")
+    lines += ["", "| claim | compares | holds | numbers |", "|---|---|---|---|"]
+    for c in claims:
+        holds = {True: "yes", False: "no", None: "not run"}[c["holds"]]
+        lines.append(f"| {c['claim']} | {c['compares'][0]} vs {c['compares'][1]} | {holds} | "
+                     f"{c['detail']} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_results(trials: list[dict], out: Path, *, settings: dict) -> dict:
+    """Writes ``experiments.csv``, ``.md`` and ``.json`` into ``out`` (atomically); returns the
+    JSON document."""
+    rows = summarize(trials)
+    claims = check_claims(rows)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    text = io.StringIO()
+    w = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    write_atomic(out / "experiments.csv", text.getvalue())
+    write_atomic(out / "experiments.md", markdown(rows, claims))
+    doc = {"format_version": FORMAT_VERSION, "settings": settings,
+           "configs": [dataclasses.asdict(c) for c in CONFIGS], "table": rows,
+           "claims": claims, "trials": trials}
+    write_atomic(out / "experiments.json", json.dumps(doc, indent=2) + "\n")
+    return doc
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per world")
+    p.add_argument("--max-sim-time", type=float, default=1800.0, help="simulated seconds")
+    p.add_argument("--jobs", type=int, default=2, help="missions at a time (processes)")
+    p.add_argument("--policy", type=Path, default=DEFAULT_POLICY)
+    p.add_argument("--worlds-structured", nargs="+", default=list(STRUCTURED),
+                   help="world names or world-spec files")
+    p.add_argument("--worlds-unstructured", nargs="+", default=list(UNSTRUCTURED))
+    p.add_argument("--configs", nargs="+", default=[c.name for c in CONFIGS],
+                   choices=[c.name for c in CONFIGS])
+    args = p.parse_args(argv)
+    if args.seeds < 1:
+        p.error(f"--seeds must be >= 1, got {args.seeds}")
+    if not args.policy.is_file():
+        p.error(f"--policy {args.policy} does not exist (train one with scripts/train_maxq.py)")
+    worlds = {"structured": args.worlds_structured, "unstructured": args.worlds_unstructured}
+    # Teams first, unstructured first: the longest missions start early in the pool.
+    chosen = sorted((BY_NAME[n] for n in args.configs),
+                    key=lambda c: (-c.robots, c.kind != "unstructured"))
+    jobs = [(c.name, w, s, args.policy, args.max_sim_time, args.out)
+            for c in chosen for w in worlds[c.kind] for s in range(args.seeds)]
+    trials = run_jobs(run_trial, jobs, jobs=args.jobs, desc="experiments")
+    settings = {"seeds": args.seeds, "max_sim_time_s": args.max_sim_time,
+                "policy": str(args.policy), "worlds": worlds, "learn_online": True,
+                "command": "python scripts/experiments.py " + " ".join(
+                    sys.argv[1:] if argv is None else argv)}
+    doc = write_results(trials, args.out, settings=settings)
+    print((args.out / "experiments.md").read_text())
+    for c in doc["claims"]:
+        verdict = {True: "HOLDS", False: "DOES NOT HOLD", None: "NOT RUN"}[c["holds"]]
+        print(f"{verdict}: {c['claim']} ({c['compares'][0]} vs {c['compares'][1]}): "
+              f"{c['detail']}")
+    print(json.dumps({"wrote": [str(args.out / n) for n in
+                                ("experiments.csv", "experiments.md", "experiments.json")]}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
