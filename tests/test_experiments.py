@@ -1,0 +1,190 @@
+"""Section 6.1's experiments (scripts/experiments.py): the per-configuration table and issue 7's
+claims on synthetic trials, the written files, and two real tiny-world missions (one autonomous,
+one semi-autonomous) through the script's main; the shared mission pool
+(diagrams/mission_batch.py)."""
+
+import csv
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from diagrams.mission_batch import run_jobs, write_atomic
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "experiments.py"
+TINY = """name: exp_tiny
+cell_size: 0.6
+wall_height: 1.0
+floor: |
+  #####
+  #1 .#
+  #   #
+  #. .#
+  #####
+"""
+
+
+@pytest.fixture(scope="module")
+def ex():
+    spec = importlib.util.spec_from_file_location("experiments", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up
+    spec.loader.exec_module(module)
+    yield module
+    sys.modules.pop(spec.name, None)
+
+
+def _trial(ex, config, world="w", seed=0, **kw):
+    row = {"config": config, "world": world, "seed": seed, "robots": ex.BY_NAME[config].robots,
+           "mode": ex.BY_NAME[config].mode, "finished": True, "trial_time_s": 500.0,
+           "explored_fraction": 0.9, "victims_found": 2, "victims_total": 3, "false_tags": 0,
+           "collisions": 1, "incapacitations": 1, "human_requests_necessary": 0,
+           "human_requests_unnecessary": 0, "time_to_90_s": 400.0, "real_time_factor": 5.0}
+    row.update(kw)
+    assert set(row) == set(ex.TRIAL_COLUMNS)
+    return row
+
+
+def _all_configs(ex, **overrides):
+    """Two trials (worlds a, b) of every configuration; ``overrides[config]`` updates them."""
+    return [_trial(ex, c.name, world=w, **overrides.get(c.name, {}))
+            for c in ex.CONFIGS for w in ("a", "b")]
+
+
+def _claim(claims, row, baseline):
+    (c,) = [c for c in claims if c["compares"] == [row, baseline]]
+    return c
+
+
+def test_summary_means_and_totals(ex):
+    trials = [_trial(ex, "1-semi-unstruct", world="a", trial_time_s=300.0, explored_fraction=0.8,
+                     victims_found=3, collisions=2, incapacitations=0,
+                     human_requests_necessary=2, human_requests_unnecessary=1),
+              _trial(ex, "1-semi-unstruct", world="b", trial_time_s=500.0, finished=False,
+                     explored_fraction=1.0, victims_found=0, victims_total=0, collisions=1,
+                     time_to_90_s=None, human_requests_necessary=1)]
+    (row,) = ex.summarize(trials)
+    assert set(row) == set(ex.COLUMNS)
+    assert row["experiment"] == "2" and row["control_mode"] == "semi-autonomous"
+    assert row["worlds"] == "a b" and row["trials"] == 2 and row["finished"] == 1
+    assert row["mean_trial_time_s"] == 400.0
+    assert row["mean_explored_fraction"] == pytest.approx(0.9)
+    assert row["mean_victims_found"] == 1.5
+    assert row["mean_victims_identified_fraction"] == 1.0  # the world without victims is left out
+    assert row["mean_time_to_90_s"] is None  # one trial never reached 90 %
+    assert (row["collisions"], row["incapacitations"]) == (3, 1)
+    assert (row["human_requests_necessary"], row["human_requests_unnecessary"]) == (3, 1)
+
+
+def test_rows_follow_the_config_order(ex):
+    rows = ex.summarize(list(reversed(_all_configs(ex))))
+    assert [r["config"] for r in rows] == [c.name for c in ex.CONFIGS]
+    assert [r["experiment"] for r in rows] == ["1", "2", "3", "4", "control", "control"]
+
+
+def test_semi_claim_needs_coverage_and_strictly_fewer_incapacitations(ex):
+    better = {"1-semi-unstruct": {"explored_fraction": 0.95, "incapacitations": 0},
+              "3-semi-unstruct": {"explored_fraction": 0.9, "incapacitations": 2}}
+    claims = ex.check_claims(ex.summarize(_all_configs(ex, **better)))
+    one = _claim(claims, "1-semi-unstruct", "1-auto-unstruct")
+    assert one["holds"] is True and "95.0 % vs 90.0 %" in one["detail"]
+    team = _claim(claims, "3-semi-unstruct", "3-auto-unstruct")
+    assert team["holds"] is False and "4 vs 2 (more)" in team["detail"]
+    tie = ex.check_claims(ex.summarize(_all_configs(ex)))
+    assert _claim(tie, "1-semi-unstruct", "1-auto-unstruct")["holds"] is False  # equal is not fewer
+    less = ex.check_claims(ex.summarize(_all_configs(
+        ex, **{"1-semi-unstruct": {"explored_fraction": 0.5, "incapacitations": 0}})))
+    assert _claim(less, "1-semi-unstruct", "1-auto-unstruct")["holds"] is False
+
+
+def test_team_claim_needs_a_lower_time_and_as_many_finished_trials(ex):
+    sooner = {"3-auto-struct": {"trial_time_s": 200.0}}
+    claims = ex.check_claims(ex.summarize(_all_configs(ex, **sooner)))
+    assert _claim(claims, "3-auto-struct", "1-auto-struct")["holds"] is True
+    assert _claim(claims, "3-auto-unstruct", "1-auto-unstruct")["holds"] is False  # equal times
+    # Sooner only because the team's trials were cut by the limit: not finished, no claim.
+    cut = {"3-auto-struct": {"trial_time_s": 200.0, "finished": False}}
+    claims = ex.check_claims(ex.summarize(_all_configs(ex, **cut)))
+    c = _claim(claims, "3-auto-struct", "1-auto-struct")
+    assert c["holds"] is False and "finished 0/2 vs 2/2" in c["detail"]
+
+
+def test_a_claim_without_its_rows_is_not_run(ex):
+    claims = ex.check_claims(ex.summarize([_trial(ex, "1-auto-struct")]))
+    assert len(claims) == len(ex.SEMI_CLAIMS) + len(ex.TEAM_CLAIMS)
+    assert all(c["holds"] is None and c["detail"] == "not run" for c in claims)
+
+
+def test_write_results_files(ex, tmp_path):
+    trials = _all_configs(ex, **{"3-auto-struct": {"trial_time_s": 200.0}})
+    doc = ex.write_results(trials, tmp_path, settings={"seeds": 1})
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "experiments.csv", "experiments.json", "experiments.md"]
+    data = json.loads((tmp_path / "experiments.json").read_text())
+    assert data == json.loads(json.dumps(doc))
+    assert data["format_version"] == ex.FORMAT_VERSION and data["trials"] == trials
+    with open(tmp_path / "experiments.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["config"] for r in rows] == [c.name for c in ex.CONFIGS]
+    assert tuple(rows[0]) == ex.COLUMNS
+    md = (tmp_path / "experiments.md").read_text()
+    assert md.count("\n| 1-") + md.count("\n| 3-") == len(ex.CONFIGS)
+    assert "| 3-auto-struct vs 1-auto-struct | yes |" in md
+
+
+def test_trial_row_from_mission_metrics(ex):
+    m = {"world": "world9", "finished": False, "sim_time_s": 1800.04, "explored_fraction": 0.51,
+         "victims_found": 1, "victims_total": 2, "false_tags": 1, "collisions": 4,
+         "incapacitations": 1, "human_requests_necessary": 2, "human_requests_unnecessary": 3,
+         "real_time_factor": 7.123, "time_to_coverage_s": {"0.5": 700.0, "0.9": None}}
+    row = ex.trial_row(ex.BY_NAME["3-semi-unstruct"], "worlds/world9.yaml", 2, m)
+    assert row["trial_time_s"] == 1800.0 and row["time_to_90_s"] is None
+    assert (row["robots"], row["mode"], row["seed"], row["world"]) == (
+        3, "semi-autonomous", 2, "world9")
+
+
+def test_main_runs_real_tiny_missions(ex, tmp_path, capsys):
+    world = tmp_path / "exp_tiny.yaml"
+    world.write_text(TINY)
+    out = tmp_path / "out"
+    code = ex.main(["--out", str(out), "--worlds-structured", str(world),
+                    "--worlds-unstructured", str(world), "--max-sim-time", "20", "--jobs", "1",
+                    "--configs", "1-auto-struct", "1-semi-unstruct"])
+    assert code == 0
+    data = json.loads((out / "experiments.json").read_text())
+    assert [r["config"] for r in data["table"]] == ["1-auto-struct", "1-semi-unstruct"]
+    assert [r["control_mode"] for r in data["table"]] == ["autonomous", "semi-autonomous"]
+    for t in data["trials"]:
+        assert t["world"] == "exp_tiny" and 0 < t["trial_time_s"] <= 20.5
+        assert 0 < t["explored_fraction"] <= 1
+        m = json.loads((out / t["config"] / "exp_tiny_s0" / "metrics.json").read_text())
+        assert m["control_mode"] == t["mode"]
+        assert m["explored_fraction"] == pytest.approx(t["explored_fraction"], abs=1e-4)
+    printed = capsys.readouterr().out
+    assert "| 1-semi-unstruct | 2 | 1 | semi-autonomous | exp_tiny |" in printed
+    assert printed.count("NOT RUN:") == len(ex.SEMI_CLAIMS) + len(ex.TEAM_CLAIMS)
+
+
+def test_main_rejects_bad_arguments(ex, tmp_path):
+    with pytest.raises(SystemExit):
+        ex.main(["--out", str(tmp_path), "--seeds", "0"])
+    with pytest.raises(SystemExit):
+        ex.main(["--out", str(tmp_path), "--policy", str(tmp_path / "missing.npz")])
+    with pytest.raises(SystemExit):
+        ex.main(["--out", str(tmp_path), "--configs", "2-auto"])
+
+
+def _square(x, y):
+    return x * x + y
+
+
+def test_run_jobs_keeps_the_order_in_and_out_of_process(tmp_path):
+    args = [(3, 0), (1, 1), (2, 2)]
+    assert run_jobs(_square, args, jobs=1, progress=False) == [9, 2, 6]
+    assert run_jobs(_square, args, jobs=2, progress=False) == [9, 2, 6]
+    with pytest.raises(ValueError, match="jobs"):
+        run_jobs(_square, args, jobs=0)
+    path = write_atomic(tmp_path / "x.txt", "hello")
+    assert path.read_text() == "hello" and not (tmp_path / "x.txt.tmp").exists()
