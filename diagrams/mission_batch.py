@@ -4,7 +4,9 @@
 :func:`run_jobs` calls a picklable, module-level function once per argument tuple, ``jobs`` at
 a time in separate processes (each mission builds its own Drake diagram; 2 processes on this
 2-core machine), with a progress bar, and returns the results in the order of the tuples.
-With ``jobs=1`` it runs in this process (no pool; tests and debugging).
+With ``jobs=1`` it runs in this process (no pool; tests and debugging). ``on_result(i, result)``
+is called as each job finishes (to write partial tables: a long batch cut short keeps what it
+measured).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ def write_atomic(path: Path, text: str) -> Path:
 
 
 def run_jobs(fn: Callable, args: Sequence[tuple], *, jobs: int = 2, desc: str = "missions",
-             progress: bool = True) -> list:
+             progress: bool = True, on_result: Callable | None = None) -> list:
     """``[fn(*a) for a in args]``, ``jobs`` processes at a time (see the module docstring).
     An exception in a job is raised here, after the pool shuts down."""
     if int(jobs) != jobs or jobs < 1:
@@ -34,14 +36,21 @@ def run_jobs(fn: Callable, args: Sequence[tuple], *, jobs: int = 2, desc: str = 
     from tqdm import tqdm
 
     args = [tuple(a) for a in args]
-    if jobs == 1:
-        return [fn(*a) for a in tqdm(args, unit="mission", desc=desc, disable=not progress)]
     results = {}
+    if jobs == 1:
+        for i, a in enumerate(tqdm(args, unit="mission", desc=desc, disable=not progress)):
+            results[i] = fn(*a)
+            if on_result is not None:
+                on_result(i, results[i])
+        return [results[i] for i in range(len(args))]
     with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = {pool.submit(fn, *a): i for i, a in enumerate(args)}
         for f in tqdm(concurrent.futures.as_completed(futures), total=len(futures),
                       unit="mission", desc=desc, disable=not progress):
-            results[futures[f]] = f.result()
+            i = futures[f]
+            results[i] = f.result()
+            if on_result is not None:
+                on_result(i, results[i])
     return [results[i] for i in range(len(args))]
 
 

@@ -41,7 +41,10 @@ Per configuration the section 6.1 metrics (control mode, mean trial time in simu
 mean explored fraction, mean victims identified, collisions, incapacitations, human requests
 necessary / unnecessary) go to ``DIR/experiments.csv``, ``DIR/experiments.md`` and
 ``DIR/experiments.json`` (with ``format_version``, the per-trial rows and the claims), each
-written atomically. The table and the claims, with their numbers, are printed.
+written atomically, and rewritten as each mission finishes (``settings.missions_done`` of
+``settings.missions``), so a run cut short keeps what it measured; ``--summarize-only`` rebuilds
+them from the missions' ``metrics.json`` without running anything. The table and the claims,
+with their numbers, are printed.
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 """
@@ -102,15 +105,33 @@ COLUMNS = ("config", "experiment", "robots", "control_mode", "worlds", "trials",
            "incapacitations", "human_requests_necessary", "human_requests_unnecessary")
 
 
+def trial_folder(out: Path, config: str, world: str, seed: int) -> Path:
+    """Where the mission of ``config`` in ``world`` with ``seed`` writes its files."""
+    return Path(out) / config / f"{Path(world).stem}_s{seed}"
+
+
 def run_trial(config: str, world: str, seed: int, policy, max_sim_time: float,
               out: Path | None) -> dict:
     """One mission of configuration ``config`` (a :data:`CONFIGS` name) as a trial row."""
     c = BY_NAME[config]
-    folder = None if out is None else Path(out) / config / f"{Path(world).stem}_s{seed}"
+    folder = None if out is None else trial_folder(out, config, world, seed)
     result = run_mission(MissionOptions(world=world, robots=c.robots, mode=c.mode,
                                         policy=policy, seed=seed, max_sim_time=max_sim_time,
                                         out=folder, progress=False))
     return trial_row(c, world, seed, result.metrics)
+
+
+def load_trial(config: str, world: str, seed: int, out: Path) -> dict | None:
+    """The trial row of a mission already written under ``out`` (None if it has no
+    ``metrics.json``): ``--summarize-only`` rebuilds the tables of a cut-short run."""
+    path = trial_folder(out, config, world, seed) / "metrics.json"
+    if not path.is_file():
+        return None
+    try:
+        return trial_row(BY_NAME[config], world, seed, json.loads(path.read_text()))
+    except (KeyError, ValueError) as e:
+        raise ValueError(f"{path}: not a mission metrics file of scripts/experiments.py "
+                         f"({type(e).__name__}: {e})") from e
 
 
 def trial_row(c: Config, world: str, seed: int, m: dict) -> dict:
@@ -261,6 +282,8 @@ def main(argv=None) -> int:
     p.add_argument("--worlds-unstructured", nargs="+", default=list(UNSTRUCTURED))
     p.add_argument("--configs", nargs="+", default=[c.name for c in CONFIGS],
                    choices=[c.name for c in CONFIGS])
+    p.add_argument("--summarize-only", action="store_true",
+                   help="run nothing: rebuild the tables from the missions already in --out")
     args = p.parse_args(argv)
     if args.seeds < 1:
         p.error(f"--seeds must be >= 1, got {args.seeds}")
@@ -272,12 +295,25 @@ def main(argv=None) -> int:
                     key=lambda c: (-c.robots, c.kind != "unstructured"))
     jobs = [(c.name, w, s, args.policy, args.max_sim_time, args.out)
             for c in chosen for w in worlds[c.kind] for s in range(args.seeds)]
-    trials = run_jobs(run_trial, jobs, jobs=args.jobs, desc="experiments")
     settings = {"seeds": args.seeds, "max_sim_time_s": args.max_sim_time,
                 "policy": str(args.policy), "worlds": worlds, "learn_online": True,
                 "command": "python scripts/experiments.py " + " ".join(
-                    sys.argv[1:] if argv is None else argv)}
-    doc = write_results(trials, args.out, settings=settings)
+                    sys.argv[1:] if argv is None else argv),
+                "missions": len(jobs)}
+    if args.summarize_only:
+        trials = [t for t in (load_trial(*j[:3], args.out) for j in jobs) if t is not None]
+        if not trials:
+            p.error(f"--summarize-only: no mission metrics.json under {args.out}")
+    else:
+        done = {}
+
+        def partial(i, row):  # the tables so far, so a run cut short keeps what it measured
+            done[i] = row
+            write_results([done[k] for k in sorted(done)], args.out,
+                          settings={**settings, "missions_done": len(done)})
+
+        trials = run_jobs(run_trial, jobs, jobs=args.jobs, desc="experiments", on_result=partial)
+    doc = write_results(trials, args.out, settings={**settings, "missions_done": len(trials)})
     print((args.out / "experiments.md").read_text())
     for c in doc["claims"]:
         verdict = {True: "HOLDS", False: "DOES NOT HOLD", None: "NOT RUN"}[c["holds"]]

@@ -162,9 +162,20 @@ def test_main_runs_real_tiny_missions(ex, tmp_path, capsys):
         m = json.loads((out / t["config"] / "exp_tiny_s0" / "metrics.json").read_text())
         assert m["control_mode"] == t["mode"]
         assert m["explored_fraction"] == pytest.approx(t["explored_fraction"], abs=1e-4)
+    assert data["settings"]["missions"] == data["settings"]["missions_done"] == 2
     printed = capsys.readouterr().out
     assert "| 1-semi-unstruct | 2 | 1 | semi-autonomous | exp_tiny |" in printed
     assert printed.count("NOT RUN:") == len(ex.SEMI_CLAIMS) + len(ex.TEAM_CLAIMS)
+    # --summarize-only rebuilds the same tables from the missions' metrics.json files.
+    (out / "experiments.json").unlink()
+    assert ex.main(["--out", str(out), "--worlds-structured", str(world), "--worlds-unstructured",
+                    str(world), "--summarize-only", "--configs", "1-auto-struct",
+                    "1-semi-unstruct", "3-auto-struct"]) == 0
+    rebuilt = json.loads((out / "experiments.json").read_text())
+    assert rebuilt["trials"] == data["trials"] and rebuilt["table"] == data["table"]
+    assert (rebuilt["settings"]["missions"], rebuilt["settings"]["missions_done"]) == (3, 2)
+    with pytest.raises(SystemExit):
+        ex.main(["--out", str(tmp_path / "empty"), "--summarize-only"])
 
 
 def test_main_rejects_bad_arguments(ex, tmp_path):
@@ -183,7 +194,10 @@ def _square(x, y):
 def test_run_jobs_keeps_the_order_in_and_out_of_process(tmp_path):
     args = [(3, 0), (1, 1), (2, 2)]
     assert run_jobs(_square, args, jobs=1, progress=False) == [9, 2, 6]
-    assert run_jobs(_square, args, jobs=2, progress=False) == [9, 2, 6]
+    seen = []
+    assert run_jobs(_square, args, jobs=2, progress=False,
+                    on_result=lambda i, r: seen.append((i, r))) == [9, 2, 6]
+    assert sorted(seen) == [(0, 9), (1, 2), (2, 6)]
     with pytest.raises(ValueError, match="jobs"):
         run_jobs(_square, args, jobs=0)
     path = write_atomic(tmp_path / "x.txt", "hello")
