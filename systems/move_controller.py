@@ -147,6 +147,12 @@ class MoveControllerConfig:
     scan_step_deg: int = 1
     scan_tolerance: float = 0.003
     capture_time: float = 0.04
+    # SCAN steps: time at rest before a capture (s) and the least wheel speed of a 1-degree step
+    # (rad/s). Measured on World 3 (scripts/run_mission.py): 0.03 s and 0.3 rad/s sweep in 7.4 s
+    # with the same categorized cells as 0.1 s and 0.15 rad/s in 13.4 s (the thesis: ~10 s); the
+    # scan is two thirds of a mission's time.
+    scan_settle_time: float = 0.03
+    scan_min_rotate_speed: float = 0.3
 
     def speeds(self) -> SpeedProfile:
         """The profile with the overrides applied."""
@@ -162,7 +168,8 @@ class MoveControllerConfig:
                              f"forward={speeds.forward!r}, rotate={speeds.rotate!r}")
         for name in ("period", "position_tolerance", "heading_tolerance", "stuck_timeout",
                      "lookahead", "scan_tolerance", "capture_time", "stall_filter_time",
-                     "stall_time", "stall_wait", "stall_level_pitch", "stall_pitch"):
+                     "stall_time", "stall_wait", "stall_level_pitch", "stall_pitch",
+                     "scan_min_rotate_speed"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"MoveControllerConfig.{name} must be > 0, got "
                                  f"{getattr(self, name)!r}")
@@ -172,6 +179,9 @@ class MoveControllerConfig:
         if not 0 < self.stall_speed_fraction < 1:
             raise ValueError("MoveControllerConfig.stall_speed_fraction must be in (0, 1), got "
                              f"{self.stall_speed_fraction!r}")
+        if not self.scan_settle_time >= 0:
+            raise ValueError(f"MoveControllerConfig.scan_settle_time must be >= 0 (in seconds), "
+                             f"got {self.scan_settle_time!r}")
         if self.capture_time < self.period:
             raise ValueError("MoveControllerConfig.capture_time must be >= period so that every "
                              "capture is visible for at least one controller update")
@@ -349,10 +359,11 @@ class MoveController(LeafSystem):
             return False
         return True
 
-    def _settle(self, x, t, on_settled) -> tuple[float, float]:
+    def _settle(self, x, t, on_settled, settle_time=None) -> tuple[float, float]:
         if x[_PHASE] != _SETTLING:
             x[_PHASE], x[_PHASE_T0] = _SETTLING, t
-        if t - x[_PHASE_T0] >= self._config.settle_time - 1e-9:
+        wait = self._config.settle_time if settle_time is None else settle_time
+        if t - x[_PHASE_T0] >= wait - 1e-9:
             on_settled(x, t)
         return 0.0, 0.0
 
@@ -412,16 +423,18 @@ class MoveController(LeafSystem):
             return True
         return False
 
-    def _rotate(self, x, t, pose, target_yaw, tolerance, on_settled) -> tuple[float, float]:
+    def _rotate(self, x, t, pose, target_yaw, tolerance, on_settled, *, min_speed=None,
+                settle_time=None) -> tuple[float, float]:
         cfg = self._config
         if x[_PHASE] == _SETTLING:
-            return self._settle(x, t, on_settled)
+            return self._settle(x, t, on_settled, settle_time)
         error = wrap_angle_scalar(target_yaw - pose[5])
         if abs(error) <= tolerance:
-            return self._settle(x, t, on_settled)
+            return self._settle(x, t, on_settled, settle_time)
         if not self._progress(x, t, abs(error), cfg.progress_angle):
             return 0.0, 0.0
-        w = min(self._speeds.rotate, max(cfg.min_rotate_speed, cfg.slow_down_rotate * abs(error)))
+        w_min = cfg.min_rotate_speed if min_speed is None else min_speed
+        w = min(self._speeds.rotate, max(w_min, cfg.slow_down_rotate * abs(error)))
         w = math.copysign(w, error)  # +yaw (counter-clockwise): left back, right forward
         return -w, w
 
@@ -442,7 +455,9 @@ class MoveController(LeafSystem):
         def captured(x, t):
             x[_PHASE], x[_PHASE_T0], x[_CAPTURE] = _CAPTURING, t, k
 
-        return self._rotate(x, t, pose, self._scan_target(x), cfg.scan_tolerance, captured)
+        return self._rotate(x, t, pose, self._scan_target(x), cfg.scan_tolerance, captured,
+                            min_speed=cfg.scan_min_rotate_speed,
+                            settle_time=cfg.scan_settle_time)
 
     # ---- outputs -------------------------------------------------------------------------------
     def _state(self, context):

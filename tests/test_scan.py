@@ -123,9 +123,10 @@ floor: |
     x, y = spec.cell_center(1, 1)
     np.testing.assert_allclose(scan.poses[:, :2], np.tile([x, y], (20, 1)), atol=0.03)
     assert np.all(np.diff(scan.poses[:, 5]) > 0)
-    # The thesis measured about 10 s for a scan; the sweep here takes a similar time.
+    # The thesis measured about 10 s for a scan; the primitive here (turn to -10 deg, 20
+    # captures, back to the heading) takes 8 s, its 20 captures about 5 s.
     print(f"simulated SCAN sweep {scan.duration:.2f} s, primitive {status[2]:.2f} s")
-    assert 5.0 < scan.duration < 20.0 and status[2] >= scan.duration
+    assert 6.0 < status[2] < 14.0 and 3.0 < scan.duration < status[2]
     cell, features = categorize_scan(scan, handles["mounts"],
                                      CategorizerConfig(cell_size=0.6, num_rows=spec.height),
                                      TerrainThresholds())
