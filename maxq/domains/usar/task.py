@@ -310,8 +310,8 @@ class UsarTeam:
         # Per robot and target frontier cell, the nearest planned distance from which a step
         # along the plan started since the map last grew (the Navigate progress measure).
         self.closest: list[dict] = [{} for _ in range(num_robots)]
-        # Terrain sweeps per cell and robot (scan_informative).
-        self.swept: list[dict[tuple[int, int], int]] = [{} for _ in range(num_robots)]
+        # Terrain sweeps per cell and robot (their end times; scan_informative).
+        self.swept: list[dict[tuple[int, int], set[float]]] = [{} for _ in range(num_robots)]
         self.steps = [0] * num_robots
         self.candidate_scans: dict[tuple[int, int], int] = {}
         self.served = [False] * num_robots
@@ -353,7 +353,9 @@ class UsarTeam:
         if not terrain:
             self._apply_detections(robot, r, c, iface.detect_victims(robot))
             return 0
-        self.swept[robot][(r, c)] = self.swept[robot].get((r, c), 0) + 1
+        # Keyed by the sweep's end time, so a step replayed over recorded primitives (the 3D
+        # adapter re-runs step() from the top) counts each sweep once.
+        self.swept[robot].setdefault((r, c), set()).add(float(iface.clock(robot)))
         before = int((self.map.merged.cls != UNKNOWN).sum())
         here = self.map.view(robot).class_at(r, c)
         self.map.record_visit(robot, r, c, here if here in TRAVERSABLE else int(Terrain.OPEN))
@@ -757,19 +759,19 @@ class UsarTeam:
         """Sweeps that read ``cell``: those at its 4-neighbours across edges with no known
         wall (a sweep on a later visit counts again: the robot's pose is a new one)."""
         r, c = cell
-        return sum(swept.get((r + dr, c + dc), 0) for h, (dr, dc) in enumerate(HEADING_STEPS)
-                   if not grid.wall_at(r, c, h))
+        return sum(len(swept.get((r + dr, c + dc), ())) for h, (dr, dc) in
+                   enumerate(HEADING_STEPS) if not grid.wall_at(r, c, h))
 
-    def _swept_by(self, robot: int) -> dict[tuple[int, int], int]:
+    def _swept_by(self, robot: int) -> dict[tuple[int, int], set]:
         """Sweeps per cell in the robot's map (every robot's with a shared map)."""
         if not self.config.share_map:
             return self.swept[robot]
         if self.num_robots == 1:
             return self.swept[0]
-        out: dict[tuple[int, int], int] = {}
-        for sw in self.swept:
-            for cell, n in sw.items():
-                out[cell] = out.get(cell, 0) + n
+        out: dict[tuple[int, int], set] = {}
+        for k, sw in enumerate(self.swept):
+            for cell, times in sw.items():
+                out.setdefault(cell, set()).update((k, t) for t in times)
         return out
 
     def scan_informative(self, robot: int) -> bool:
