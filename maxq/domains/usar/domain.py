@@ -83,8 +83,10 @@ class Durations:
     37 primitives through ``diagrams.driver.PrimitiveDriver``; 2026-12-13): FORWARD onto flat
     floor 2.40 s (n=22, 2.14-2.46), BACKWARD 2.42 s (n=1), onto World 3's small rubble 2.41 s
     (n=2: the robot straddles or rolls over the pieces as fast as over the floor), a quarter turn
-    4.65 s (n=8, 4.58-4.74), a half turn 7.64 s (n=3, 7.50-7.72), SCAN 13.34 s (n=2, the
-    +-10 deg sweep of 20 captures), a FORWARD into a wall 3.40 s (drive, stall, stop: STUCK).
+    4.65 s (n=8, 4.58-4.74), a half turn 7.64 s (n=3, 7.50-7.72), SCAN 7.97 s (n=2, the
+    +-10 deg sweep of 20 captures; 13.34 s before the SCAN steps were made faster, see
+    ``MoveControllerConfig.scan_settle_time``), a FORWARD into a wall 3.40 s (drive, stall,
+    stop: STUCK).
     ``idle_s`` is not measured (no motion: one controller settle).
     """
 
@@ -92,7 +94,7 @@ class Durations:
     climb_s: float = 2.4  # FORWARD/BACKWARD onto climbable rubble
     rotate_90_s: float = 4.65  # a quarter turn
     rotate_180_s: float = 7.65  # a half turn
-    scan_s: float = 13.35  # the +-10 deg depth sweep of the four scanners
+    scan_s: float = 7.97  # the +-10 deg depth sweep of the four scanners
     bump_s: float = 3.4  # time lost by a blocked move (drive, bump, stop)
     idle_s: float = 1.0  # a primitive of a disabled robot, a rotation to the current heading
 
