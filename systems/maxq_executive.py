@@ -54,6 +54,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from maxq.domains.usar.interface import Detection, Observation, Outcome, Primitive as TaskPrimitive
 from maxq.domains.usar.operator import ScriptedOperator
+from maxq.domains.usar.team_map import TRAVERSABLE
 from maxq.domains.usar.task import (
     ACTION_NAMES,
     CONTROL_MODES,
@@ -100,8 +101,12 @@ class MaxqExecutiveConfig:
     fall_drop: float = 0.12
     # ... or it tilted by more than this (in radians).
     flip_tilt: float = 1.0
-    # A detection at least this certain is "high certainty" (Table 6).
+    # A detection at least this certain (mean over the sweep's reports) is "high certainty"
+    # (Table 6).
     high_certainty: float = 0.5
+    # A cell counts as reported by a sweep when the victim sensor reported it in at least this
+    # fraction of its updates during the sweep.
+    repeat_fraction: float = 0.5
     # A primitive not finished after this long (in simulated seconds) is abandoned.
     primitive_timeout: float = 90.0
     # A SCAN's categorizer observation may arrive this long (in s) after the sweep ended.
@@ -109,6 +114,9 @@ class MaxqExecutiveConfig:
     # Categorizer points needed beyond a blocked edge to read the cell behind it (as the
     # FrontierMap's min_points_beyond_edge).
     min_points_beyond_edge: int = 12
+    # A FORWARD/BACKWARD blocked short of a cell the map holds traversable is re-commanded
+    # this many times before the task is told BLOCKED.
+    move_retries: int = 1
     # Decisions without a primitive one robot may take in one update before it must wait.
     max_instant_decisions: int = 50
 
@@ -121,6 +129,12 @@ class MaxqExecutiveConfig:
             if not getattr(self, name) > 0:
                 raise ValueError(f"MaxqExecutiveConfig.{name} must be > 0, "
                                  f"got {getattr(self, name)!r}")
+        if int(self.move_retries) != self.move_retries or self.move_retries < 0:
+            raise ValueError(f"MaxqExecutiveConfig.move_retries must be an integer >= 0, "
+                             f"got {self.move_retries!r}")
+        if not 0 <= self.repeat_fraction <= 1:
+            raise ValueError(f"MaxqExecutiveConfig.repeat_fraction must be in [0, 1], "
+                             f"got {self.repeat_fraction!r}")
         if not 0 <= self.high_certainty <= 1:
             raise ValueError(f"MaxqExecutiveConfig.high_certainty must be in [0, 1], "
                              f"got {self.high_certainty!r}")
@@ -141,8 +155,10 @@ class RobotRun:
     start_pose: tuple = ()  # INS pose when the primitive began
     max_tilt: float = 0.0  # largest |roll|, |pitch| seen during it (rad)
     obs_serial: int = 0  # the categorizer serial merged last
-    detections: dict = dataclasses.field(default_factory=dict)  # cell -> max certainty
+    detections: dict = dataclasses.field(default_factory=dict)  # cell -> (reports, sum certainty)
+    detection_updates: int = 0  # victim-sensor updates seen during the current sweep
     detection_time: float = -1.0  # time of the last victim-sensor update used
+    retries: int = 0  # re-commands of the current move after it was blocked
     tag_serial: int = 0
     tag_cell: tuple = (0, 0)
     help_serial: int = 0
@@ -410,9 +426,13 @@ class MaxqExecutive(LeafSystem):
         if t_det <= run.detection_time or t_det < run.started:
             return
         run.detection_time = t_det
-        for d in dets:
-            cell = cell_of(d["x"], d["y"], self._cell_size, self._num_rows)
-            run.detections[cell] = max(run.detections.get(cell, 0.0), float(d["certainty"]))
+        run.detection_updates += 1
+        for cell in {cell_of(d["x"], d["y"], self._cell_size, self._num_rows): None
+                     for d in dets}:
+            cert = max(float(d["certainty"]) for d in dets
+                       if cell_of(d["x"], d["y"], self._cell_size, self._num_rows) == cell)
+            count, total = run.detections.get(cell, (0, 0.0))
+            run.detections[cell] = (count + 1, total + cert)
 
     def _new_observation(self, context, run: RobotRun, k):
         obs = np.asarray(self._inputs[k]["observations"].Eval(context), dtype=float)
@@ -435,10 +455,16 @@ class MaxqExecutive(LeafSystem):
         return Observation(classes=tuple(classes), walls=tuple(walls))
 
     def _detections(self, run: RobotRun) -> tuple[Detection, ...]:
-        hi = self._config.high_certainty
-        return tuple(Detection(row=r, col=c, high_certainty=cert >= hi)
-                     for (r, c), cert in sorted(run.detections.items())
-                     if 0 <= r < self._spec.height and 0 <= c < self._spec.width)
+        """The sweep's victim reports: a cell reported in at least ``repeat_fraction`` of the
+        victim-sensor updates during the sweep (a victim in view is reported at every update, a
+        decoy's false alarm at random ones), at high certainty if its mean certainty reaches
+        ``high_certainty``."""
+        cfg = self._config
+        need = max(1.0, cfg.repeat_fraction * run.detection_updates)
+        return tuple(Detection(row=r, col=c, high_certainty=total / count >= cfg.high_certainty)
+                     for (r, c), (count, total) in sorted(run.detections.items())
+                     if count >= need - 1e-9 and
+                     0 <= r < self._spec.height and 0 <= c < self._spec.width)
 
     def outcome_of(self, primitive: Primitive, start_pose, end_pose, max_tilt: float,
                    moved: bool) -> Outcome:
@@ -482,6 +508,17 @@ class MaxqExecutive(LeafSystem):
         moved = self._task_pose(view.pose, pose, run.primitive, Outcome.MOVED)[:2] != \
             view.pose[:2]
         outcome = self.outcome_of(run.primitive, run.start_pose, pose, run.max_tilt, moved)
+        if outcome == Outcome.BLOCKED and run.retries < cfg.move_retries and \
+                self._ahead_traversable(s, k, view.pose, run.primitive):
+            # The scans say the cell is open or climbable: a P3AT (0.49 m wide) that scraped a
+            # door post or a rubble chunk in a 0.6 m cell tries once more before the task hears
+            # of a collision (which maps the cell as an obstacle for good).
+            run.retries += 1
+            key = f"{run.primitive.name}:RETRIED"
+            run.outcomes[key] = run.outcomes.get(key, 0) + 1
+            self._command_primitive(context, run, k, TaskPrimitive(run.task_primitive), t,
+                                    retry=True)
+            return None
         key = f"{run.primitive.name}:{outcome.name}"
         run.outcomes[key] = run.outcomes.get(key, 0) + 1
         fallen = view.fallen or outcome == Outcome.FELL
@@ -493,6 +530,15 @@ class MaxqExecutive(LeafSystem):
             stuck=view.stuck, fallen=fallen)
         run.primitives += 1
         return rec
+
+    @staticmethod
+    def _ahead_traversable(s, k, before, primitive: Primitive) -> bool:
+        move_h = before[2] if primitive == Primitive.FORWARD else (before[2] + 2) % 4
+        grid = s.team.map.view(k)
+        if grid.wall_at(before[0], before[1], move_h):
+            return False
+        dr, dc = ((0, 1), (-1, 0), (0, -1), (1, 0))[move_h]
+        return grid.class_at(before[0] + dr, before[1] + dc) in TRAVERSABLE
 
     def _task_pose(self, before, pose, primitive: Primitive, outcome: Outcome):
         """The (row, col, heading) the task continues from. The task reasons in cells: a
@@ -528,7 +574,7 @@ class MaxqExecutive(LeafSystem):
                     primitive=TaskPrimitive.SCAN, outcome=Outcome.SCANNED,
                     pose=self._snapped(self._pose(context, k)), clock=t,
                     observation=observation, detections=self._detections(run)))
-                run.detections = {}
+                run.detections, run.detection_updates = {}, 0
             return None
         if int(served) < run.help_serial:
             return None
@@ -574,7 +620,7 @@ class MaxqExecutive(LeafSystem):
                 r_state = team.states[k]
                 run.help_reason = HELP_REASONS["stuck" if r_state.disabled else "no_frontier"]
                 run.waiting, run.started = "hand_over", t
-                run.handover_scans, run.detections = [], {}
+                run.handover_scans, run.detections, run.detection_updates = [], {}, 0
                 return
             # The step is committed.
             if s.operator is not None:
@@ -597,14 +643,17 @@ class MaxqExecutive(LeafSystem):
             return True
         return False
 
-    def _command_primitive(self, context, run: RobotRun, k, primitive, t) -> None:
+    def _command_primitive(self, context, run: RobotRun, k, primitive, t, *,
+                           retry: bool = False) -> None:
         run.primitive = primitive_by_name(TaskPrimitive(primitive).name)
         run.task_primitive = int(primitive)
         run.seq += 1
         run.waiting, run.started = "primitive", t
-        run.start_pose = tuple(self._pose(context, k))
-        run.max_tilt = 0.0
-        run.detections = {}
+        if not retry:
+            run.start_pose = tuple(self._pose(context, k))
+            run.max_tilt = 0.0
+            run.retries = 0
+        run.detections, run.detection_updates = {}, 0
         run.finished_at = -1.0
 
 
