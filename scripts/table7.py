@@ -135,8 +135,15 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     jobs = [(w, c) for w in args.worlds for c in args.configs]
+    done = {}
+
+    def partial(i, row):  # a batch cut short keeps the rows it measured
+        done[i] = row
+        write_table([done[j] for j in sorted(done)], args.out)
+
     ordered = run_jobs(run_one, [(w, c, args.policy, args.seed, args.max_sim_time, args.out)
-                                 for w, c in jobs], jobs=max(1, args.jobs), desc="table 7")
+                                 for w, c in jobs], jobs=max(1, args.jobs), desc="table 7",
+                       on_result=partial)
     write_table(ordered, args.out)
     plot(ordered, args.out)
     print((args.out / "table7.md").read_text())
