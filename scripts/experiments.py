@@ -43,7 +43,8 @@ necessary / unnecessary) go to ``DIR/experiments.csv``, ``DIR/experiments.md`` a
 ``DIR/experiments.json`` (with ``format_version``, the per-trial rows and the claims), each
 written atomically, and rewritten as each mission finishes (``settings.missions_done`` of
 ``settings.missions``), so a run cut short keeps what it measured; ``--summarize-only`` rebuilds
-them from the missions' ``metrics.json`` without running anything. The table and the claims,
+them from the missions' ``metrics.json`` without running anything, and ``--resume`` runs only
+the missions that have none yet. The table and the claims,
 with their numbers, are printed.
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
@@ -284,15 +285,18 @@ def main(argv=None) -> int:
                    choices=[c.name for c in CONFIGS])
     p.add_argument("--summarize-only", action="store_true",
                    help="run nothing: rebuild the tables from the missions already in --out")
+    p.add_argument("--resume", action="store_true",
+                   help="run only the missions without a metrics.json in --out")
     args = p.parse_args(argv)
     if args.seeds < 1:
         p.error(f"--seeds must be >= 1, got {args.seeds}")
     if not args.policy.is_file():
         p.error(f"--policy {args.policy} does not exist (train one with scripts/train_maxq.py)")
     worlds = {"structured": args.worlds_structured, "unstructured": args.worlds_unstructured}
-    # Teams first, unstructured first: the longest missions start early in the pool.
+    # Unstructured first, one robot before the team: a run cut short has whole claim pairs
+    # (semi vs autonomous, then team vs one robot) rather than unmatched rows.
     chosen = sorted((BY_NAME[n] for n in args.configs),
-                    key=lambda c: (-c.robots, c.kind != "unstructured"))
+                    key=lambda c: (c.kind != "unstructured", c.robots))
     jobs = [(c.name, w, s, args.policy, args.max_sim_time, args.out)
             for c in chosen for w in worlds[c.kind] for s in range(args.seeds)]
     settings = {"seeds": args.seeds, "max_sim_time_s": args.max_sim_time,
@@ -306,13 +310,21 @@ def main(argv=None) -> int:
             p.error(f"--summarize-only: no mission metrics.json under {args.out}")
     else:
         done = {}
+        if args.resume:  # missions already written are read, not run again
+            for i, j in enumerate(jobs):
+                row = load_trial(*j[:3], args.out)
+                if row is not None:
+                    done[i] = row
 
         def partial(i, row):  # the tables so far, so a run cut short keeps what it measured
             done[i] = row
             write_results([done[k] for k in sorted(done)], args.out,
                           settings={**settings, "missions_done": len(done)})
 
-        trials = run_jobs(run_trial, jobs, jobs=args.jobs, desc="experiments", on_result=partial)
+        todo = [i for i in range(len(jobs)) if i not in done]
+        run_jobs(run_trial, [jobs[i] for i in todo], jobs=args.jobs, desc="experiments",
+                 on_result=lambda k, row: partial(todo[k], row))
+        trials = [done[k] for k in sorted(done)]
     doc = write_results(trials, args.out, settings={**settings, "missions_done": len(trials)})
     print((args.out / "experiments.md").read_text())
     for c in doc["claims"]:

@@ -145,7 +145,7 @@ def test_trial_row_from_mission_metrics(ex):
         3, "semi-autonomous", 2, "world9")
 
 
-def test_main_runs_real_tiny_missions(ex, tmp_path, capsys):
+def test_main_runs_real_tiny_missions(ex, tmp_path, capsys, monkeypatch):
     world = tmp_path / "exp_tiny.yaml"
     world.write_text(TINY)
     out = tmp_path / "out"
@@ -166,6 +166,15 @@ def test_main_runs_real_tiny_missions(ex, tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "| 1-semi-unstruct | 2 | 1 | semi-autonomous | exp_tiny |" in printed
     assert printed.count("NOT RUN:") == len(ex.SEMI_CLAIMS) + len(ex.TEAM_CLAIMS)
+    # --resume runs only the missions without a metrics.json: here none.
+    def no_run(*args):
+        raise AssertionError(f"--resume ran {args}")
+
+    monkeypatch.setattr(ex, "run_trial", no_run)
+    assert ex.main(["--out", str(out), "--worlds-structured", str(world), "--worlds-unstructured",
+                    str(world), "--resume", "--jobs", "1", "--configs", "1-auto-struct",
+                    "1-semi-unstruct"]) == 0
+    assert json.loads((out / "experiments.json").read_text())["table"] == data["table"]
     # --summarize-only rebuilds the same tables from the missions' metrics.json files.
     (out / "experiments.json").unlink()
     assert ex.main(["--out", str(out), "--worlds-structured", str(world), "--worlds-unstructured",
