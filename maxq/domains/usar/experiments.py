@@ -26,23 +26,26 @@ policies/usar_maxq.npz``: 105,986 primitive steps in 57 s (1,850 steps/s); flat-
 (``--method flat-q``): 151,277 steps in 75 s (2,007 steps/s).
 
 Held-out maps (``python scripts/evaluate.py --policy policies/usar_maxq.npz --flat-policy
-policies/usar_flat_q.npz --maps 100 --seed 0 --out out/usar_eval``, 110 s), semi-autonomous /
-autonomous: maxq explored 0.960 / 0.893, victims identified 0.975 / 0.925, false tags per
-mission 0.04 / 0.04, collisions 0.25 / 0.22, time to 90 % 1245 / 1212 s (88 / 74 missions
-reach 90 %), mission 1547 / 1346 s; frontier 0.978 / 0.906, 0.965 / 0.895, 0.08 / 0.07,
-0.14 / 0.13, 1120 / 1085 s (89 / 72), 1406 / 1214 s; flat-q 0.874 / 0.848, 0.625 / 0.600,
-0.16 / 0.16, 9.56 / 9.55, 1542 / 1530 s; maxq-frozen 0.963 / 0.885, 0.965 / 0.920,
-collisions 0.82 / 0.77. Where MAXQ loses: victims stay short of 0.99 (the misses are cells
-never explored: a mission ends when the robot's map has no reachable frontier, and a misread
-or a sub-scene given up hides some), it is about 11 % slower to 90 % than greedy frontier
+policies/usar_flat_q.npz --maps 100 --seed 0 --out out/usar_eval``; times with the 7.97 s SCAN
+of the faster 3D sweep, 2026-12-13), semi-autonomous / autonomous: maxq explored 0.960 /
+0.893, victims identified 0.975 / 0.925, collisions 0.25 / 0.22, time to 90 % 926 / 897 s
+(88 / 74 missions reach 90 %), mission 1171 / 1012 s; frontier 0.978 / 0.906, 0.965 / 0.895,
+0.14 / 0.13, 817 / 789 s (89 / 72), 1046 / 894 s; flat-q 0.874 / 0.848, 0.625 / 0.600,
+9.56 / 9.55 collisions, time to 90 % 1220 / 1208 s; maxq-frozen 0.963 / 0.885, 0.965 / 0.920,
+collisions 0.82 / 0.77. (With the 13.35 s SCAN before: maxq 1245 / 1212 s to 90 %, frontier
+1120 / 1085 s; coverage, victims and collisions do not depend on durations.)
+Where MAXQ loses: victims stay short of 0.99 (the misses are cells never explored: a mission ends when the robot's map has no reachable frontier, and a misread
+or a sub-scene given up hides some), it is about 13 % slower to 90 % than greedy frontier
 (it drives more cells, 104 moves against 90 on World 3, sub-scene by sub-scene), and greedy
 frontier explores a little more. It beats frontier on victims and false tags, and flat Q on
 everything. Training seeds 1 and 2 (same commands, ``--seed 1`` / ``--seed 2``; 82 s and 60 s
 on the loaded machine) give maxq semi-autonomous explored 0.958 / 0.953, victims 0.965 /
 0.960, collisions 0.24 / 0.32, time to 90 % 1256 / 1331 s.
 
-Worlds (``python scripts/evaluate.py --policy policies/usar_maxq.npz --world world1 world2
-world3 world4 --methods maxq frontier --robots 1 3 --repeats 3 --out /tmp/ev34``), autonomous,
+Worlds, with the 13.35 s SCAN (``python scripts/evaluate.py --policy policies/usar_maxq.npz
+--world world1 world2 world3 world4 --methods maxq frontier --robots 1 3 --repeats 3 --out
+/tmp/ev34``; with the 7.97 s SCAN World 3 one robot reaches 90 % in 578-661 s and World 4 in
+1093-1201 s, three robots 281-300 s and 585-1054 s), autonomous,
 maxq one robot / three robots (mean mission time; time to 90 % per mission): World 3 explored
 0.971 / 1.000, mission 1370 / 555 s, t90 878, 1175, 1155 / 436, 404, 444 s, victims 3, 3, 2 of
 3 with one robot and 3, 3, 3 with three, no false tags; World 4 explored 1.000 / 1.000, mission
