@@ -31,9 +31,12 @@ and checks the claims of issue 7 on like-for-like rows (same worlds, same seeds)
   ``3-auto-unstruct``;
 * a team finishes sooner than one robot: ``3-auto-struct`` vs ``1-auto-struct``,
   ``3-auto-unstruct`` vs ``1-auto-unstruct`` and ``3-semi-unstruct`` vs ``1-semi-unstruct``.
-  "Finishes sooner" holds when the team finished at least as many trials as the single robot and
-  its mean trial time is lower. A trial that hits ``--max-sim-time`` counts its limit as its
-  time (it did not finish); the mean time to 90 % explored is reported beside it.
+  A mission "finishes" when every robot's mission is over (the executive found nothing left
+  it can reach, or the robot was incapacitated), not when the world is explored: a single robot
+  stuck early ends its trial early. So the claim compares equal work: per world and seed, the
+  simulated time the team took to explore as much as the single robot explored in its whole
+  trial, against the time the single robot took to get there. It holds when the team got there
+  in every pair and its mean time is lower. The mean trial times are reported beside it.
 
 Every mission (the shipped policy ``--policy``, learning online, seed ``0..--seeds-1``) writes
 into ``DIR/<config>/<world>_s<seed>/`` (``metrics.json``, ``timeseries.csv``, ``explored.png``).
@@ -63,6 +66,7 @@ from pathlib import Path
 
 from diagrams.mission_batch import run_jobs, write_atomic
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
+from systems.mission_monitor import read_timeseries
 
 FORMAT_VERSION = 1
 STRUCTURED = ("world1", "world2")
@@ -99,7 +103,8 @@ TEAM_CLAIMS = (("3-auto-struct", "1-auto-struct"), ("3-auto-unstruct", "1-auto-u
 TRIAL_COLUMNS = ("config", "world", "seed", "robots", "mode", "finished", "trial_time_s",
                  "explored_fraction", "victims_found", "victims_total", "false_tags",
                  "collisions", "incapacitations", "human_requests_necessary",
-                 "human_requests_unnecessary", "time_to_90_s", "real_time_factor")
+                 "human_requests_unnecessary", "time_to_90_s", "real_time_factor",
+                 "explored_curve")
 COLUMNS = ("config", "experiment", "robots", "control_mode", "worlds", "trials", "finished",
            "mean_trial_time_s", "mean_time_to_90_s", "mean_explored_fraction",
            "mean_victims_found", "mean_victims_identified_fraction", "false_tags", "collisions",
@@ -119,7 +124,9 @@ def run_trial(config: str, world: str, seed: int, policy, max_sim_time: float,
     result = run_mission(MissionOptions(world=world, robots=c.robots, mode=c.mode,
                                         policy=policy, seed=seed, max_sim_time=max_sim_time,
                                         out=folder, progress=False))
-    return trial_row(c, world, seed, result.metrics)
+    series = (read_timeseries(result.paths["timeseries"]) if "timeseries" in result.paths
+              else None)
+    return trial_row(c, world, seed, result.metrics, series)
 
 
 def load_trial(config: str, world: str, seed: int, out: Path) -> dict | None:
@@ -128,16 +135,38 @@ def load_trial(config: str, world: str, seed: int, out: Path) -> dict | None:
     path = trial_folder(out, config, world, seed) / "metrics.json"
     if not path.is_file():
         return None
+    series_path = path.with_name("timeseries.csv")
     try:
-        return trial_row(BY_NAME[config], world, seed, json.loads(path.read_text()))
+        return trial_row(BY_NAME[config], world, seed, json.loads(path.read_text()),
+                         read_timeseries(series_path) if series_path.is_file() else None)
     except (KeyError, ValueError) as e:
         raise ValueError(f"{path}: not a mission metrics file of scripts/experiments.py "
                          f"({type(e).__name__}: {e})") from e
 
 
-def trial_row(c: Config, world: str, seed: int, m: dict) -> dict:
+def explored_curve(series: dict | None) -> list:
+    """``[[t, fraction], ...]`` at each increase of the explored fraction of a mission's
+    ``timeseries.csv`` (``read_timeseries``), starting with the first sample."""
+    if series is None:
+        return []
+    curve = []
+    for t, f in zip(series["time_s"], series["explored_fraction"]):
+        if not curve or f > curve[-1][1] + 1e-12:
+            curve.append([round(float(t), 2), round(float(f), 6)])
+    return curve
+
+
+def time_to(curve: list, fraction: float) -> float | None:
+    """The first time of ``curve`` (:func:`explored_curve`) at which ``fraction`` is explored."""
+    for t, f in curve:
+        if f >= fraction - 1e-6:
+            return t
+    return None
+
+
+def trial_row(c: Config, world: str, seed: int, m: dict, series: dict | None = None) -> dict:
     """A trial row of :data:`TRIAL_COLUMNS` from a mission's metrics (``MissionResult.metrics``;
-    ``time_to_coverage_s`` is present when the mission wrote its files)."""
+    ``time_to_coverage_s`` is present when the mission wrote its files) and its time series."""
     reach = (m.get("time_to_coverage_s") or {}).get(f"{COVERAGE_MARK:g}")
     return {"config": c.name, "world": m.get("world", Path(world).stem), "seed": seed,
             "robots": c.robots, "mode": c.mode, "finished": bool(m["finished"]),
@@ -149,7 +178,8 @@ def trial_row(c: Config, world: str, seed: int, m: dict) -> dict:
             "human_requests_necessary": int(m["human_requests_necessary"]),
             "human_requests_unnecessary": int(m["human_requests_unnecessary"]),
             "time_to_90_s": None if reach is None else round(float(reach), 1),
-            "real_time_factor": round(float(m["real_time_factor"]), 2)}
+            "real_time_factor": round(float(m["real_time_factor"]), 2),
+            "explored_curve": explored_curve(series)}
 
 
 def _mean(xs):
@@ -185,10 +215,27 @@ def summarize(trials: list[dict]) -> list[dict]:
     return rows
 
 
-def check_claims(rows: list[dict]) -> list[dict]:
+def team_pairs(trials: list[dict], team: str, one: str) -> list[dict]:
+    """Per world and seed run by both ``team`` and ``one``: the single robot's final explored
+    fraction, its time to reach it and the team's (None if the team never did)."""
+    ones = {(t["world"], t["seed"]): t for t in trials if t["config"] == one}
+    pairs = []
+    for t in trials:
+        o = ones.get((t["world"], t["seed"]))
+        if t["config"] != team or o is None:
+            continue
+        # The last sample of its time series (the metrics' final poll may be a cell ahead).
+        target = o["explored_curve"][-1][1] if o["explored_curve"] else o["explored_fraction"]
+        pairs.append({"world": t["world"], "seed": t["seed"], "explored_fraction": target,
+                      "one_s": time_to(o["explored_curve"], target),
+                      "team_s": time_to(t["explored_curve"], target)})
+    return pairs
+
+
+def check_claims(rows: list[dict], trials: list[dict]) -> list[dict]:
     """Issue 7's claims on the like-for-like rows of the module docstring. Each claim is a dict
     with ``claim``, ``compares`` ([row, baseline row]), ``holds`` (None when a row is missing)
-    and ``detail`` (the numbers)."""
+    and ``detail`` (the numbers); the team claims also carry their per-world ``pairs``."""
     by = {r["config"]: r for r in rows}
     claims = []
     for semi, auto in SEMI_CLAIMS:
@@ -199,26 +246,35 @@ def check_claims(rows: list[dict]) -> list[dict]:
             s, a = by[semi], by[auto]
             explores = s["mean_explored_fraction"] >= a["mean_explored_fraction"]
             fewer = s["incapacitations"] < a["incapacitations"]
+            same = s["incapacitations"] == a["incapacitations"]
             claim["holds"] = bool(explores and fewer)
             claim["detail"] = (
                 f"explored {100 * s['mean_explored_fraction']:.1f} % vs "
                 f"{100 * a['mean_explored_fraction']:.1f} % ({'>=' if explores else '<'}); "
                 f"incapacitations {s['incapacitations']} vs {a['incapacitations']} "
-                f"({'fewer' if fewer else 'equal' if s['incapacitations'] == a['incapacitations'] else 'more'})")
+                f"({'fewer' if fewer else 'equal' if same else 'more'})")
         claims.append(claim)
     for team, one in TEAM_CLAIMS:
-        claim = {"claim": "a team finishes sooner than one robot", "compares": [team, one],
-                 "holds": None, "detail": "not run"}
-        if team in by and one in by:
+        claim = {"claim": "a team finishes sooner than one robot (time to the single robot's "
+                          "coverage)", "compares": [team, one], "holds": None,
+                 "detail": "not run", "pairs": []}
+        pairs = team_pairs(trials, team, one)
+        if team in by and one in by and pairs:
             t, o = by[team], by[one]
-            sooner = t["mean_trial_time_s"] < o["mean_trial_time_s"]
-            enough = t["finished"] >= o["finished"]
-            claim["holds"] = bool(sooner and enough)
+            reached = all(q["team_s"] is not None and q["one_s"] is not None for q in pairs)
+            team_mean = _mean([q["team_s"] for q in pairs]) if reached else None
+            one_mean = _mean([q["one_s"] for q in pairs])
+            claim["holds"] = bool(reached and team_mean < one_mean)
+            claim["pairs"] = pairs
             claim["detail"] = (
-                f"mean trial time {t['mean_trial_time_s']} s vs {o['mean_trial_time_s']} s "
-                f"({'sooner' if sooner else 'not sooner'}); finished {t['finished']}/"
-                f"{t['trials']} vs {o['finished']}/{o['trials']}; time to 90 % explored "
-                f"{t['mean_time_to_90_s']} s vs {o['mean_time_to_90_s']} s")
+                "time to the single robot's final coverage ("
+                + ", ".join(f"{q['world']} {100 * q['explored_fraction']:.1f} %: "
+                            f"{_fmt(q['team_s'])} s vs {_fmt(q['one_s'])} s" for q in pairs)
+                + f"): mean {_fmt(team_mean)} s vs {_fmt(one_mean)} s"
+                + ("" if reached else " (the team never reached it in some world)")
+                + f"; mean trial time {t['mean_trial_time_s']} s vs {o['mean_trial_time_s']} s;"
+                f" explored {100 * t['mean_explored_fraction']:.1f} % vs "
+                f"{100 * o['mean_explored_fraction']:.1f} %")
         claims.append(claim)
     return claims
 
@@ -255,7 +311,7 @@ def write_results(trials: list[dict], out: Path, *, settings: dict) -> dict:
     """Writes ``experiments.csv``, ``.md`` and ``.json`` into ``out`` (atomically); returns the
     JSON document."""
     rows = summarize(trials)
-    claims = check_claims(rows)
+    claims = check_claims(rows, trials)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     text = io.StringIO()

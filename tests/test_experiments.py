@@ -41,7 +41,8 @@ def _trial(ex, config, world="w", seed=0, **kw):
            "mode": ex.BY_NAME[config].mode, "finished": True, "trial_time_s": 500.0,
            "explored_fraction": 0.9, "victims_found": 2, "victims_total": 3, "false_tags": 0,
            "collisions": 1, "incapacitations": 1, "human_requests_necessary": 0,
-           "human_requests_unnecessary": 0, "time_to_90_s": 400.0, "real_time_factor": 5.0}
+           "human_requests_unnecessary": 0, "time_to_90_s": 400.0, "real_time_factor": 5.0,
+           "explored_curve": [[0.0, 0.1], [250.0, 0.5], [400.0, 0.9]]}
     row.update(kw)
     assert set(row) == set(ex.TRIAL_COLUMNS)
     return row
@@ -87,38 +88,55 @@ def test_rows_follow_the_config_order(ex):
 def test_semi_claim_needs_coverage_and_strictly_fewer_incapacitations(ex):
     better = {"1-semi-unstruct": {"explored_fraction": 0.95, "incapacitations": 0},
               "3-semi-unstruct": {"explored_fraction": 0.9, "incapacitations": 2}}
-    claims = ex.check_claims(ex.summarize(_all_configs(ex, **better)))
+    trials = _all_configs(ex, **better)
+    claims = ex.check_claims(ex.summarize(trials), trials)
     one = _claim(claims, "1-semi-unstruct", "1-auto-unstruct")
     assert one["holds"] is True and "95.0 % vs 90.0 %" in one["detail"]
     team = _claim(claims, "3-semi-unstruct", "3-auto-unstruct")
     assert team["holds"] is False and "4 vs 2 (more)" in team["detail"]
-    tie = ex.check_claims(ex.summarize(_all_configs(ex)))
+    tie = ex.check_claims(ex.summarize(_all_configs(ex)), _all_configs(ex))
     assert _claim(tie, "1-semi-unstruct", "1-auto-unstruct")["holds"] is False  # equal is not fewer
-    less = ex.check_claims(ex.summarize(_all_configs(
-        ex, **{"1-semi-unstruct": {"explored_fraction": 0.5, "incapacitations": 0}})))
+    trials = _all_configs(ex, **{"1-semi-unstruct": {"explored_fraction": 0.5,
+                                                     "incapacitations": 0}})
+    less = ex.check_claims(ex.summarize(trials), trials)
     assert _claim(less, "1-semi-unstruct", "1-auto-unstruct")["holds"] is False
 
 
-def test_team_claim_needs_a_lower_time_and_as_many_finished_trials(ex):
-    sooner = {"3-auto-struct": {"trial_time_s": 200.0}}
-    claims = ex.check_claims(ex.summarize(_all_configs(ex, **sooner)))
-    assert _claim(claims, "3-auto-struct", "1-auto-struct")["holds"] is True
-    assert _claim(claims, "3-auto-unstruct", "1-auto-unstruct")["holds"] is False  # equal times
-    # Sooner only because the team's trials were cut by the limit: not finished, no claim.
-    cut = {"3-auto-struct": {"trial_time_s": 200.0, "finished": False}}
-    claims = ex.check_claims(ex.summarize(_all_configs(ex, **cut)))
+def test_team_claim_compares_the_time_to_the_single_robots_coverage(ex):
+    faster = {"3-auto-struct": {"explored_curve": [[0.0, 0.1], [150.0, 0.9], [300.0, 1.0]],
+                                "explored_fraction": 1.0, "trial_time_s": 700.0}}
+    claims = ex.check_claims(ex.summarize(_all_configs(ex, **faster)), _all_configs(ex, **faster))
     c = _claim(claims, "3-auto-struct", "1-auto-struct")
-    assert c["holds"] is False and "finished 0/2 vs 2/2" in c["detail"]
+    # The team's trial lasted longer (700 s vs 500 s) but it had the robot's 90 % at 150 s.
+    assert c["holds"] is True and "mean 150 s vs 400 s" in c["detail"]
+    assert [(q["world"], q["team_s"], q["one_s"]) for q in c["pairs"]] == [
+        ("a", 150.0, 400.0), ("b", 150.0, 400.0)]
+    assert _claim(claims, "3-auto-unstruct", "1-auto-unstruct")["holds"] is False  # equal times
+    # A team that stops short of the single robot's coverage in one world does not finish sooner.
+    short = {"3-auto-struct": {"explored_curve": [[0.0, 0.1], [100.0, 0.5]],
+                               "explored_fraction": 0.5, "trial_time_s": 100.0}}
+    trials = _all_configs(ex, **short)
+    c = _claim(ex.check_claims(ex.summarize(trials), trials), "3-auto-struct", "1-auto-struct")
+    assert c["holds"] is False and "never reached" in c["detail"]
+
+
+def test_explored_curve_and_time_to(ex):
+    series = {"time_s": [0.0, 1.0, 2.0, 3.0], "explored_fraction": [0.1, 0.1, 0.4, 0.4]}
+    curve = ex.explored_curve(series)
+    assert curve == [[0.0, 0.1], [2.0, 0.4]]
+    assert (ex.time_to(curve, 0.1), ex.time_to(curve, 0.3), ex.time_to(curve, 0.5)) == (
+        0.0, 2.0, None)
 
 
 def test_a_claim_without_its_rows_is_not_run(ex):
-    claims = ex.check_claims(ex.summarize([_trial(ex, "1-auto-struct")]))
+    claims = ex.check_claims(ex.summarize([_trial(ex, "1-auto-struct")]),
+                             [_trial(ex, "1-auto-struct")])
     assert len(claims) == len(ex.SEMI_CLAIMS) + len(ex.TEAM_CLAIMS)
     assert all(c["holds"] is None and c["detail"] == "not run" for c in claims)
 
 
 def test_write_results_files(ex, tmp_path):
-    trials = _all_configs(ex, **{"3-auto-struct": {"trial_time_s": 200.0}})
+    trials = _all_configs(ex, **{"3-auto-struct": {"explored_curve": [[0.0, 0.9]]}})
     doc = ex.write_results(trials, tmp_path, settings={"seeds": 1})
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         "experiments.csv", "experiments.json", "experiments.md"]
@@ -143,6 +161,7 @@ def test_trial_row_from_mission_metrics(ex):
     assert row["trial_time_s"] == 1800.0 and row["time_to_90_s"] is None
     assert (row["robots"], row["mode"], row["seed"], row["world"]) == (
         3, "semi-autonomous", 2, "world9")
+    assert row["explored_curve"] == []
 
 
 def test_main_runs_real_tiny_missions(ex, tmp_path, capsys, monkeypatch):
@@ -162,6 +181,7 @@ def test_main_runs_real_tiny_missions(ex, tmp_path, capsys, monkeypatch):
         m = json.loads((out / t["config"] / "exp_tiny_s0" / "metrics.json").read_text())
         assert m["control_mode"] == t["mode"]
         assert m["explored_fraction"] == pytest.approx(t["explored_fraction"], abs=1e-4)
+        assert t["explored_curve"][-1][1] == pytest.approx(t["explored_fraction"], abs=1e-4)
     assert data["settings"]["missions"] == data["settings"]["missions_done"] == 2
     printed = capsys.readouterr().out
     assert "| 1-semi-unstruct | 2 | 1 | semi-autonomous | exp_tiny |" in printed
