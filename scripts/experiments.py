@@ -286,7 +286,7 @@ def _fmt(x, pct=False):
 
 
 def markdown(rows: list[dict], claims: list[dict]) -> str:
-    lines = ["| config | experiment | robots | control mode | worlds | trials (finished) | "
+    lines = ["| config | experiment | robots | control mode | worlds | trials (mission over) | "
              "mean trial time (s) | mean time to 90 % (s) | mean explored % | mean victims "
              "(% identified) | false tags | collisions | incapacitations | human requests "
              "(necessary / unnecessary) |", "|" + "---|" * 14]
