@@ -267,8 +267,9 @@ class MaxqExecutive(LeafSystem):
         self._spec = spec
         self._cell_size, self._num_rows = float(cell_size), int(num_rows)
         self._status_seq = status_seq or (lambda seq: seq)
+        # A blocked 3D move marks the edge, not the cell (see TaskConfig.bump_marks).
         task_config = dataclasses.replace(task_config or TaskConfig(),
-                                          control_mode=cfg.control_mode)
+                                          control_mode=cfg.control_mode, bump_marks="edge")
         n = len(self._robots)
         starts = [self._start_pose(number) for number in numbers]
         iface = ReplayRescue(spec, starts)

@@ -184,6 +184,12 @@ class TaskConfig:
     scan_after_move: str = "informative"
     turn_aware: bool = True
     rewards: Rewards = dataclasses.field(default_factory=Rewards)
+    # What a blocked move teaches the map: "cell" (the cell beyond is an obstacle: in the
+    # cell-level domain only blocking cells and walls stop a move) or "edge" (the edge cannot be
+    # crossed: the 3D robot, 0.47 m wide in 0.57 m doors, can be stopped by a door post or a
+    # sideways tilt with the cell beyond open; a later sweep must not reopen it, and the cell may
+    # still be reached from another side).
+    bump_marks: str = "cell"
 
     def validate(self) -> None:
         if self.control_mode not in CONTROL_MODES:
@@ -195,6 +201,9 @@ class TaskConfig:
         if self.scan_after_move not in SCAN_RULES:
             raise ValueError(f"TaskConfig.scan_after_move must be one of {SCAN_RULES}, got "
                              f"{self.scan_after_move!r}")
+        if self.bump_marks not in ("cell", "edge"):
+            raise ValueError(f"TaskConfig.bump_marks must be 'cell' or 'edge', "
+                             f"got {self.bump_marks!r}")
         if self.climb_cost < 1:
             raise ValueError(f"TaskConfig.climb_cost must be >= 1, got {self.climb_cost!r}")
 
@@ -720,7 +729,10 @@ class UsarTeam:
             # A bump: the cell (or its edge) is not traversable; the map learns it.
             if not grid.wall_at(r, c, move_h) and (r + dr, c + dc) not in \
                     {iface.pose(k)[:2] for k in range(self.num_robots) if k != robot}:
-                self.map.record_class(robot, r + dr, c + dc, int(Terrain.NON_CLIMBABLE))
+                if self.config.bump_marks == "edge":
+                    self.map.record_wall(robot, r, c, move_h)
+                else:
+                    self.map.record_class(robot, r + dr, c + dc, int(Terrain.NON_CLIMBABLE))
             return rw.collision
         if out == Outcome.DISABLED:
             return rw.step
