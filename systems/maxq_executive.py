@@ -52,7 +52,8 @@ import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from maxq.domains.usar.interface import Detection, Observation, Outcome, Primitive as TaskPrimitive
+from maxq.domains.usar.interface import Detection, Observation, Outcome, neighbour
+from maxq.domains.usar.interface import Primitive as TaskPrimitive
 from maxq.domains.usar.operator import ScriptedOperator
 from maxq.domains.usar.team_map import TRAVERSABLE
 from maxq.domains.usar.task import (
@@ -62,6 +63,7 @@ from maxq.domains.usar.task import (
     UsarTeam,
     mission_over,
 )
+from systems.command_arbiter import HelpReason
 from systems.primitives import COMMAND_SIZE, STATUS_SIZE, Primitive, Status, primitive_by_name
 from systems.replay_interface import (
     HAND_OVER,
@@ -79,7 +81,6 @@ from systems.victim_sensor import decode_detections
 
 POSE_SIZE = 6
 SUMMARY_FIELDS = ("done", "decisions", "primitives", "return")
-HELP_REASONS = {"stuck": 1, "no_frontier": 2, "other": 3}
 _INIT = -1  # the pseudo action of a robot's first scan
 
 
@@ -418,7 +419,7 @@ class MaxqExecutive(LeafSystem):
                          num_rows=self._num_rows)
 
     def _plain_record(self, context, s, k, what, t) -> PrimitiveRecord:
-        view = s.team.iface._views[k]
+        view = s.team.iface.view(k)
         return PrimitiveRecord(primitive=what, outcome=None, pose=view.pose, clock=t,
                                stuck=view.stuck, fallen=view.fallen)
 
@@ -428,10 +429,11 @@ class MaxqExecutive(LeafSystem):
             return
         run.detection_time = t_det
         run.detection_updates += 1
-        for cell in {cell_of(d["x"], d["y"], self._cell_size, self._num_rows): None
-                     for d in dets}:
-            cert = max(float(d["certainty"]) for d in dets
-                       if cell_of(d["x"], d["y"], self._cell_size, self._num_rows) == cell)
+        strongest: dict = {}
+        for d in dets:
+            cell = cell_of(d["x"], d["y"], self._cell_size, self._num_rows)
+            strongest[cell] = max(strongest.get(cell, 0.0), float(d["certainty"]))
+        for cell, cert in strongest.items():
             count, total = run.detections.get(cell, (0, 0.0))
             run.detections[cell] = (count + 1, total + cert)
 
@@ -505,9 +507,9 @@ class MaxqExecutive(LeafSystem):
                 return None  # the categorizer is still on it
         run.finished_at = -1.0
         run.spent(run.primitive.name, t - run.started)
-        view = s.team.iface._views[k]
-        moved = self._task_pose(view.pose, pose, run.primitive, Outcome.MOVED)[:2] != \
-            view.pose[:2]
+        view = s.team.iface.view(k)
+        task_pose = self._task_pose(view.pose, pose, run.primitive)
+        moved = task_pose[:2] != view.pose[:2]
         outcome = self.outcome_of(run.primitive, run.start_pose, pose, run.max_tilt, moved)
         if outcome == Outcome.BLOCKED and run.retries < cfg.move_retries and \
                 self._ahead_traversable(s, k, view.pose, run.primitive):
@@ -523,9 +525,8 @@ class MaxqExecutive(LeafSystem):
         key = f"{run.primitive.name}:{outcome.name}"
         run.outcomes[key] = run.outcomes.get(key, 0) + 1
         fallen = view.fallen or outcome == Outcome.FELL
-        snapped = self._task_pose(view.pose, pose, run.primitive, outcome)
         rec = PrimitiveRecord(
-            primitive=TaskPrimitive(run.task_primitive), outcome=outcome, pose=snapped,
+            primitive=TaskPrimitive(run.task_primitive), outcome=outcome, pose=task_pose,
             clock=t, observation=observation,
             detections=self._detections(run) if run.primitive == Primitive.SCAN else (),
             stuck=view.stuck, fallen=fallen)
@@ -533,26 +534,26 @@ class MaxqExecutive(LeafSystem):
         return rec
 
     @staticmethod
-    def _ahead_traversable(s, k, before, primitive: Primitive) -> bool:
+    def _move_target(before, primitive: Primitive) -> tuple[int, tuple[int, int]]:
+        """(heading id, cell) a FORWARD/BACKWARD from task pose ``before`` goes to."""
         move_h = before[2] if primitive == Primitive.FORWARD else (before[2] + 2) % 4
-        grid = s.team.map.view(k)
-        if grid.wall_at(before[0], before[1], move_h):
-            return False
-        dr, dc = ((0, 1), (-1, 0), (0, -1), (1, 0))[move_h]
-        return grid.class_at(before[0] + dr, before[1] + dc) in TRAVERSABLE
+        return move_h, neighbour(before[0], before[1], move_h)
 
-    def _task_pose(self, before, pose, primitive: Primitive, outcome: Outcome):
+    def _ahead_traversable(self, s, k, before, primitive: Primitive) -> bool:
+        move_h, ahead = self._move_target(before, primitive)
+        grid = s.team.map.view(k)
+        return not grid.wall_at(before[0], before[1], move_h) and \
+            grid.class_at(*ahead) in TRAVERSABLE
+
+    def _task_pose(self, before, pose, primitive: Primitive):
         """The (row, col, heading) the task continues from. The task reasons in cells: a
         rotation or a scan leaves the robot in its cell (whatever the INS drifted over an edge),
-        a move that got anywhere ends in the cell ahead (or behind), whichever of the two cells
-        the INS position is nearer to."""
+        a move ends in the cell ahead (or behind) or in its start cell, whichever the INS
+        position is nearer to (the start cell: the move was blocked)."""
         heading = self._snapped(pose)[2]
-        if primitive not in (Primitive.FORWARD, Primitive.BACKWARD) or \
-                outcome == Outcome.BLOCKED:
+        if primitive not in (Primitive.FORWARD, Primitive.BACKWARD):
             return before[0], before[1], heading
-        move_h = before[2] if primitive == Primitive.FORWARD else (before[2] + 2) % 4
-        dr, dc = ((0, 1), (-1, 0), (0, -1), (1, 0))[move_h]
-        ahead = (before[0] + dr, before[1] + dc)
+        _, ahead = self._move_target(before, primitive)
         cs, rows = self._cell_size, self._num_rows
 
         def dist(cell):
@@ -567,7 +568,6 @@ class MaxqExecutive(LeafSystem):
         served, active = self._inputs[k]["operator_status"].Eval(context)
         if int(served) >= run.help_serial and int(active):
             # The operator drives: keep what its scans see, as the robot's own readings.
-            run.started = min(run.started, t)
             self._collect_detections(context, run, k)
             observation = self._new_observation(context, run, k)
             if observation is not None:
@@ -580,7 +580,7 @@ class MaxqExecutive(LeafSystem):
         if int(served) < run.help_serial:
             return None
         pose = self._pose(context, k)
-        view = s.team.iface._views[k]
+        view = s.team.iface.view(k)
         rec = PrimitiveRecord(primitive=HAND_OVER, outcome=None, pose=self._snapped(pose),
                               clock=t, stuck=False, fallen=view.fallen,
                               scans=tuple(run.handover_scans))
@@ -619,7 +619,8 @@ class MaxqExecutive(LeafSystem):
             except NeedHandOver:
                 run.help_serial += 1
                 r_state = team.states[k]
-                run.help_reason = HELP_REASONS["stuck" if r_state.disabled else "no_frontier"]
+                run.help_reason = int(HelpReason.STUCK if r_state.disabled
+                                      else HelpReason.NO_FRONTIER)
                 run.waiting, run.started = "hand_over", t
                 run.handover_scans, run.detections, run.detection_updates = [], {}, 0
                 return
@@ -658,5 +659,5 @@ class MaxqExecutive(LeafSystem):
         run.finished_at = -1.0
 
 
-__all__ = ["ExecutiveState", "HELP_REASONS", "MaxqExecutive", "MaxqExecutiveConfig",
+__all__ = ["ExecutiveState", "MaxqExecutive", "MaxqExecutiveConfig",
            "RobotRun", "SUMMARY_FIELDS"]

@@ -126,11 +126,9 @@ class ReplayRescue:
     def record(self, robot: int, rec: PrimitiveRecord) -> None:
         self._log[robot].append(rec)
 
-    def log(self, robot: int) -> list[PrimitiveRecord]:
-        return list(self._log[robot])
-
-    def view_pose(self, robot: int) -> tuple[int, int, int]:
-        return self._views[robot].pose
+    def view(self, robot: int) -> _RobotView:
+        """The robot's current replay view (pose, clock, flags, last readings); read only."""
+        return self._views[robot]
 
     # ---- RescueInterface -----------------------------------------------------------------------
     def pose(self, robot: int) -> tuple[int, int, int]:
