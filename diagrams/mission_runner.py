@@ -18,7 +18,6 @@ A run that hits the time limit still writes everything (``"finished": false``).
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 import time
@@ -27,13 +26,13 @@ from pathlib import Path
 import numpy as np
 
 from diagrams.mission import MakeMissionDiagram
+from diagrams.mission_batch import write_atomic
 from diagrams.rescue import MakeSimulator, resolve_world
 from diagrams.scenario import RobotConfig, Scenario
 from maxq.domains.usar.task import CONTROL_MODES, TaskConfig
 from systems.human_operator import HumanOperatorConfig
 from worlds.spec import load_world_spec
 from systems.maxq_executive import MaxqExecutiveConfig, SUMMARY_FIELDS
-from systems.mission_monitor import read_timeseries
 
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "policies" / "usar_maxq.npz"
 
@@ -179,22 +178,18 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
     metrics["executive"] = per_robot
     metrics["policy"] = str(options.policy) if options.policy is not None else None
     metrics["seed"] = options.seed
+    series = mission.monitor.series(mission.monitor_context(context))
+    metrics["time_to_coverage_s"] = time_to_coverage(series)
     paths = {}
     if options.out is not None:
         out = Path(options.out)
+        extra = {k: metrics[k] for k in ("real_time_factor", "finished", "executive", "policy",
+                                         "seed", "time_to_coverage_s")}
         m_path, s_path = mission.write_metrics(
             context, out, wall_time_s=wall, control_mode=options.mode,
-            human_requests=(log.human_necessary, log.human_unnecessary))
-        data = json.loads(m_path.read_text())
-        data.update({k: metrics[k] for k in ("real_time_factor", "finished", "executive",
-                                             "policy", "seed")})
-        data["time_to_coverage_s"] = time_to_coverage(read_timeseries(s_path))
-        metrics["time_to_coverage_s"] = data["time_to_coverage_s"]
-        tmp = m_path.with_name(m_path.name + ".tmp")
-        tmp.write_text(json.dumps(data, indent=2) + "\n")
-        os.replace(tmp, m_path)
+            human_requests=(log.human_necessary, log.human_unnecessary), extra=extra)
         paths = {"metrics": m_path, "timeseries": s_path,
-                 "figure": plot_explored(read_timeseries(s_path), out / "explored.png",
+                 "figure": plot_explored(series, out / "explored.png",
                                          title=f"{mission.spec.name}, {options.robots} robot(s), "
                                                f"{options.mode}")}
     if options.html is not None:
@@ -202,15 +197,16 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
         meshcat.PublishRecording()
         html = Path(options.html)
         html.parent.mkdir(parents=True, exist_ok=True)
-        tmp = html.with_name(html.name + ".tmp")
-        tmp.write_text(meshcat.StaticHtml())
-        os.replace(tmp, html)
-        paths["html"] = html
+        paths["html"] = write_atomic(html, meshcat.StaticHtml())
     return MissionResult(metrics=metrics, finished=finished, paths=paths, mission=mission,
                          simulator=simulator)
 
 
-def time_to_coverage(series: dict, fractions=(0.5, 0.9, 0.925, 0.938, 1.0)) -> dict:
+# Coverage marks of ``time_to_coverage_s`` (0.925, 0.938, 1.0: the thesis's Table 7 coverages).
+COVERAGE_MARKS = (0.5, 0.9, 0.925, 0.938, 1.0)
+
+
+def time_to_coverage(series: dict, fractions=COVERAGE_MARKS) -> dict:
     """Simulated time (s) at which the explored fraction first reached each of ``fractions``
     (None if never)."""
     t, f = series["time_s"], series["explored_fraction"]
@@ -245,5 +241,5 @@ def plot_explored(series: dict, path: Path, *, title: str = "") -> Path:
     return path
 
 
-__all__ = ["DEFAULT_POLICY", "MissionOptions", "MissionResult", "load_mission_learner",
+__all__ = ["COVERAGE_MARKS", "DEFAULT_POLICY", "MissionOptions", "MissionResult", "load_mission_learner",
            "mission_scenario", "plot_explored", "run_mission", "time_to_coverage"]

@@ -31,7 +31,8 @@ from diagrams.mission_batch import run_jobs, write_atomic
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
 from systems.mission_monitor import read_timeseries
 
-# Thesis Table 7: teleoperated time (s) and explored fraction per world.
+# Thesis Table 7: teleoperated time (s) and explored fraction per world (each fraction is one of
+# mission_runner.COVERAGE_MARKS, whose times every mission reports).
 THESIS_TELEOP = {"world1": (432.0, 1.0), "world2": (526.0, 1.0), "world3": (920.0, 0.938),
                  "world4": (1226.0, 0.925)}
 CONFIGS = {"1-auto": (1, "autonomous"), "1-semi": (1, "semi-autonomous"),
@@ -42,14 +43,6 @@ COLUMNS = ("world", "config", "robots", "mode", "explored_pct", "sim_time_s", "f
            "incapacitations", "human_requests", "real_time_factor")
 
 
-def _time_to(series, fraction):
-    t, f = series["time_s"], series["explored_fraction"]
-    for ti, fi in zip(t, f):
-        if fi >= fraction - 1e-9:
-            return float(ti)
-    return None
-
-
 def run_one(world: str, config: str, policy, seed: int, max_sim_time: float, out: Path) -> dict:
     robots, mode = CONFIGS[config]
     folder = out / f"{world}_{config}"
@@ -58,8 +51,7 @@ def run_one(world: str, config: str, policy, seed: int, max_sim_time: float, out
                                         progress=False))
     m = result.metrics
     teleop_t, teleop_f = THESIS_TELEOP.get(world, (None, None))
-    reach = (_time_to(read_timeseries(result.paths["timeseries"]), teleop_f)
-             if teleop_f is not None else None)
+    reach = (m["time_to_coverage_s"][f"{teleop_f:g}"] if teleop_f is not None else None)
     return {"world": world, "config": config, "robots": robots, "mode": mode,
             "explored_pct": round(100 * m["explored_fraction"], 1),
             "sim_time_s": round(m["sim_time_s"], 1), "finished": m["finished"],

@@ -363,13 +363,22 @@ class MissionMonitor(LeafSystem):
             "incapacitation_log": [[t, r, why] for t, r, why in s.incapacitations],
         }
 
-    def write(self, context, out_dir, **metrics_kwargs) -> tuple[Path, Path]:
+    def series(self, context) -> dict[str, np.ndarray]:
+        """The time series so far as column name -> array (what ``timeseries.csv`` holds)."""
+        cols = self.series_columns()
+        body = np.array(self.get_monitor_state(context).series, dtype=float).reshape(-1, len(cols))
+        return {name: body[:, i] for i, name in enumerate(cols)}
+
+    def write(self, context, out_dir, *, extra: dict | None = None,
+              **metrics_kwargs) -> tuple[Path, Path]:
         """Writes ``metrics.json`` and ``timeseries.csv`` into ``out_dir`` (created), each
         atomically (a temporary file renamed over the target). Returns both paths.
-        ``metrics_kwargs`` go to :meth:`metrics`."""
+        ``metrics_kwargs`` go to :meth:`metrics`; ``extra`` entries (the caller's own numbers)
+        are added to ``metrics.json``."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        data = {"format_version": FORMAT_VERSION, **self.metrics(context, **metrics_kwargs)}
+        data = {"format_version": FORMAT_VERSION, **self.metrics(context, **metrics_kwargs),
+                **(extra or {})}
         metrics_path = _write_atomic(out / "metrics.json", json.dumps(data, indent=2) + "\n")
         text = io.StringIO()
         writer = csv.writer(text, lineterminator="\n")
