@@ -33,6 +33,7 @@ import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from maxq.domains.usar.interface import rotate_to
 from maxq.domains.usar.operator import ScriptedOperator
 from systems.command_arbiter import (
     OPERATOR,
@@ -40,12 +41,10 @@ from systems.command_arbiter import (
     REQUEST_SIZE,
     encode_seq,
 )
-from systems.primitives import COMMAND_SIZE, STATUS_SIZE, Primitive, Status
+from systems.primitives import COMMAND_SIZE, STATUS_SIZE, Primitive, Status, primitive_by_name
 from systems.replay_interface import snap_pose
 
 POSE_SIZE = 6
-_ROTATE_TO = (Primitive.ROTATE_FRONT, Primitive.ROTATE_LEFT, Primitive.ROTATE_BACK,
-              Primitive.ROTATE_RIGHT)  # by heading id 0..3 (E, N, W, S)
 
 
 @dataclasses.dataclass
@@ -205,7 +204,7 @@ class HumanOperator(LeafSystem):
         plan = []
         for h in self._rule._path_to_view(team, k, goal)[: self._config.max_steps]:
             if h != heading:
-                plan.append(_ROTATE_TO[h])
+                plan.append(primitive_by_name(rotate_to(h).name))
                 heading = h
             plan += [Primitive.FORWARD, Primitive.SCAN]
         return plan
