@@ -4,7 +4,9 @@ and (with a Meshcat) the MapVisualizer, from a Scenario.
 Decision makers: with a ``learner`` (a :class:`maxq.maxq_q.MaxqLearner`, trained or not), a
 :class:`systems.maxq_executive.MaxqExecutive` commands every robot (its ``robotK.command``
 drives the move controller, its ``robotK.victim_tags`` feed the FrontierMap) and the diagram
-also exports ``executive_summary`` and ``mission_done``. Without one, every robot's
+also exports ``executive_summary``, ``mission_done`` and each robot's optional
+``robotK.operator_victim_tags`` input of the FrontierMap (the tags of a person operating the
+robot, same format, own serial; leave it unconnected for none). Without one, every robot's
 ``robotK.command`` input is exported (drive it with :class:`diagrams.driver.PrimitiveDriver`),
 as is its optional ``robotK.victim_tags`` input of the FrontierMap (``[serial, row, col]``,
 :func:`systems.frontier_map.victim_tag`).
@@ -158,6 +160,8 @@ def MakeMissionDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
                             inner.GetInputPort(f"{name}.command"))
             builder.Connect(exe.GetOutputPort(f"{name}.victim_tags"),
                             fmap.victim_tags_input(name))
+            builder.ExportInput(fmap.operator_victim_tags_input(name),
+                                f"{name}.operator_victim_tags")
             if human is not None:
                 for signal in ("operator_command", "operator_status"):
                     builder.Connect(human.GetOutputPort(f"{name}.{signal}"),

@@ -31,6 +31,11 @@ kept in this system's Context and updated from the 3D robots' sensors:
   its class VICTIM (:meth:`TeamMap.record_victim_state`), and the tag is appended to the tag log
   (the ``victim_tags`` output, which the :class:`~systems.mission_monitor.MissionMonitor` scores).
 
+* ``robotK.operator_victim_tags`` (optional): the same ``[serial, row, col]`` format from the
+  person operating the robot (:class:`~systems.teleop.MeshcatTeleop` in a semi-autonomous
+  mission, where the robot's executive holds ``robotK.victim_tags``), with its own serial count;
+  merged exactly as the robot's own tags (same log, same scoring).
+
 The map knows only the grid (cell size and number of rows, world origin at the plan's south-west
 corner, row 0 north) and the robots' start cells (where the grids are first centred); never the
 world's ground truth.
@@ -120,6 +125,7 @@ class MapState:
     Attributes:
         team: the team map (per-robot grids and their merge).
         scan_serials / tag_serials: per robot, the last observation / tag serial merged.
+        operator_tag_serials: per robot, the last ``operator_victim_tags`` serial merged.
         tags: every tag merged so far, in order.
         scans_merged: number of scans merged (all robots).
     """
@@ -129,12 +135,14 @@ class MapState:
     tag_serials: list[int]
     tags: list[VictimTag]
     scans_merged: int = 0
+    operator_tag_serials: list[int] = dataclasses.field(default_factory=list)
 
     def __deepcopy__(self, memo):
         # Drake clones abstract state at every update; the grids are numpy arrays, the rest small.
         return MapState(team=copy.deepcopy(self.team, memo), scan_serials=list(self.scan_serials),
                         tag_serials=list(self.tag_serials), tags=list(self.tags),
-                        scans_merged=self.scans_merged)
+                        scans_merged=self.scans_merged,
+                        operator_tag_serials=list(self.operator_tag_serials))
 
 
 def summary(state: MapState) -> np.ndarray:
@@ -155,6 +163,7 @@ class FrontierMap(LeafSystem):
         - robot1.terrain_observations
         - robot1.ins_pose
         - robot1.victim_tags (optional)
+        - robot1.operator_victim_tags (optional)
         - ...
         output_ports:
         - team_map
@@ -166,7 +175,8 @@ class FrontierMap(LeafSystem):
     flag ...; see :func:`~systems.terrain_categorizer.decode_observations`).
     ``<name>.ins_pose``: [x, y, z (m), roll, pitch, yaw (rad)], the INS estimate.
     ``<name>.victim_tags`` (optional, leave unconnected for none): [serial, row, col] of the
-    robot's latest tag (:func:`victim_tag`).
+    robot's latest tag (:func:`victim_tag`). ``<name>.operator_victim_tags`` (optional): the
+    same for the tags of a person operating the robot (its own serial count).
 
     ``team_map``: the :class:`~maxq.domains.usar.team_map.TeamMap` (abstract; read it, do not
     modify it). ``victim_tags``: the tuple of :class:`VictimTag` merged so far (abstract).
@@ -206,14 +216,18 @@ class FrontierMap(LeafSystem):
         self._cell_size, self._num_rows = float(cell_size), int(num_rows)
         n = len(self._robots)
         initial = MapState(team=TeamMap(n, starts, share=config.share, half=config.grid_half),
-                           scan_serials=[0] * n, tag_serials=[0] * n, tags=[])
+                           scan_serials=[0] * n, tag_serials=[0] * n, tags=[],
+                           operator_tag_serials=[0] * n)
         self._state_index = self.DeclareAbstractState(Value[object](initial))
         self._obs_inputs, self._pose_inputs, self._tag_inputs = [], [], []
+        self._operator_tag_inputs = []
         for name in self._robots:
             self._obs_inputs.append(
                 self.DeclareVectorInputPort(f"{name}.terrain_observations", OBS_SIZE))
             self._pose_inputs.append(self.DeclareVectorInputPort(f"{name}.ins_pose", POSE_SIZE))
             self._tag_inputs.append(self.DeclareVectorInputPort(f"{name}.victim_tags", TAG_SIZE))
+            self._operator_tag_inputs.append(
+                self.DeclareVectorInputPort(f"{name}.operator_victim_tags", TAG_SIZE))
         self.DeclarePeriodicUnrestrictedUpdateEvent(config.period, 0.0, self._update)
         self.DeclareForcedUnrestrictedUpdateEvent(self._update)
         ticket = {self.abstract_state_ticket(self._state_index)}
@@ -250,6 +264,9 @@ class FrontierMap(LeafSystem):
     def victim_tags_input(self, robot: str):
         return self._tag_inputs[self._robot_index(robot)]
 
+    def operator_victim_tags_input(self, robot: str):
+        return self._operator_tag_inputs[self._robot_index(robot)]
+
     def get_map_state(self, context) -> MapState:
         """The map state in ``context`` (this system's context; read only)."""
         return context.get_abstract_state(self._state_index).get_value()
@@ -265,7 +282,12 @@ class FrontierMap(LeafSystem):
                 self._mark_visit(s, k, cell)
             port = self._tag_inputs[k]
             if port.HasValue(context):
-                self._merge_tag(context, s, k, np.asarray(port.Eval(context), dtype=float))
+                self._merge_tag(context, s, k, np.asarray(port.Eval(context), dtype=float),
+                                s.tag_serials)
+            port = self._operator_tag_inputs[k]
+            if port.HasValue(context):
+                self._merge_tag(context, s, k, np.asarray(port.Eval(context), dtype=float),
+                                s.operator_tag_serials)
 
     def _merge_scan(self, context, s: MapState, k: int) -> None:
         obs = np.asarray(self._obs_inputs[k].Eval(context), dtype=float)
@@ -304,16 +326,19 @@ class FrontierMap(LeafSystem):
         felt = here if here in TRAVERSABLE or here == int(Terrain.DROP) else int(Terrain.OPEN)
         s.team.record_visit(k, cell[0], cell[1], felt)
 
-    def _merge_tag(self, context, s: MapState, k: int, tag: np.ndarray) -> None:
+    def _merge_tag(self, context, s: MapState, k: int, tag: np.ndarray,
+                   serials: list[int]) -> None:
+        """Merges ``tag`` of robot k if its serial is above ``serials[k]`` (the tag source's
+        last serial merged: ``s.tag_serials`` or ``s.operator_tag_serials``)."""
         serial = int(round(tag[0]))
-        if serial <= s.tag_serials[k]:
+        if serial <= serials[k]:
             return
         row, col = int(round(tag[1])), int(round(tag[2]))
         s.team.record_victim_state(k, row, col, VICTIM_TAGGED)
         s.team.record_class(k, row, col, int(Terrain.VICTIM))
         s.tags.append(VictimTag(time=float(context.get_time()), robot=self._robots[k], row=row,
                                 col=col))
-        s.tag_serials[k] = serial
+        serials[k] = serial
 
     # ---- outputs -------------------------------------------------------------------------------
     def _calc_team_map(self, context, output):

@@ -189,6 +189,24 @@ def test_tags_are_logged_once_per_serial():
         victim_tag(-1, 0, 0)
 
 
+def test_operator_tags_have_their_own_serials_and_share_the_log():
+    """robotK.operator_victim_tags (a person operating the robot) beside the robot's own tags:
+    each input counts its own serials, both land in the one tag log and the map."""
+    rig = Rig()
+    assert not rig.system.operator_victim_tags_input("robot1").HasValue(rig.context)
+    rig.set("robot1", tag=victim_tag(1, 1, 3))
+    rig.system.operator_victim_tags_input("robot1").FixValue(rig.context, victim_tag(1, 0, 0))
+    rig.step()
+    rig.step()  # the same serials again: nothing new
+    assert [(t.robot, t.row, t.col) for t in rig.state.tags] == [("robot1", 1, 3),
+                                                                  ("robot1", 0, 0)]
+    assert rig.state.tag_serials == [1] and rig.state.operator_tag_serials == [1]
+    assert rig.merged.class_at(0, 0) == int(Terrain.VICTIM)
+    rig.system.operator_victim_tags_input("robot1").FixValue(rig.context, victim_tag(2, 3, 1))
+    rig.step()
+    assert len(rig.state.tags) == 3 and rig.state.tag_serials == [1]
+
+
 def test_two_robots_merge_into_one_team_map():
     rig = Rig(robots=("robot1", "robot2"), starts=((1, 1), (3, 4)))
     rig.set("robot1", obs=_obs(1, (1, 1), (OPEN, UNKNOWN, UNKNOWN, CLIMB)))
