@@ -12,8 +12,11 @@ output of the mission diagram is exported again under its name, plus ``robotK.co
 With an executive (``learner=...``, and no scripted ``operator``): the mission's
 :class:`systems.maxq_executive.MaxqExecutive` drives the robots through the mission's own
 arbiters, and the teleop is their operator: its ``operator_command`` / ``operator_status`` go to
-the mission's ``robotK.operator_command`` / ``robotK.operator_status`` inputs and it reads the
-executive's ``robotK.help_request`` outputs (shown in Meshcat until the person takes the robot).
+the mission's ``robotK.operator_command`` / ``robotK.operator_status`` inputs, its
+``robotK.victim_tags`` (the person's "Tag victim ahead") to the mission's
+``robotK.operator_victim_tags`` (the FrontierMap's second tag input, beside the executive's
+tags), and it reads the executive's ``robotK.help_request`` outputs (shown in Meshcat until the
+person takes the robot).
 Start the teleop with ``TeleopConfig(initial_human=False)`` then.
 """
 
@@ -87,12 +90,16 @@ def MakeTeleopDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
                             op.GetInputPort(f"{name}.{signal}"))
         if mission.executive is not None:
             # The mission's executive drives the robots through its own arbiters; the person
-            # is their operator and answers the executive's help requests. (The executive's
-            # victim tags feed the map, so the teleop's tags have no input to go to.)
+            # is their operator and answers the executive's help requests. The executive's
+            # victim tags feed the map's robotK.victim_tags; the person's go to its
+            # robotK.operator_victim_tags (own serials, scored alike by the monitor).
             for signal in ("operator_command", "operator_status"):
                 builder.Connect(op.GetOutputPort(f"{name}.{signal}"),
                                 inner.GetInputPort(f"{name}.{signal}"))
                 consumed.add(f"{name}.{signal}")
+            builder.Connect(op.GetOutputPort(f"{name}.victim_tags"),
+                            inner.GetInputPort(f"{name}.operator_victim_tags"))
+            consumed.add(f"{name}.operator_victim_tags")
             builder.Connect(inner.GetOutputPort(f"{name}.help_request"),
                             op.GetInputPort(f"{name}.help_request"))
             continue

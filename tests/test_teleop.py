@@ -16,7 +16,7 @@ from systems.command_arbiter import (AUTONOMY, OPERATOR, HelpReason, decode_seq,
 from systems.mission_monitor import read_timeseries
 from systems.primitives import Primitive, Status, command
 from systems.teleop import MeshcatTeleop, TeleopConfig, cell_ahead, rotation_for
-from worlds.spec import parse_world_spec
+from worlds.spec import Terrain, parse_world_spec
 
 
 class FakeClicks:
@@ -486,3 +486,71 @@ def test_teleop_script_semi_autonomous_with_a_person(tmp_path, capsys):
     assert metrics["sim_time_s"] == pytest.approx(1.0)
     assert metrics["human_requests"] == (metrics["human_requests_necessary"]
                                          + metrics["human_requests_unnecessary"])
+
+
+TAG_WORLD = """name: teleop_tags
+cell_size: 0.6
+wall_height: 1.0
+floor: |
+  ###########
+  #. 1 v . .#
+  #         #
+  #. . . 2 .#
+  ###########
+"""
+
+
+@pytest.mark.parametrize("mode", ["teleoperated", "semi-autonomous"])
+def test_a_persons_tags_reach_the_team_map_and_are_scored(tmp_path, mode):
+    """"Tag victim ahead" (V) puts a tag on the team map, which the MissionMonitor scores, with
+    no executive (the teleop drives robotK.victim_tags) and with the MaxqExecutive driving (the
+    person's tags go to robotK.operator_victim_tags beside the executive's own): robot 1 faces
+    the victim (a true tag), robot 2 an open cell two cells from it (a false tag)."""
+    from systems.frontier_map import VictimTag
+
+    path = tmp_path / "teleop_tags.yaml"
+    path.write_text(TAG_WORLD)
+    scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east"),
+                                                 RobotConfig(number=2, heading="east")])
+    fake = FakeClicks()
+    kwargs = {}
+    if mode == "semi-autonomous":
+        from diagrams.mission_runner import load_mission_learner
+        from maxq.domains.usar.task import TaskConfig
+        from systems.maxq_executive import MaxqExecutiveConfig
+
+        kwargs = dict(learner=load_mission_learner(None, mode),
+                      task=TaskConfig(control_mode=mode),
+                      executive=MaxqExecutiveConfig(control_mode=mode))
+    teleop = MakeTeleopDiagram(scenario=scenario, click_source=fake,
+                               teleop=TeleopConfig(initial_human=mode == "teleoperated"),
+                               **kwargs)
+    assert (teleop.mission.executive is not None) == (mode == "semi-autonomous")
+    simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
+    simulator.Initialize()
+    context = simulator.get_mutable_context()
+    op = teleop.teleop
+    fake.press(op.button("tag"))  # robot 1 is selected
+    simulator.AdvanceTo(0.1)
+    fake.press(op.button("robot2"))
+    fake.press(op.button("tag"))
+    simulator.AdvanceTo(0.4)
+    tags = teleop.diagram.GetOutputPort("victim_tags").Eval(context)
+    assert [(t.robot, t.row, t.col) for t in tags] == [("robot1", 0, 2), ("robot2", 1, 4)]
+    assert all(isinstance(t, VictimTag) for t in tags)
+    if mode == "semi-autonomous":
+        # The executive tagged nothing itself: both tags are the person's.
+        exe = teleop.mission.executive
+        for name in ("robot1", "robot2"):
+            assert exe.GetOutputPort(f"{name}.victim_tags").Eval(
+                exe.GetMyContextFromRoot(context))[0] == 0
+        # The team map holds the tagged cells.
+        team = teleop.diagram.GetOutputPort("team_map").Eval(context)
+        assert team.merged.class_at(0, 2) == int(Terrain.VICTIM)
+    metrics = teleop.write_metrics(context, tmp_path / "out", control_mode=mode)
+    data = json.loads(metrics[0].read_text())
+    assert (data["victims_found"], data["victims_total"], data["false_tags"]) == (1, 1, 1)
+    # A repeated tag of the same robot is a new tag (a new serial), not lost.
+    fake.press(op.button("tag"))
+    simulator.AdvanceTo(0.7)
+    assert len(teleop.diagram.GetOutputPort("victim_tags").Eval(context)) == 3
