@@ -25,12 +25,15 @@ table's speed magnitude: a rotation toward -yaw (RIGHT) drives {Left +w, Right -
 (LEFT) {Left -w, Right +w}, with w = 0.3 rad/s in the ``thesis`` profile.
 
 SCAN (the depth-image sweep of thesis section 3.1.4): the thesis's "+-10 degrees ... scanning at
-each degree ... 20x100" image has one column per 1 deg bin of the 20 deg field of view, so the
-robot rotates to the centre of the first bin, -9.5 deg from the current cell heading, then in
-1 deg steps to +9.5 deg, stopping at each step; when it has settled at step k (k = 0..19, i.e. 20
-captures at -9.5, -8.5, ..., +9.5 deg) the ``scan_capture`` output holds [k] for
-``capture_time`` seconds, else [-1]; then the robot returns to the cell heading and reports DONE.
-The status's ``elapsed_s`` is then the scan's simulated duration.
+each degree ... 20x100" image has one column per 1 deg bin of the 20 deg field of view (k = 0..19,
+bin centres at -9.5, -8.5, ..., +9.5 deg from the current cell heading). By default
+(``scan_sweep``) the robot turns to -10 deg, then sweeps at a constant 10 deg/s (the capture rate
+of a 10 Hz line scanner: one capture per degree), and ``scan_capture`` holds [k] for one update
+when its INS yaw passes bin k's centre (else [-1]); each capture carries the INS pose of its own
+instant (:mod:`systems.scan_assembler`), so the robot need not stop. Then it returns to the cell
+heading and reports DONE: 3.2 s in all. With ``scan_sweep = False`` it stops at each bin centre
+instead and holds [k] for ``capture_time`` seconds once settled (8 s; the thesis measured about
+10 s for its stop-and-go sweep). The status's ``elapsed_s`` is the scan's simulated duration.
 
 Stuck: when the remaining distance (or angle) has not decreased by ``progress_distance``
 (``progress_angle``) within ``stuck_timeout`` seconds, the wheels stop and the status is STUCK.
@@ -111,10 +114,10 @@ class MoveControllerConfig:
     settle_time: float = 0.1
     # Deceleration: wheel speed (rad/s) per metre of remaining distance / per rad of yaw error.
     slow_down_linear: float = 30.0
-    slow_down_rotate: float = 4.0
+    slow_down_rotate: float = 16.0
     # Minimum wheel speeds while moving (in rad/s).
     min_forward_speed: float = 0.5
-    min_rotate_speed: float = 0.15
+    min_rotate_speed: float = 0.4
     # Deviation correction: look-ahead distance of the cross-track term (in m), its maximum
     # heading correction (in rad) and the steering gain (wheel rad/s per rad of heading error).
     lookahead: float = 0.4
@@ -153,6 +156,16 @@ class MoveControllerConfig:
     # scan is two thirds of a mission's time.
     scan_settle_time: float = 0.03
     scan_min_rotate_speed: float = 0.3
+    # SCAN as a continuous sweep (True, the default) or stop-and-go steps (False, as above).
+    # Sweeping, the robot turns to -10 deg, then turns on at ``scan_sweep_rate`` (rad/s of yaw)
+    # and captures on the fly as its INS yaw passes each bin centre; each capture is tagged with
+    # the INS pose of its own instant, so nothing is lost by not stopping. 10 deg/s is one
+    # capture per 0.1 s: the rate of a 10 Hz line scanner (Hokuyo URG-04LX, SICK LMS-1xx at its
+    # slowest), the rate a real robot could capture at. ``scan_sweep_gain`` (wheel rad/s per
+    # rad) makes the yaw track the sweep's ramp.
+    scan_sweep: bool = True
+    scan_sweep_rate: float = math.radians(10.0)
+    scan_sweep_gain: float = 40.0
 
     def speeds(self) -> SpeedProfile:
         """The profile with the overrides applied."""
@@ -169,7 +182,7 @@ class MoveControllerConfig:
         for name in ("period", "position_tolerance", "heading_tolerance", "stuck_timeout",
                      "lookahead", "scan_tolerance", "capture_time", "stall_filter_time",
                      "stall_time", "stall_wait", "stall_level_pitch", "stall_pitch",
-                     "scan_min_rotate_speed"):
+                     "scan_min_rotate_speed", "scan_sweep_rate", "scan_sweep_gain"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"MoveControllerConfig.{name} must be > 0, got "
                                  f"{getattr(self, name)!r}")
@@ -202,7 +215,7 @@ _MODE, _STATUS, _SEQ, _T_START, _TX, _TY, _TYAW, _DIR, _PHASE, _PHASE_T0, _SCAN_
 _STATE_SIZE = 23
 # Modes and phases.
 _IDLE, _LINEAR, _ROTATE, _SCAN = range(4)
-_MOVING, _SETTLING, _CAPTURING = range(3)
+_MOVING, _SETTLING, _CAPTURING, _SWEEPING = range(4)
 
 
 def snap_to_cell_center(x: float, y: float, cell_size: float) -> tuple[float, float]:
@@ -439,6 +452,8 @@ class MoveController(LeafSystem):
         return -w, w
 
     def _scan(self, x, t, pose) -> tuple[float, float]:
+        if self._config.scan_sweep:
+            return self._sweep(x, t, pose)
         cfg = self._config
         k = int(x[_SCAN_K])
         if x[_PHASE] == _CAPTURING:
@@ -458,6 +473,41 @@ class MoveController(LeafSystem):
         return self._rotate(x, t, pose, self._scan_target(x), cfg.scan_tolerance, captured,
                             min_speed=cfg.scan_min_rotate_speed,
                             settle_time=cfg.scan_settle_time)
+
+    def _sweep(self, x, t, pose) -> tuple[float, float]:
+        """SCAN as one continuous sweep: turn to the first bin's edge (-half angle), then turn
+        on along a yaw ramp of ``scan_sweep_rate``, outputting ``scan_capture`` = [k] at the
+        update where the INS yaw has passed bin k's centre; then back to the cell heading."""
+        cfg = self._config
+        k = int(x[_SCAN_K])
+        if k >= cfg.scan_captures:
+            return self._rotate(x, t, pose, x[_TYAW], cfg.heading_tolerance, self._finish)
+        half = math.radians(cfg.scan_half_angle_deg)
+        offset = wrap_angle_scalar(pose[5] - x[_TYAW])
+        if x[_PHASE] != _SWEEPING:
+            # Turn to the sweep's start (no settling: the sweep starts from there at once).
+            def start(x, t):
+                x[_PHASE], x[_PHASE_T0], x[_BEST], x[_T_BEST] = _SWEEPING, t, math.inf, t
+
+            if offset <= -half + math.radians(0.25):
+                start(x, t)
+            else:
+                return self._rotate(x, t, pose, x[_TYAW] - half, math.radians(0.25), start,
+                                    settle_time=0.0)
+        centre = math.radians(-cfg.scan_half_angle_deg + (k + 0.5) * cfg.scan_step_deg)
+        # The capture is read at the assembler's next poll, about one update later: trigger
+        # that much early so the captures straddle the bin centres instead of trailing them.
+        if offset >= centre - cfg.scan_sweep_rate * cfg.period:
+            x[_CAPTURE], x[_SCAN_K] = k, k + 1
+            if k + 1 >= cfg.scan_captures:
+                x[_PHASE], x[_BEST], x[_T_BEST] = _MOVING, math.inf, t
+                return 0.0, 0.0
+        if not self._progress(x, t, half - offset, cfg.progress_angle):
+            return 0.0, 0.0
+        reference = min(half, -half + cfg.scan_sweep_rate * (t - x[_PHASE_T0]))
+        w = cfg.scan_sweep_gain * wrap_angle_scalar(reference - offset)
+        w = min(self._speeds.rotate, max(-self._speeds.rotate, w))
+        return -w, w
 
     # ---- outputs -------------------------------------------------------------------------------
     def _state(self, context):

@@ -1,9 +1,9 @@
 """ScanAssembler: the rotating scan's depth images (thesis section 3.1.4).
 
 The P3AT has no pan-tilt unit, so the move controller's SCAN primitive rotates the whole robot
-through the +-10 deg field of view, holding still at the centre of each of its twenty 1 deg bins
-(-9.5, -8.5, ..., +9.5 deg; step ``k`` = 0..19) while it outputs ``scan_capture = [k]``
-(``[-1]`` otherwise). At the first poll that sees a step not yet
+through the +-10 deg field of view, sweeping past (or, stop-and-go, holding still at) the centre
+of each of its twenty 1 deg bins (-9.5, -8.5, ..., +9.5 deg; step ``k`` = 0..19) as it outputs
+``scan_capture = [k]`` (``[-1]`` otherwise). At the first poll that sees a step not yet
 captured, this system reads the four :class:`~systems.range_scanner.RangeScanner` outputs and the
 INS pose and stores them in its discrete state. Only then are the depth strips rendered: a mission
 renders 4 x 20 strips per scan, not every simulation step.

@@ -190,10 +190,15 @@ def test_forward_backward_reach_cell_centres_then_stuck_at_the_wall(room):
     assert spec.cell_at(*result.ground_truth_pose[:2]) == (1, 4)
 
 
-def test_scan_captures_every_degree_and_returns_to_the_heading(tmp_path):
+@pytest.mark.parametrize("sweep, duration_range", [(True, (2.5, 4.5)), (False, (5.0, 20.0))])
+def test_scan_captures_every_degree_and_returns_to_the_heading(tmp_path, sweep, duration_range):
+    """Both SCAN modes capture the twenty bin centres in order and return to the heading: the
+    continuous sweep (default; 10 deg/s, 3.2 s) and the stop-and-go steps (the thesis measured
+    about 10 s)."""
     path = tmp_path / "room.yaml"
     path.write_text(ROOM)
-    scenario = load_scenario(scenario_text=f"{{world: {path}}}")
+    scenario = load_scenario(
+        scenario_text=f"{{world: {path}, move: {{scan_sweep: {str(sweep).lower()}}}}}")
     rescue = MakeRescueDiagram(scenario=scenario)
     simulator = MakeSimulator(rescue=rescue, scenario=scenario)
     PrimitiveDriver(simulator, rescue, "robot1")  # initializes
@@ -213,8 +218,8 @@ def test_scan_captures_every_degree_and_returns_to_the_heading(tmp_path):
     assert status[0] == Status.DONE
     assert captures == list(range(20)) == list(range(config.scan_captures))
     np.testing.assert_allclose(np.degrees(yaws), np.arange(-9.5, 10.0, 1.0), atol=0.5)
-    # Duration as reported in the status; the thesis's sweep took about 10 s.
-    assert 5.0 < status[2] < 20.0
+    # Duration as reported in the status.
+    assert duration_range[0] < status[2] < duration_range[1]
     final_yaw = diagram.GetOutputPort("robot1.ground_truth_pose").Eval(context)[5]
     assert abs(final_yaw) < 0.015
 

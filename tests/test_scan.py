@@ -123,10 +123,11 @@ floor: |
     x, y = spec.cell_center(1, 1)
     np.testing.assert_allclose(scan.poses[:, :2], np.tile([x, y], (20, 1)), atol=0.03)
     assert np.all(np.diff(scan.poses[:, 5]) > 0)
-    # The thesis measured about 10 s for a scan; the primitive here (turn to -10 deg, 20
-    # captures, back to the heading) takes 8 s, its 20 captures about 5 s.
+    # The thesis measured about 10 s for a scan (stop-and-go); the primitive here (turn to -10
+    # deg, sweep at 10 deg/s capturing on the fly, back to the heading) takes 3.2 s, its 20
+    # captures 1.9 s (19 deg at 10 deg/s).
     print(f"simulated SCAN sweep {scan.duration:.2f} s, primitive {status[2]:.2f} s")
-    assert 6.0 < status[2] < 14.0 and 3.0 < scan.duration < status[2]
+    assert 2.5 < status[2] < 4.5 and 1.7 < scan.duration < 2.2
     cell, features = categorize_scan(scan, handles["mounts"],
                                      CategorizerConfig(cell_size=0.6, num_rows=spec.height),
                                      TerrainThresholds())

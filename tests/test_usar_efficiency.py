@@ -59,7 +59,7 @@ def test_durations_are_the_3d_calibration():
     # slow test below re-measures them on the diagram.
     d = Durations()
     assert (d.move_s, d.climb_s, d.rotate_90_s, d.rotate_180_s, d.scan_s, d.bump_s) == \
-        (2.4, 2.4, 4.65, 7.65, 7.97, 3.4)
+        (2.45, 2.4, 3.25, 6.24, 3.18, 3.4)
 
 
 @pytest.mark.slow

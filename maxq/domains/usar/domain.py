@@ -80,21 +80,22 @@ class Durations:
 
     The defaults are the 3D P3AT's (0.6 m cells, default MoveController speeds, the senses on),
     measured with ``python scripts/calibrate_durations.py --out out/durations`` (World 3, robot 1,
-    37 primitives through ``diagrams.driver.PrimitiveDriver``; 2026-12-13): FORWARD onto flat
-    floor 2.40 s (n=22, 2.14-2.46), BACKWARD 2.42 s (n=1), onto World 3's small rubble 2.41 s
+    37 primitives through ``diagrams.driver.PrimitiveDriver``; 2026-12-14): FORWARD onto flat
+    floor 2.45 s (n=22, 1.62-4.04), BACKWARD 2.42 s (n=1), onto World 3's small rubble 2.42 s
     (n=2: the robot straddles or rolls over the pieces as fast as over the floor), a quarter turn
-    4.65 s (n=8, 4.58-4.74), a half turn 7.64 s (n=3, 7.50-7.72), SCAN 7.97 s (n=2, the
-    +-10 deg sweep of 20 captures; 13.34 s before the SCAN steps were made faster, see
-    ``MoveControllerConfig.scan_settle_time``), a FORWARD into a wall 3.40 s (drive, stall,
-    stop: STUCK).
+    3.25 s (n=8, 3.20-3.32), a half turn 6.24 s (n=3, 6.10-6.32), SCAN 3.18 s (n=2, the
+    +-10 deg sweep capturing on the fly at 10 deg/s, ``MoveControllerConfig.scan_sweep``; 7.97 s
+    stop-and-go, 13.34 s before its steps were made faster), a FORWARD into a wall 3.40 s
+    (drive, stall, stop: STUCK). (Rotations were 4.65 / 7.65 s before the rotation's slow-down
+    gain went from 4 to 16 wheel rad/s per rad.)
     ``idle_s`` is not measured (no motion: one controller settle).
     """
 
-    move_s: float = 2.4  # FORWARD/BACKWARD onto flat floor, one cell
+    move_s: float = 2.45  # FORWARD/BACKWARD onto flat floor, one cell
     climb_s: float = 2.4  # FORWARD/BACKWARD onto climbable rubble
-    rotate_90_s: float = 4.65  # a quarter turn
-    rotate_180_s: float = 7.65  # a half turn
-    scan_s: float = 7.97  # the +-10 deg depth sweep of the four scanners
+    rotate_90_s: float = 3.25  # a quarter turn
+    rotate_180_s: float = 6.24  # a half turn
+    scan_s: float = 3.18  # the +-10 deg depth sweep of the four scanners
     bump_s: float = 3.4  # time lost by a blocked move (drive, bump, stop)
     idle_s: float = 1.0  # a primitive of a disabled robot, a rotation to the current heading
 
