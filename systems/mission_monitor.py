@@ -17,15 +17,29 @@ robots. Every ``period`` seconds it
   (:mod:`diagrams.static_geometry`), so the contacts are resolved through their *geometry* ids
   (:func:`collision_labels`);
 * counts ``incapacitations`` (thesis footnote 16: "stuck and unable to perform exploration, i.e.
-  flipping over, stuck in rubble"): a robot becomes incapacitated when its ground-truth chassis
-  z axis tilts more than ``flip_angle`` from the vertical (flipped), when its chassis is
-  ``fall_depth`` below the height it has on a flat floor (fell into a drop), or when the move
-  controller reported STUCK on ``stuck_primitives`` primitives in a row (one STUCK alone is a
-  bump that the next primitive usually backs out of). Each change from able to incapacitated
-  counts once;
+  flipping over, stuck in rubble"; DESIGN.md: a robot flipped or stuck, *unable to go on*):
+
+  - a robot whose ground-truth chassis z axis tilts more than ``flip_angle`` from the vertical
+    (flipped), or whose chassis is ``fall_depth`` below the height it has on a flat floor (fell
+    into a drop), is incapacitated at once;
+  - a *stuck run* begins when the move controller reported STUCK on ``stuck_primitives``
+    primitives in a row (one STUCK alone is a bump that the next primitive usually backs out
+    of); the ground-truth cell of the robot then is the run's cell. The run *recovers* when a
+    later primitive (the robot's own or an operator's) finishes with the robot's ground-truth
+    position well inside another cell (within ``progress_fraction`` of the half cell from that
+    cell's centre, Chebyshev, so a robot rocking on an edge does not "move"): it is then
+    counted in ``stuck_recoveries`` (with its log), not as an incapacitation. A run that has
+    not recovered within ``recovery_window`` seconds of simulated time, or by the end of the
+    mission (:meth:`MissionMonitor.metrics` counts a run still open then), is one
+    incapacitation, logged at the time the run began;
+  - each robot counts at most once per incapacity: while it is flipped, fallen or stuck no new
+    incapacity begins (a flip during an open stuck run is the one incapacity, the flip); it is
+    able again when righted, or (stuck) when a primitive moves it to another cell as above, and
+    a later incapacity counts again;
 
 and every ``sample_period`` seconds it appends a row to the time series (explored fraction,
-victims, counters, each robot's ground-truth and INS pose). :meth:`MissionMonitor.write` writes
+victims, counters, each robot's ground-truth and INS pose; its ``incapacitations`` column counts
+a stuck run once it is judged, i.e. ``recovery_window`` after it began). :meth:`MissionMonitor.write` writes
 ``metrics.json`` (format :data:`FORMAT_VERSION`) and ``timeseries.csv``, each atomically.
 """
 
@@ -48,7 +62,9 @@ from maxq.domains.usar.team_map import UNKNOWN, OccupancyGrid
 from systems.primitives import STATUS_SIZE, Status
 from worlds.spec import WorldSpec
 
-FORMAT_VERSION = 1
+# 2: incapacitations count stuck runs only when the robot does not go on (recovery_window);
+#    stuck_recoveries and stuck_recovery_log added.
+FORMAT_VERSION = 2
 POSE_SIZE = 6
 CHASSIS_HEIGHT = 0.11  # m: the chassis frame above a flat floor (the wheel radius)
 # Object kinds (worlds.sdf.OBJECT_KINDS) a robot must not touch.
@@ -76,16 +92,29 @@ class MissionMonitorConfig:
     # A chassis this far below its flat-floor height fell into a drop (in metres; the pits are
     # 0.40 m deep, the ramps descend 0.15 m).
     fall_depth: float = 0.25
-    # Consecutive STUCK primitives that make a robot incapacitated.
+    # Consecutive STUCK primitives that begin a stuck run.
     stuck_primitives: int = 2
+    # A stuck run with no primitive moving the robot to another cell within this time is an
+    # incapacitation (in seconds of simulated time). 60 s: a SCAN takes ~8 s and a move or a
+    # rotation 1-3 s, so an executive backing out, turning, scanning and driving on needs well
+    # under 30 s; a Human Control hand-over (the scripted operator answers after 30 s, then
+    # drives) about 35-45 s. A robot that has not left its cell for a minute is not exploring.
+    recovery_window: float = 60.0
+    # A primitive ends in another cell when the ground-truth position is within this fraction of
+    # the half cell from that cell's centre (Chebyshev; 1 = anywhere in the cell).
+    progress_fraction: float = 0.6
     # A contact that breaks and remakes within this time is the same collision (in seconds).
     separation_time: float = 0.5
 
     def validate(self) -> None:
-        for name in ("period", "sample_period", "flip_angle", "fall_depth", "separation_time"):
+        for name in ("period", "sample_period", "flip_angle", "fall_depth", "separation_time",
+                     "recovery_window"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"MissionMonitorConfig.{name} must be > 0, "
                                  f"got {getattr(self, name)!r}")
+        if not 0 < self.progress_fraction <= 1:
+            raise ValueError(f"MissionMonitorConfig.progress_fraction must be in (0, 1], "
+                             f"got {self.progress_fraction!r}")
         if int(self.stuck_primitives) != self.stuck_primitives or self.stuck_primitives < 1:
             raise ValueError(f"MissionMonitorConfig.stuck_primitives must be an integer >= 1, "
                              f"got {self.stuck_primitives!r}")
@@ -154,6 +183,9 @@ class MonitorState:
     incapacitations: list = dataclasses.field(default_factory=list)  # (time, robot, reason)
     incapacitated: dict = dataclasses.field(default_factory=dict)  # robot -> reason or ""
     stuck_run: dict = dataclasses.field(default_factory=dict)  # robot -> consecutive STUCKs
+    # robot -> (start time, row, col) of its open stuck run (not yet recovered), or None
+    stuck_since: dict = dataclasses.field(default_factory=dict)
+    stuck_recoveries: list = dataclasses.field(default_factory=list)  # (start, end, robot)
     last_seq: dict = dataclasses.field(default_factory=dict)  # robot -> last finished seq
     explored_fraction: float = 0.0
     victims_found: int = 0
@@ -167,6 +199,7 @@ class MonitorState:
             self, contacts=dict(self.contacts), collisions=list(self.collisions),
             incapacitations=list(self.incapacitations),
             incapacitated=dict(self.incapacitated), stuck_run=dict(self.stuck_run),
+            stuck_since=dict(self.stuck_since), stuck_recoveries=list(self.stuck_recoveries),
             last_seq=dict(self.last_seq), series=list(self.series))
 
 
@@ -192,7 +225,8 @@ class MissionMonitor(LeafSystem):
     Per robot: ``<name>.ground_truth_pose`` [x, y, z (m), roll, pitch, yaw (rad)] (GROUND
     TRUTH), ``<name>.ins_pose`` (same layout, the INS estimate, for the time series only),
     ``<name>.status`` [state, seq, ...] of the move controller. ``metrics``: the
-    :data:`METRIC_FIELDS` at the last poll (``sim_time_s`` = that poll's time).
+    :data:`METRIC_FIELDS` at the last poll (``sim_time_s`` = that poll's time; an open stuck run
+    counts as an incapacitation there, as if the mission ended at that poll).
 
     State (abstract, one :class:`MonitorState`), updated by periodic unrestricted events; no
     output depends on an input directly.
@@ -223,6 +257,7 @@ class MissionMonitor(LeafSystem):
                              "labels (see collision_labels)")
         initial = MonitorState(incapacitated={r: "" for r in self._robots},
                                stuck_run={r: 0 for r in self._robots},
+                               stuck_since={r: None for r in self._robots},
                                last_seq={r: 0 for r in self._robots})
         self._state_index = self.DeclareAbstractState(Value[object](initial))
         self._contact_input = self.DeclareAbstractInputPort(
@@ -286,29 +321,76 @@ class MissionMonitor(LeafSystem):
                 s.collisions.append((t, pair[0], pair[1]))
             s.contacts[pair] = t
         for k, name in enumerate(self._robots):
-            reason = self._incapacity(context, s, k, name)
-            if reason and not s.incapacitated[name]:
-                s.incapacitations.append((t, name, reason))
-            s.incapacitated[name] = reason
+            self._judge_incapacity(context, s, k, name, t)
         grid = self._map_input.Eval(context)
         if grid is not None:
             s.explored_fraction = explored_fraction(grid.merged, self._spec, self._real)
         s.victims_found, s.false_tags = score_tags(self._tags_input.Eval(context), self._victims)
 
-    def _incapacity(self, context, s: MonitorState, k: int, name: str) -> str:
+    def _judge_incapacity(self, context, s: MonitorState, k: int, name: str, t: float) -> None:
+        """Flips, falls and stuck runs of robot k at this poll (see the module docstring)."""
         cfg = self._config
         pose = np.asarray(self._truth_inputs[k].Eval(context), dtype=float)
         # The chassis z axis against the world's: cos(roll) cos(pitch) (any RPY representation).
+        physical = ""
         if math.cos(pose[3]) * math.cos(pose[4]) < math.cos(cfg.flip_angle):
-            return "flipped"
-        if pose[2] < CHASSIS_HEIGHT - cfg.fall_depth:
-            return "fell"
+            physical = "flipped"
+        elif pose[2] < CHASSIS_HEIGHT - cfg.fall_depth:
+            physical = "fell"
         state, seq = np.asarray(self._status_inputs[k].Eval(context), dtype=float)[:2]
         state, seq = int(state), int(seq)
-        if seq != s.last_seq[name] and state in (Status.DONE, Status.STUCK):
+        finished = seq != s.last_seq[name] and state in (Status.DONE, Status.STUCK)
+        if finished:
             s.last_seq[name] = seq
             s.stuck_run[name] = s.stuck_run[name] + 1 if state == Status.STUCK else 0
-        return "stuck" if s.stuck_run[name] >= cfg.stuck_primitives else ""
+        if physical:
+            if not s.incapacitated[name]:
+                s.incapacitations.append((t, name, physical))
+            s.incapacitated[name] = physical
+            s.stuck_since[name] = None  # the flip or fall is this incapacity
+            return
+        if s.incapacitated[name] in ("flipped", "fell"):
+            s.incapacitated[name] = ""  # righted (an operator): able again
+        since = s.stuck_since[name]
+        if finished and since is not None:
+            cell = self._cell_well_inside(pose[0], pose[1])
+            if cell is not None and cell != since[1:]:
+                # A primitive moved the robot on: the stuck run is over.
+                if s.incapacitated[name] == "stuck":
+                    s.incapacitated[name] = ""  # counted already; able again
+                else:
+                    s.stuck_recoveries.append((since[0], t, name))
+                s.stuck_since[name] = since = None
+                s.stuck_run[name] = 0
+        if since is None and not s.incapacitated[name] and \
+                s.stuck_run[name] >= cfg.stuck_primitives:
+            row, col = self._spec_cell(pose[0], pose[1])
+            s.stuck_since[name] = since = (t, row, col)
+        if since is not None and not s.incapacitated[name] and \
+                t - since[0] >= cfg.recovery_window - 1e-9:
+            s.incapacitations.append((since[0], name, "stuck"))
+            s.incapacitated[name] = "stuck"
+
+    def _spec_cell(self, x: float, y: float) -> tuple[int, int]:
+        cs = self._spec.cell_size
+        return int(math.floor(self._spec.height - y / cs)), int(math.floor(x / cs))
+
+    def _cell_well_inside(self, x: float, y: float) -> tuple[int, int] | None:
+        """The cell whose centre (x, y) is within progress_fraction of the half cell, or None."""
+        cs = self._spec.cell_size
+        row, col = self._spec_cell(x, y)
+        cx, cy = (col + 0.5) * cs, (self._spec.height - row - 0.5) * cs
+        if max(abs(x - cx), abs(y - cy)) > self._config.progress_fraction * cs / 2:
+            return None
+        return row, col
+
+    @staticmethod
+    def _all_incapacitations(s: MonitorState) -> list:
+        """The incapacitations counted so far plus every stuck run still open (the mission is
+        taken to end now), in time order."""
+        open_runs = [(since[0], name, "stuck") for name, since in s.stuck_since.items()
+                     if since is not None and s.incapacitated.get(name) != "stuck"]
+        return sorted(s.incapacitations + open_runs)
 
     def _sample(self, context, state):
         s: MonitorState = state.get_mutable_abstract_state(self._state_index).get_value()
@@ -324,8 +406,8 @@ class MissionMonitor(LeafSystem):
     def _calc_metrics(self, context, output):
         s = self.get_monitor_state(context)
         output.SetFromVector([s.explored_fraction, s.victims_found, len(self._victims),
-                              s.false_tags, len(s.collisions), len(s.incapacitations),
-                              context.get_time()])
+                              s.false_tags, len(s.collisions),
+                              len(self._all_incapacitations(s)), context.get_time()])
 
     def series_columns(self) -> list[str]:
         """Column names of the time series."""
@@ -341,8 +423,10 @@ class MissionMonitor(LeafSystem):
 
         ``wall_time_s``, ``control_mode`` and ``human_requests`` (necessary, unnecessary) come
         from the caller (the mission runner and the operator model know them); an unknown
-        wall time is written as null."""
+        wall time is written as null. A stuck run still open (not recovered, its recovery window
+        not over) counts as an incapacitation: the mission ends with the robot stuck."""
         s = self.get_monitor_state(context)
+        incapacitations = self._all_incapacitations(s)
         necessary, unnecessary = (int(x) for x in human_requests)
         return {
             "explored_fraction": float(s.explored_fraction),
@@ -350,7 +434,8 @@ class MissionMonitor(LeafSystem):
             "victims_total": len(self._victims),
             "false_tags": int(s.false_tags),
             "collisions": len(s.collisions),
-            "incapacitations": len(s.incapacitations),
+            "incapacitations": len(incapacitations),
+            "stuck_recoveries": len(s.stuck_recoveries),
             "human_requests": necessary + unnecessary,
             "human_requests_necessary": necessary,
             "human_requests_unnecessary": unnecessary,
@@ -360,7 +445,8 @@ class MissionMonitor(LeafSystem):
             "world": self._spec.name,
             "robots": list(self._robots),
             "collision_log": [[t, a, b] for t, a, b in s.collisions],
-            "incapacitation_log": [[t, r, why] for t, r, why in s.incapacitations],
+            "incapacitation_log": [[t, r, why] for t, r, why in incapacitations],
+            "stuck_recovery_log": [[t0, t1, r] for t0, t1, r in s.stuck_recoveries],
         }
 
     def series(self, context) -> dict[str, np.ndarray]:

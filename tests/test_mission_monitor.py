@@ -1,5 +1,6 @@
-"""MissionMonitor: scoring, incapacitations, time series and files (fast, fixed inputs), and
-collisions counted from the plant's contact results (a P3AT driven into a wall)."""
+"""MissionMonitor: scoring, incapacitations (flips, falls, stuck runs that do or do not
+recover), time series and files (fast, fixed inputs), and collisions counted from the plant's
+contact results (a P3AT driven into a wall)."""
 
 import json
 import math
@@ -114,22 +115,113 @@ def test_flipped_or_fallen_is_one_incapacitation(pose, reason):
     assert len(rig.advance(1.0).incapacitations) == 2
 
 
-def test_stuck_needs_consecutive_stuck_primitives():
+# The Rig's robot stands in cell (0, 0); (0, 1) is the next cell east.
+CELL_00 = [0.3, 0.9, 0.11, 0, 0, 0]
+CELL_01 = [0.9, 0.9, 0.11, 0, 0, 0]
+
+
+def _stuck_run(rig, seq=1):
+    """Two STUCK primitives in a row (seqs ``seq``, ``seq + 1``): a stuck run begins."""
+    rig.set(status=[Status.STUCK, seq, 0])
+    rig.advance(0.5)
+    rig.set(status=[Status.BUSY, seq + 1, 0])
+    rig.advance(0.5)
+    rig.set(status=[Status.STUCK, seq + 1, 0])
+    return rig.advance(0.5)
+
+
+def _metrics(rig):
+    return rig.monitor.metrics(rig.context)
+
+
+def test_stuck_run_needs_consecutive_stuck_primitives():
     rig = Rig()
-    rig.set(status=[Status.STUCK, 1, 0])  # one bump: not incapacitated
-    assert rig.advance(0.5).incapacitations == []
+    rig.set(status=[Status.STUCK, 1, 0])  # one bump: no stuck run
+    assert rig.advance(0.5).stuck_since["robot1"] is None
     rig.set(status=[Status.DONE, 2, 0])  # backed out
     rig.advance(0.5)
     rig.set(status=[Status.STUCK, 3, 0])
-    assert rig.advance(0.5).incapacitations == []
+    assert rig.advance(0.5).stuck_since["robot1"] is None
     rig.set(status=[Status.BUSY, 4, 0])
     rig.advance(0.5)
     rig.set(status=[Status.STUCK, 4, 0])  # second STUCK in a row
     s = rig.advance(0.5)
-    assert [(r, why) for _, r, why in s.incapacitations] == [("robot1", "stuck")]
     assert s.stuck_run["robot1"] == 2
-    rig.advance(2.0)  # still stuck: counted once
-    assert len(rig.monitor.get_monitor_state(rig.context).incapacitations) == 1
+    t0, row, col = s.stuck_since["robot1"]
+    assert (row, col) == (0, 0) and 2.0 <= t0 <= 2.0 + rig.monitor.config.period + 1e-9
+    assert s.incapacitations == []  # not yet judged
+
+
+def test_a_stuck_run_that_recovers_is_not_an_incapacitation():
+    """The robot backs out and explores on (a 3D World 3 mission does so several times)."""
+    rig = Rig(MissionMonitorConfig(recovery_window=5.0))
+    s = _stuck_run(rig)
+    t0 = s.stuck_since["robot1"][0]
+    rig.set(status=[Status.DONE, 3, 0])  # a rotation in its cell: no progress yet
+    assert rig.advance(0.5).stuck_since["robot1"] is not None
+    rig.set(pose=[0.61, 0.9, 0.11, 0, 0, 0], status=[Status.DONE, 4, 0])  # on the edge
+    assert rig.advance(0.5).stuck_since["robot1"] is not None
+    rig.set(pose=CELL_01, status=[Status.DONE, 5, 0])  # into the next cell
+    s = rig.advance(0.5)
+    assert s.stuck_since["robot1"] is None and s.incapacitated["robot1"] == ""
+    assert [(a, r) for a, _, r in s.stuck_recoveries] == [(t0, "robot1")]
+    s = rig.advance(10.0)  # past the window: nothing more
+    assert s.incapacitations == []
+    m = _metrics(rig)
+    assert (m["incapacitations"], m["stuck_recoveries"]) == (0, 1)
+    assert m["stuck_recovery_log"][0][0] == t0 and m["stuck_recovery_log"][0][2] == "robot1"
+    assert t0 < m["stuck_recovery_log"][0][1] <= t0 + 2.0
+
+
+def test_a_permanent_stuck_run_is_one_incapacitation():
+    rig = Rig(MissionMonitorConfig(recovery_window=5.0, sample_period=0.5))
+    s = _stuck_run(rig)
+    t0 = s.stuck_since["robot1"][0]
+    s = rig.advance(3.0)  # within the window: not judged, but a mission ending now counts it
+    assert s.incapacitations == []
+    assert _metrics(rig)["incapacitations"] == 1
+    assert _metrics(rig)["incapacitation_log"] == [[t0, "robot1", "stuck"]]
+    # More STUCK primitives in the same cell and the window running out: counted once, at t0.
+    for seq in (3, 4, 5):
+        rig.set(status=[Status.STUCK, seq, 0])
+        s = rig.advance(1.0)
+    s = rig.advance(20.0)
+    assert s.incapacitations == [(t0, "robot1", "stuck")]
+    assert s.incapacitated["robot1"] == "stuck"
+    m = _metrics(rig)
+    assert (m["incapacitations"], m["stuck_recoveries"]) == (1, 0)
+    series = rig.monitor.series(rig.context)
+    assert series["incapacitations"][-1] == 1
+    # The series counts the run once judged, `recovery_window` after it began.
+    judged = series["time_s"][series["incapacitations"] > 0][0]
+    assert t0 + 5.0 <= judged <= t0 + 5.0 + 0.5 + 1e-9
+    out = dict(zip(METRIC_FIELDS, rig.monitor.GetOutputPort("metrics").Eval(rig.context)))
+    assert out["incapacitations"] == 1
+
+
+def test_freed_after_the_window_then_stuck_again_counts_twice():
+    """At most once per incapacity: freed (an operator drove it out) the robot is able again,
+    and a later permanent stuck run is a second incapacity."""
+    rig = Rig(MissionMonitorConfig(recovery_window=2.0))
+    _stuck_run(rig)
+    rig.advance(3.0)
+    rig.set(pose=CELL_01, status=[Status.DONE, 3, 0])
+    s = rig.advance(0.5)
+    assert len(s.incapacitations) == 1 and s.incapacitated["robot1"] == ""
+    assert s.stuck_recoveries == []  # it did not recover within the window
+    _stuck_run(rig, seq=4)
+    s = rig.advance(3.0)
+    assert [why for _, _, why in s.incapacitations] == ["stuck", "stuck"]
+
+
+def test_a_flip_during_a_stuck_run_is_the_one_incapacity():
+    rig = Rig(MissionMonitorConfig(recovery_window=5.0))
+    _stuck_run(rig)
+    rig.set(pose=[0.3, 0.9, 0.11, math.radians(120), 0, 0])
+    s = rig.advance(10.0)
+    assert [why for _, _, why in s.incapacitations] == ["flipped"]
+    assert s.stuck_since["robot1"] is None
+    assert _metrics(rig)["incapacitations"] == 1
 
 
 def test_metrics_output_and_files(tmp_path):
@@ -178,6 +270,10 @@ def test_no_direct_feedthrough_and_config_errors():
         MissionMonitorConfig(sample_period=0).validate()
     with pytest.raises(ValueError, match="stuck_primitives"):
         MissionMonitorConfig(stuck_primitives=0).validate()
+    with pytest.raises(ValueError, match="recovery_window"):
+        MissionMonitorConfig(recovery_window=0).validate()
+    with pytest.raises(ValueError, match="progress_fraction"):
+        MissionMonitorConfig(progress_fraction=1.5).validate()
     with pytest.raises(ValueError, match="robot2.*collision_labels"):
         MissionMonitor(SPEC, ["robot2"], {GeometryId.get_new_id(): "robot1"})
 
