@@ -554,3 +554,84 @@ def test_a_persons_tags_reach_the_team_map_and_are_scored(tmp_path, mode):
     fake.press(op.button("tag"))
     simulator.AdvanceTo(0.7)
     assert len(teleop.diagram.GetOutputPort("victim_tags").Eval(context)) == 3
+
+
+ROOM_1X2 = """name: teleop_room2
+cell_size: 0.6
+wall_height: 1.0
+floor: |
+  #####
+  #1 .#
+  #####
+"""
+
+
+def test_a_help_request_of_the_executive_is_served_by_the_person_and_learned_from(tmp_path):
+    """Issue 7 item 2 in the semi-autonomous teleop diagram: the MaxqExecutive's help request
+    (a two-cell room is soon fully known: NO_FRONTIER) shows in Meshcat with robot and reason;
+    the robot waits for the person, who takes it (T), drives it and hands it back (T); the
+    request is counted (necessary or not by Table 2's rule) and the RequestHuman value table
+    learns its reward; the run's metrics carry the count as scripts/teleop.py writes them."""
+    from diagrams.mission_runner import load_mission_learner
+    from maxq.domains.usar.task import TaskConfig
+    from systems.maxq_executive import MaxqExecutiveConfig
+
+    path = tmp_path / "teleop_room2.yaml"
+    path.write_text(ROOM_1X2)
+    scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east")])
+    fake = FakeClicks()
+    mode = "semi-autonomous"
+    teleop = MakeTeleopDiagram(
+        scenario=scenario, click_source=fake, teleop=TeleopConfig(initial_human=False),
+        learner=load_mission_learner(None, mode), task=TaskConfig(control_mode=mode),
+        executive=MaxqExecutiveConfig(control_mode=mode))
+    simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
+    simulator.Initialize()
+    diagram, context = teleop.diagram, simulator.get_mutable_context()
+    request_port = diagram.GetOutputPort("robot1.help_request")
+    status = diagram.GetOutputPort("robot1.status")
+    exe = teleop.mission.executive
+
+    def exe_state():
+        return exe.get_state(exe.GetMyContextFromRoot(context))
+
+    while request_port.Eval(context)[0] < 1:
+        assert context.get_time() < 60.0, "the executive never asked for help"
+        simulator.AdvanceTo(context.get_time() + 0.5)
+    request = np.array(request_port.Eval(context))
+    assert request[1] == HelpReason.NO_FRONTIER
+    simulator.AdvanceTo(context.get_time() + 0.2)
+    label = teleop.teleop_state(context).labels["help/robot1"]
+    assert "HELP robot1: NO_FRONTIER" in label and label in fake.clicks
+    before = exe_state().learner.tables()["V/RequestHuman"].copy()
+    log = exe_state().team.log
+    assert (log.human_necessary, log.human_unnecessary) == (0, 0)
+    # The robot waits: no new primitive of the executive, its mission not over.
+    waiting = decode_seq(status.Eval(context)[1])
+    simulator.AdvanceTo(context.get_time() + 10.0)
+    assert decode_seq(status.Eval(context)[1]) == waiting
+    assert diagram.GetOutputPort("mission_done").Eval(context)[0] == 0
+    # The person takes it (T), turns it (a key) and hands it back (T).
+    fake.press(teleop.teleop.button("toggle"))
+    simulator.AdvanceTo(context.get_time() + 1.0)
+    assert decode_seq(status.Eval(context)[1]) == (1, OPERATOR)
+    assert "help/robot1" not in teleop.teleop_state(context).labels and label in fake.deleted
+    fake.press(teleop.teleop.button("left"))
+    simulator.AdvanceTo(context.get_time() + 6.0)
+    assert decode_seq(status.Eval(context)[1]) == (2, OPERATOR)
+    assert status.Eval(context)[0] in (Status.DONE, Status.STUCK)  # a tight room: may bump
+    assert (log.human_necessary, log.human_unnecessary) == (0, 0)  # not yet handed back
+    fake.press(teleop.teleop.button("toggle"))
+    simulator.AdvanceTo(context.get_time() + 2.0)
+    assert request_served(request, teleop.teleop.GetOutputPort("robot1.operator_status").Eval(
+        teleop.teleop.GetMyContextFromRoot(context)))
+    log = exe_state().team.log
+    # Nothing was left to see in the room: Table 2 counts the request unnecessary.
+    assert (log.human_necessary, log.human_unnecessary) == (0, 1)
+    after = exe_state().learner.tables()["V/RequestHuman"]
+    assert not np.array_equal(before, after)  # the MAXQ table learned from the outcome
+    # scripts/teleop.py records the count as missions do.
+    paths = teleop.write_metrics(context, tmp_path / "out", control_mode=f"{mode} (person)",
+                                 human_requests=(log.human_necessary, log.human_unnecessary))
+    data = json.loads(paths[0].read_text())
+    assert (data["human_requests"], data["human_requests_unnecessary"]) == (1, 1)
