@@ -18,9 +18,12 @@ the clock starts (``--no-wait`` starts at once).
 Keys: arrows drive the selected robot (up FORWARD, down BACKWARD, left/right a quarter turn),
 1-9 select a robot, T toggles human/autonomous control, S scans, V tags a victim in the cell
 ahead; the "Finish" button ends the run. The run also ends at ``--max-sim-time`` or on Ctrl-C;
-in all three cases ``metrics.json`` and ``timeseries.csv`` are written to ``--out`` exactly as
-missions write them (:meth:`diagrams.mission.MissionDiagram.write_metrics`, control mode
-``teleoperated``).
+in all three cases ``metrics.json``, ``timeseries.csv`` and the Figure 18 style ``explored.png``
+are written to ``--out`` as missions write them (:meth:`diagrams.mission.MissionDiagram.write_metrics`
+after one last monitor poll, with the mission runner's ``real_time_factor``, ``finished``,
+``policy``, ``seed`` and ``time_to_coverage_s``; control mode ``teleoperated`` or
+``semi-autonomous (person)``), plus ``end_reason`` and per robot the primitives and tags the
+person sent (``operator``).
 
 Usage:
     python scripts/teleop.py --world world3 --robots 1 [--out out/teleop] [--max-sim-time 1800]
@@ -35,6 +38,7 @@ import sys
 import time
 from pathlib import Path
 
+from diagrams.mission_runner import DEFAULT_POLICY, plot_explored, time_to_coverage
 from diagrams.rescue import resolve_world
 from diagrams.scenario import HEADINGS, RobotConfig, Scenario
 from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
@@ -99,7 +103,7 @@ def main(argv=None) -> dict:
     semi = args.mode == "semi-autonomous"
     mission_kwargs = {}
     if semi:
-        from diagrams.mission_runner import DEFAULT_POLICY, load_mission_learner
+        from diagrams.mission_runner import load_mission_learner
         from maxq.domains.usar.task import TaskConfig
         from systems.maxq_executive import MaxqExecutiveConfig
 
@@ -145,20 +149,39 @@ def main(argv=None) -> dict:
     except KeyboardInterrupt:
         reason = "interrupted (Ctrl-C)"
     wall = time.monotonic() - start
+    # One more monitor poll so the metrics see the final map (as the mission runner does).
+    monitor = teleop.mission.monitor
+    simulator.set_target_realtime_rate(0.0)
+    simulator.AdvanceTo(context.get_time() + monitor.config.period)
     requests = (0, 0)
     if semi:
         executive = teleop.mission.executive
         log = executive.get_state(executive.GetMyContextFromRoot(context)).team.log
         requests = (log.human_necessary, log.human_unnecessary)
-    paths = teleop.write_metrics(context, args.out, wall_time_s=wall,
-                                 control_mode=f"{args.mode} (person)" if semi else args.mode,
-                                 human_requests=requests)
+    series = monitor.series(teleop.mission.monitor_context(context))
+    operator = teleop.teleop_state(context)
+    extra = {
+        "real_time_factor": context.get_time() / wall if wall > 0 else None,
+        "finished": reason in ("finished by the operator", "every robot's mission is over"),
+        "end_reason": reason,
+        "policy": (None if args.untrained else str(args.policy or DEFAULT_POLICY))
+        if semi else None,
+        "seed": args.seed,
+        "time_to_coverage_s": time_to_coverage(series),
+        "operator": {name: {"primitives_sent": r.sent, "tags": r.tag_serial}
+                     for name, r in zip(teleop.robots, operator.robots)},
+    }
+    control_mode = f"{args.mode} (person)" if semi else args.mode
+    paths = teleop.write_metrics(context, args.out, wall_time_s=wall, control_mode=control_mode,
+                                 human_requests=requests, extra=extra)
+    figure = plot_explored(series, Path(args.out) / "explored.png",
+                           title=f"{teleop.spec.name}, {args.robots} robot(s), {control_mode}")
     metrics = json.loads(paths[0].read_text())
     print(f"{reason} at t = {context.get_time():.1f} s (wall {wall:.1f} s): explored "
           f"{100 * metrics['explored_fraction']:.1f}%, victims {metrics['victims_found']}/"
           f"{metrics['victims_total']}, false tags {metrics['false_tags']}, collisions "
           f"{metrics['collisions']}, incapacitations {metrics['incapacitations']}")
-    print(f"wrote {paths[0]} and {paths[1]}")
+    print(f"wrote {paths[0]}, {paths[1]} and {figure}")
     return metrics
 
 

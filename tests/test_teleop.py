@@ -426,9 +426,16 @@ def test_teleop_script_writes_mission_metrics_at_the_time_limit(tmp_path, capsys
     data = json.loads((out / "metrics.json").read_text())
     assert data == metrics
     assert data["control_mode"] == "teleoperated" and data["robots"] == ["robot1"]
-    assert data["sim_time_s"] == pytest.approx(0.5) and "format_version" in data
+    assert data["sim_time_s"] == pytest.approx(0.5, abs=0.06) and "format_version" in data
     series = read_timeseries(out / "timeseries.csv")
     assert "explored_fraction" in series and len(series["explored_fraction"]) >= 1
+    # Recorded as missions are (diagrams.mission_runner): the figure and the runner's numbers.
+    assert (out / "explored.png").stat().st_size > 0
+    assert set(data["time_to_coverage_s"]) == {"0.5", "0.9", "0.925", "0.938", "1"}
+    assert data["finished"] is False and data["end_reason"] == "time limit"
+    assert data["seed"] == 0 and data["policy"] is None
+    assert data["operator"] == {"robot1": {"primitives_sent": 0, "tags": 0}}
+    assert data["real_time_factor"] > 0
     with pytest.raises(SystemExit):
         script.main(["--world", str(world), "--robots", "2", "--no-wait", "--out", str(out)])
     assert "no start cell for robot(s) [2]" in capsys.readouterr().err
@@ -483,7 +490,9 @@ def test_teleop_script_semi_autonomous_with_a_person(tmp_path, capsys):
         "1.0", "--no-wait", "--realtime-rate", "0", "--no-point-clouds", "--out",
         str(tmp_path / "run")])
     assert metrics["control_mode"] == "semi-autonomous (person)"
-    assert metrics["sim_time_s"] == pytest.approx(1.0)
+    assert metrics["sim_time_s"] == pytest.approx(1.0, abs=0.06)  # + the final monitor poll
+    assert metrics["policy"] is None and metrics["end_reason"] == "time limit"
+    assert (tmp_path / "run" / "explored.png").exists()
     assert metrics["human_requests"] == (metrics["human_requests_necessary"]
                                          + metrics["human_requests_unnecessary"])
 
@@ -635,3 +644,50 @@ def test_a_help_request_of_the_executive_is_served_by_the_person_and_learned_fro
                                  human_requests=(log.human_necessary, log.human_unnecessary))
     data = json.loads(paths[0].read_text())
     assert (data["human_requests"], data["human_requests_unnecessary"]) == (1, 1)
+
+
+@pytest.mark.parametrize("mode", ["teleoperated", "semi-autonomous"])
+def test_map_tiles_grow_and_the_depth_scan_is_drawn(tmp_path, mode):
+    """Issue 7 item 1's feedback in both modes: a SCAN (the person's S key; the executive's own
+    first scan) grows the team map, whose tiles are drawn in the teleop's Meshcat, and the
+    robot's latest depth points are drawn as a cloud; the selected robot's label shows its INS
+    cell and the camera follows it."""
+    from systems.map_visualizer import Tile
+
+    spec = parse_world_spec(TELEOP_WORLD)
+    path = tmp_path / f"{spec.name}.yaml"
+    path.write_text(TELEOP_WORLD)
+    scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east")])
+    fake = FakeClicks()
+    kwargs = {}
+    if mode == "semi-autonomous":
+        from diagrams.mission_runner import load_mission_learner
+        from maxq.domains.usar.task import TaskConfig
+        from systems.maxq_executive import MaxqExecutiveConfig
+
+        kwargs = dict(learner=load_mission_learner(None, mode),
+                      task=TaskConfig(control_mode=mode),
+                      executive=MaxqExecutiveConfig(control_mode=mode))
+    teleop = MakeTeleopDiagram(scenario=scenario, click_source=fake, point_clouds=True,
+                               teleop=TeleopConfig(initial_human=mode == "teleoperated"),
+                               **kwargs)
+    simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
+    simulator.Initialize()
+    context = simulator.get_mutable_context()
+    vis, meshcat = teleop.mission.visualizer, teleop.meshcat
+    summary = teleop.diagram.GetOutputPort("map_summary")
+    simulator.AdvanceTo(0.6)
+    known0 = summary.Eval(context)[0]
+    assert not meshcat.HasPath(vis.cloud_path("robot1"))
+    if mode == "teleoperated":
+        fake.press(teleop.teleop.button("scan"))
+    simulator.AdvanceTo(14.0)  # a SCAN takes ~8 s
+    assert summary.Eval(context)[0] > known0
+    codes = vis.get_drawn_state(vis.GetMyContextFromRoot(context)).codes
+    row, col = spec.starts[1]
+    assert codes[row][col + 1] != Tile.UNKNOWN  # the cell east of the start is drawn
+    assert meshcat.HasPath(vis.tile_path(row, col + 1))
+    assert meshcat.HasPath(vis.cloud_path("robot1"))
+    label = teleop.teleop_state(context).labels["selected"]
+    assert label.startswith("robot1: ") and "INS cell (" in label
+    assert any(m == "SetCameraPose" for m, _ in fake.calls)
