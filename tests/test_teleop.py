@@ -563,6 +563,20 @@ def test_a_persons_tags_reach_the_team_map_and_are_scored(tmp_path, mode):
     fake.press(op.button("tag"))
     simulator.AdvanceTo(0.7)
     assert len(teleop.diagram.GetOutputPort("victim_tags").Eval(context)) == 3
+    # Robot selection picks the robot the person drives, in both modes: robot 2 (selected) is
+    # taken (semi-autonomous: T) and driven; robot 1 stays with its executive / stands.
+    if mode == "semi-autonomous":
+        fake.press(op.button("toggle"))
+        simulator.AdvanceTo(1.0)
+    fake.press(op.button("forward"))
+    simulator.AdvanceTo(1.5)
+    seq2 = decode_seq(teleop.diagram.GetOutputPort("robot2.status").Eval(context)[1])
+    seq1 = decode_seq(teleop.diagram.GetOutputPort("robot1.status").Eval(context)[1])
+    assert seq2 == ((2, OPERATOR) if mode == "semi-autonomous" else (1, OPERATOR))
+    if mode == "semi-autonomous":
+        assert seq1[1] == AUTONOMY  # still the executive's
+    else:
+        assert seq1 == (0, OPERATOR)  # held by the person, nothing sent to it
 
 
 ROOM_1X2 = """name: teleop_room2
