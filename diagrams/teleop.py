@@ -1,7 +1,7 @@
 """MakeTeleopDiagram: the mission diagram with a person at the keyboard.
 
-Without an executive (no ``learner`` in the mission arguments): per robot a :class:`systems.command_arbiter.CommandArbiter` sits in front of the robot's move
-controller; its ``autonomy_command`` is exported as ``robotK.command`` (what an executive would
+Without an executive (no ``learner`` in the mission arguments): per robot a
+:class:`systems.command_arbiter.CommandArbiter` sits in front of the robot's move controller; its ``autonomy_command`` is exported as ``robotK.command`` (what an executive would
 drive; :func:`MakeTeleopSimulator` fixes it to idle when nothing drives it), its operator side
 comes from one :class:`systems.teleop.MeshcatTeleop` for the whole team, which also drives the
 FrontierMap's ``robotK.victim_tags``. The teleop's ``robotK.help_request`` inputs are exported

@@ -19,8 +19,8 @@ Keys: arrows drive the selected robot (up FORWARD, down BACKWARD, left/right a q
 1-9 select a robot, T toggles human/autonomous control, S scans, V tags a victim in the cell
 ahead; the "Finish" button ends the run. The run also ends at ``--max-sim-time`` or on Ctrl-C;
 in all three cases ``metrics.json``, ``timeseries.csv`` and the Figure 18 style ``explored.png``
-are written to ``--out`` as missions write them (:meth:`diagrams.mission.MissionDiagram.write_metrics`
-after one last monitor poll, with the mission runner's ``real_time_factor``, ``finished``,
+are written to ``--out`` as missions write them
+(:meth:`diagrams.mission.MissionDiagram.write_metrics` after one last monitor poll, with the mission runner's ``real_time_factor``, ``finished``,
 ``policy``, ``seed`` and ``time_to_coverage_s``; control mode ``teleoperated`` or
 ``semi-autonomous (person)``), plus ``end_reason`` and per robot the primitives and tags the
 person sent (``operator``).

@@ -39,8 +39,9 @@ robots. Every ``period`` seconds it
 
 and every ``sample_period`` seconds it appends a row to the time series (explored fraction,
 victims, counters, each robot's ground-truth and INS pose; its ``incapacitations`` column counts
-a stuck run once it is judged, i.e. ``recovery_window`` after it began). :meth:`MissionMonitor.write` writes
-``metrics.json`` (format :data:`FORMAT_VERSION`) and ``timeseries.csv``, each atomically.
+a stuck run once it is judged, i.e. ``recovery_window`` after it began).
+:meth:`MissionMonitor.write` writes ``metrics.json`` (format :data:`FORMAT_VERSION`) and
+``timeseries.csv``, each atomically.
 """
 
 from __future__ import annotations
