@@ -261,8 +261,20 @@ def run_mission(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0,
                 control_mode: str = "autonomous", domain_config: DomainConfig | None = None,
                 learner=None, trained_tables=None) -> tuple[dict, list]:
     """One mission of ``method`` on ``spec``; returns (metrics, coverage log)."""
-    cfg = T.TaskConfig(control_mode=control_mode)
     start = time.perf_counter()
+    team = mission_team(method, spec, robots=robots, seed=seed, control_mode=control_mode,
+                        domain_config=domain_config, learner=learner,
+                        trained_tables=trained_tables)
+    m = team.metrics(wall_time_s=time.perf_counter() - start)
+    return m, team.log.coverage
+
+
+def mission_team(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0,
+                 control_mode: str = "autonomous", domain_config: DomainConfig | None = None,
+                 learner=None, trained_tables=None) -> T.UsarTeam:
+    """Runs one mission of ``method`` on ``spec`` (as :func:`run_mission`) and returns the team
+    at its end (map, interface, log), for diagnosis."""
+    cfg = T.TaskConfig(control_mode=control_mode)
     if method in ("maxq", "maxq-frozen"):
         if trained_tables is not None:
             learner.set_tables(trained_tables)
@@ -288,8 +300,7 @@ def run_mission(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0,
         run_policy_mission(team, policies)
     else:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
-    m = team.metrics(wall_time_s=time.perf_counter() - start)
-    return m, team.log.coverage
+    return team
 
 
 def summarize(rows: list[dict]) -> dict:

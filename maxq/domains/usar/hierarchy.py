@@ -11,7 +11,9 @@ The graph (Max nodes; primitive actions of :mod:`maxq.domains.usar.task` in brac
     |   |         cells (free-new / free-seen / climbable-or-ramp / blocked)
     |   |         |-- Turn(D_E)  (offered only across D_E's axis; ends on the axis)
     |   |         |   `-- [rotate by theta = LEFT / RIGHT]
-    |   |         `-- [F], [B] (B's V table also reads the cell behind the robot)
+    |   |         |-- Forward(D_E) `-- [F]   (offered along the planned path, or into a
+    |   |         `-- Backward(D_E) `-- [B]   cell not visited yet; B's tables also read the
+    |   |                                      cell behind the robot)
     |   |-- VictimIdentification  S(L_V/R, M_i): evidence bucket x scans of the candidate
     |   |   |-- TagCandidate      (offered only when the evidence supports a victim)
     |   |   |   `-- [tag]
@@ -38,6 +40,12 @@ BACKWARD does it without the 7.6 s of rotation. Turn(D_E) holds the two quarter 
 offered only when the robot stands across D_E's axis, where no move follows D_E without a
 turn; it ends as soon as the robot is on the axis. (Without it the learned Navigate spent more
 rotations than moves, spinning between headings none of which it then drove along.)
+Forward(D_E) / Backward(D_E) hold F and B and run one primitive each; they are offered when the
+move follows the planned path or enters a cell not visited yet (:func:`forward_offered`): a
+revisit off the path shortens the way to no target of D_E, and since the one-step Navigate
+cannot see where a turn leads, a shuttle between two visited cells (+1 along the path, -1
+back) paid as much as turning onto the path (-1, +1): the learned Navigate shuttled until the
+direction stalled (49 revisits per held-out mission against greedy frontier's 32).
 
 Victim Identification never acts against its evidence: TagCandidate is offered when the
 candidate's log-likelihood ratio (victim : decoy, from the calibrated sensor model) is at least
@@ -70,7 +78,8 @@ mission complete) are transition rewards of the task (paid on the transition tha
 last reachable frontier cell); the negative exits are the pseudo-rewards above.
 
 State abstractions (sizes): Root 196, SearchSubscene 4, NavigateToUnvisitedRegions 81,
-Navigate(D_E) and Turn(D_E) 193 each, VictimIdentification (and its Tag/Dismiss wrappers) 25:
+Navigate(D_E), Turn(D_E) and Forward(D_E) 193 each, Backward(D_E) 772 (with the cell behind),
+VictimIdentification (and its Tag/Dismiss wrappers) 25:
 small enough to learn in 500 trials.
 :func:`draw_hierarchy` renders the graph with pydot (``scripts/draw_hierarchy.py``).
 """
@@ -89,6 +98,30 @@ def off_axis(s, d: int) -> bool:
     it must turn to move along D_E; on the axis (FRONT or BACK) F or B moves along it."""
     x = s.nav[d]
     return x >= 0 and (x // _NAV_HEADING_STRIDE) % 2 == 1
+
+
+def heading_in_frame(s, d: int) -> int:
+    """The robot's heading in Navigate(d)'s D_E frame (0 FRONT: the first move of the planned
+    path, 1 LEFT, 2 BACK, 3 RIGHT); -1 without a target."""
+    x = s.nav[d]
+    return x // _NAV_HEADING_STRIDE if x >= 0 else -1
+
+
+def forward_offered(s, d: int) -> bool:
+    """Navigate(d) may drive FORWARD: along the planned path (facing the D_E frame's FRONT), or
+    anywhere but into a cell already visited. A revisit off the planned path never shortens the
+    way to any target of d, and the one-step Navigate cannot see that a turn leads somewhere: a
+    shuttle between two visited cells (+1 along the path, -1 off it) paid as much as turning
+    onto the path (-1, +1), and the learned Navigate shuttled until the direction stalled."""
+    rel = heading_in_frame(s, d)
+    return rel == 0 or (rel > 0 and s.ahead != T.FREE_SEEN)
+
+
+def backward_offered(s, d: int) -> bool:
+    """Navigate(d) may drive BACKWARD: along the planned path (facing the frame's BACK), or
+    anywhere but into a visited cell (as :func:`forward_offered`)."""
+    rel = heading_in_frame(s, d)
+    return rel == 2 or (rel >= 0 and s.behind[d] != T.FREE_SEEN)
 
 
 def _backward_abstraction(d: int) -> Abstraction:
@@ -206,8 +239,16 @@ def build_hierarchy(control_mode: str = "autonomous") -> Hierarchy:
         nav_abs = _nav_abstraction(d)
         names = {q: f"{p}({dname})" for q, p in enumerate(NAV_PRIMITIVE_NAMES)}
         turn = f"Turn({dname})"
+        fwd, back = f"Forward({dname})", f"Backward({dname})"
         nodes.append(MaxNode.composite(
-            f"Navigate({dname})", children=(turn, names[T.NAV_FORWARD], names[T.NAV_BACKWARD]),
+            fwd, children=(names[T.NAV_FORWARD],), parameter=dname, abstraction=nav_abs,
+            terminated=lambda s: True, available=lambda s, d=d: forward_offered(s, d)))
+        nodes.append(MaxNode.composite(
+            back, children=(names[T.NAV_BACKWARD],), parameter=dname,
+            abstraction=_backward_abstraction(d), terminated=lambda s: True,
+            available=lambda s, d=d: backward_offered(s, d)))
+        nodes.append(MaxNode.composite(
+            f"Navigate({dname})", children=(turn, fwd, back),
             parameter=dname, abstraction=nav_abs,
             terminated=lambda s, d=d: (s.moved or s.nav[d] < 0 or s.candidate is not None
                                        or s.disabled),

@@ -44,8 +44,9 @@ Rewards (``Rewards``; exactly Table 2, with Table 6's finer Navigate and tagging
     the desired direction +15, into another unvisited cell +5, into a visited open cell along
     the planned path to the nearest frontier of the sub-scene +1 ("move to open space"), any
     other revisit -1, avoid an obstacle +10 (entering an unvisited cell around a blocked cell
-    towards D_E; only unvisited cells pay, so no cycle of moves gains reward), collide
-    (obstacle, wall, victim, robot) -20, drop -20, stuck -10, climb +2; human control
+    towards D_E), collide (obstacle, wall, victim, robot) -20, drop -20, stuck -10, climb +2
+    (onto rubble not visited before; avoid and climb pay only on unvisited cells, so no cycle
+    of moves gains reward); human control
     necessary +10 / unnecessary -10; giving up a sub-scene with accessible unknown cells -10.
     Every other action costs -1 (time). The -10 exits with
     accessible unknown cells are also the non-goal pseudo-rewards of the hierarchy.
@@ -243,6 +244,8 @@ class RobotState:
         moved: the last action was a FORWARD/BACKWARD attempt (one Navigate step is over).
         nav_target: per direction, the frontier cell Navigate(d) heads for (None if none).
         candidate_llr: the victim : decoy log-likelihood ratio of the candidate (0 without).
+        ahead: the code (FREE_NEW / FREE_SEEN / RISKY / BLOCKED) of the cell in front of the
+            robot, where FORWARD goes.
     """
 
     robot: int
@@ -268,6 +271,7 @@ class RobotState:
     moved: bool
     nav_target: tuple = (None, None, None, None)
     candidate_llr: float = 0.0
+    ahead: int = BLOCKED
 
     __hash__ = object.__hash__
     __eq__ = object.__eq__
@@ -315,6 +319,8 @@ class UsarTeam:
         self.claims: list[tuple[int, int] | None] = [None] * num_robots
         self.stalled: list[set[int]] = [set() for _ in range(num_robots)]
         self.blacklist: list[set[tuple[int, int]]] = [set() for _ in range(num_robots)]
+        # Known cells of the team map at each robot's last blacklist retry (_unblacklisted).
+        self.retry_known = [-1] * num_robots
         self.since_progress = [0] * num_robots
         # Per robot and target frontier cell, the nearest planned distance from which a step
         # along the plan started since the map last grew (the Navigate progress measure).
@@ -439,9 +445,6 @@ class UsarTeam:
         dm = distance_map(grid, (r, c), climb_cost=cfg.climb_cost, blocked=others,
                           turn_cost=self.turn_cost, heading=heading)
         fmask = frontier_mask(grid)
-        for (br, bc) in self.blacklist[robot]:
-            if grid.contains(br, bc):
-                fmask[grid.index(br, bc)] = False
         # Reachable frontier cells with their best observation distance.
         frontier: dict[tuple[int, int], tuple[float, tuple[int, int]]] = {}
         dist = dm.dist
@@ -456,6 +459,7 @@ class UsarTeam:
                     best = (float(dist[a, b]), (int(a) + grid.row0, int(b) + grid.col0))
             if best[1] is not None:
                 frontier[(int(i) + grid.row0, int(j) + grid.col0)] = best
+        frontier = self._unblacklisted(robot, frontier)
         # Tiles: claims of teammates, candidate slots.
         tiles: dict[tuple[int, int], list] = {}
         for cell, (d, spot) in frontier.items():
@@ -550,7 +554,26 @@ class UsarTeam:
             frontier_cells=len(frontier), moved=self.moved[robot],
             nav_target=tuple(ct[0] if ct is not None and nav[h] >= 0 else None
                              for h, ct in enumerate(cone_target)),
-            candidate_llr=cand_llr)
+            candidate_llr=cand_llr, ahead=self._cell_code(grid, r, c, heading, others))
+
+    def _unblacklisted(self, robot: int, frontier: dict) -> dict:
+        """The reachable frontier without the robot's blacklisted cells (sub-scenes given up,
+        goals the baseline could not reach). When nothing else is left but blacklisted cells
+        are still reachable in the map, and the team map has grown since the last such retry,
+        the blacklist is cleared and they are tried again: a sub-scene given up early (a stalled
+        direction, a detour not known yet) is often reachable once the rest is mapped, and a
+        mission must not end while its own map holds a reachable frontier. Each retry needs a
+        bigger map than the last one, so the retries end."""
+        kept = {cell: v for cell, v in frontier.items() if cell not in self.blacklist[robot]}
+        if kept or not frontier:
+            return kept
+        known = int((self.map.merged.cls != UNKNOWN).sum())
+        if known == self.retry_known[robot]:
+            return kept
+        self.retry_known[robot] = known
+        self.blacklist[robot].clear()
+        self.stalled[robot].clear()
+        return frontier
 
     @staticmethod
     def _cell_code(grid, r, c, h, others) -> int:
@@ -742,7 +765,11 @@ class UsarTeam:
             return rw.drop
         if out == Outcome.STUCK:
             reward += rw.stuck
-        if out == Outcome.CLIMBED:
+        if out == Outcome.CLIMBED and not was_visited:
+            # Table 6's "climb +" pays for getting onto rubble the robot has not been on: paid
+            # on every climb, a F/B shuttle between a floor cell and a rubble cell next to it
+            # earned +1 (toward the frontier) and -1 + 2 (back onto the rubble) for ever, and
+            # the learned Navigate did exactly that until the direction stalled.
             reward += rw.climb
         on_path = move_h == s.desired_heading[d]
         if was_visited:
