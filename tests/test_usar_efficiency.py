@@ -160,7 +160,9 @@ def test_a_back_and_forth_cycle_stalls_the_direction():
 def test_turn_is_offered_only_across_the_planned_axis_and_there_is_no_half_turn():
     h = build_hierarchy("autonomous")
     names = {n.name: n for n in h.nodes}
-    assert names["Navigate(East)"].children == ("Turn(East)", "F(East)", "B(East)")
+    assert names["Navigate(East)"].children == ("Turn(East)", "Forward(East)", "Backward(East)")
+    assert names["Forward(East)"].children == ("F(East)",)
+    assert names["Backward(East)"].children == ("B(East)",)
     assert names["Turn(East)"].children == ("RotateLeft(East)", "RotateRight(East)")
     assert "RotateBack(East)" not in names
     team = T.UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)

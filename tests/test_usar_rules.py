@@ -1,0 +1,92 @@
+"""USAR task rules that keep the learner from cycling and missions from ending early: the climb
+reward pays once per rubble cell, Navigate's moves off the planned path go only into unvisited
+cells, and a blacklisted frontier is retried before a mission ends."""
+
+from types import SimpleNamespace
+
+import pytest
+
+from maxq.domains.usar import task as T
+from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig
+from maxq.domains.usar.hierarchy import backward_offered, build_hierarchy, forward_offered
+from worlds.spec import parse_world_spec
+
+PERFECT = DomainConfig(confusion=PERFECT_CONFUSION, stuck_probability=0.0)
+STRIDE = T.NAV_SIZE // 4
+
+
+def spec(plan: str):
+    body = "\n".join("  " + line for line in plan.strip("\n").split("\n"))
+    return parse_world_spec(f"name: t\nfloor: |\n{body}\n")
+
+
+def nav_state(rel: int, ahead: int, behind: int):
+    """Navigate(East) has a target; the robot's heading in its D_E frame is ``rel``."""
+    return SimpleNamespace(nav=(rel * STRIDE + 5, -1, -1, -1), ahead=ahead, behind=(behind,) * 4)
+
+
+@pytest.mark.parametrize("rel,ahead,behind,fwd,back", [
+    (0, T.FREE_SEEN, T.FREE_SEEN, True, False),  # facing the path: F follows it
+    (0, T.FREE_NEW, T.FREE_NEW, True, True),  # B into an unvisited cell explores
+    (2, T.FREE_SEEN, T.FREE_SEEN, False, True),  # facing away: B follows the path
+    (1, T.FREE_SEEN, T.FREE_SEEN, False, False),  # across the axis: revisits off the path
+    (3, T.FREE_NEW, T.RISKY, True, True),
+    (1, T.BLOCKED, T.FREE_SEEN, True, False),  # a bump stays the learner's choice (-20)
+], ids=["front-seen", "front-new", "back-seen", "left-seen", "right-new", "left-blocked"])
+def test_moves_are_offered_along_the_path_or_into_unvisited_cells(rel, ahead, behind, fwd, back):
+    s = nav_state(rel, ahead, behind)
+    assert forward_offered(s, 0) is fwd
+    assert backward_offered(s, 0) is back
+
+
+def test_no_move_without_a_target_and_navigate_always_has_a_child():
+    s = SimpleNamespace(nav=(-1, -1, -1, -1), ahead=T.FREE_NEW, behind=(T.FREE_NEW,) * 4)
+    assert not forward_offered(s, 0) and not backward_offered(s, 0)
+    names = {n.name: n for n in build_hierarchy("autonomous").nodes}
+    turn = names["Turn(East)"].available
+    for rel in range(4):  # worst case: both neighbours along the axis visited
+        s = nav_state(rel, T.FREE_SEEN, T.FREE_SEEN)
+        assert forward_offered(s, 0) or backward_offered(s, 0) or turn(s)
+
+
+def test_climb_pays_only_onto_rubble_not_visited_before():
+    world = spec("""
+#################
+#1 r . . . . . .#
+#################
+""")
+    team = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    rw = team.config.rewards
+    team.step(0, T.CLAIM_0)
+    fwd, back = T.nav_action(0, T.NAV_FORWARD), T.nav_action(0, T.NAV_BACKWARD)
+    first, _, _ = team.step(0, fwd)  # onto the rubble, new, along the path
+    assert first == rw.move_unvisited_desired + rw.climb
+    team.step(0, back)  # back to the start
+    again, _, _ = team.step(0, fwd)  # onto the same rubble: a revisit along the path
+    assert again == rw.move_open_desired
+
+
+def test_a_blacklisted_frontier_is_retried_once_per_map_growth():
+    world = spec("""
+#################
+#1 . . . . . . .#
+#################
+""")
+    team = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    s = team.states[0]
+    assert s.frontier_cells > 0
+    cells = set()
+    grid = team.map.view(0)
+    for r in range(-2, 3):
+        for c in range(-2, 10):
+            if grid.contains(r, c) and T.frontier_mask(grid)[grid.index(r, c)]:
+                cells.add((r, c))
+    team.blacklist[0].update(cells)
+    s = team.analyse(0)  # nothing else left: the given-up frontier is tried again
+    assert s.frontier_cells == len(cells) and not s.mission_done and not team.blacklist[0]
+    team.blacklist[0].update(cells)
+    s = team.analyse(0)  # the map has not grown since that retry: the mission may end
+    assert s.frontier_cells == 0 and s.mission_done
+    team.map.record_class(0, 0, 2, 0)  # the map grows (a cell is read)
+    s = team.analyse(0)
+    assert s.frontier_cells > 0 and not s.mission_done
