@@ -96,9 +96,9 @@ class MissionMonitorConfig:
     # Consecutive STUCK primitives that begin a stuck run.
     stuck_primitives: int = 2
     # A stuck run with no primitive moving the robot to another cell within this time is an
-    # incapacitation (in seconds of simulated time). 60 s: a SCAN takes ~8 s and a move or a
+    # incapacitation (in seconds of simulated time). 60 s: a SCAN takes 3-8 s and a move or a
     # rotation 1-3 s, so an executive backing out, turning, scanning and driving on needs well
-    # under 30 s; a Human Control hand-over (the scripted operator answers after 30 s, then
+    # under 30 s (World 3's recovered runs took 4-10 s); a Human Control hand-over (the scripted operator answers after 30 s, then
     # drives) about 35-45 s. A robot that has not left its cell for a minute is not exploring.
     recovery_window: float = 60.0
     # A primitive ends in another cell when the ground-truth position is within this fraction of
