@@ -90,3 +90,61 @@ def test_a_blacklisted_frontier_is_retried_once_per_map_growth():
     team.map.record_class(0, 0, 2, 0)  # the map grows (a cell is read)
     s = team.analyse(0)
     assert s.frontier_cells > 0 and not s.mission_done
+
+
+def closed_corridor(config=None):
+    """A 3-cell corridor fully mapped (walls all round), the robot on its west end."""
+    world = spec("""
+#######
+#1 . .#
+#######
+""")
+    team = T.UsarTeam(world, config=config, domain_config=PERFECT, seed=0)
+    for c in range(3):
+        team.map.record_class(0, 0, c, 0)
+        for h in (1, 3):
+            team.map.record_wall(0, 0, c, h)
+    team.map.record_wall(0, 0, 0, 2)
+    team.map.record_wall(0, 0, 2, 0)
+    return team
+
+
+def test_an_open_victim_candidate_out_of_reach_keeps_the_mission_open():
+    team = closed_corridor()
+    assert team.analyse(0).mission_done
+    team.map.record_victim_evidence(0, 0, 2, 1.0)  # a weak report two cells away
+    s = team.analyse(0)
+    assert s.candidate is None  # not identifiable from here: the robot must go next to it
+    assert not s.mission_done and s.frontier_cells == 1
+    team.map.record_victim_state(0, 0, 2, 2)  # dismissed
+    assert team.analyse(0).mission_done
+
+
+def test_greedy_frontier_drives_to_an_open_candidate_when_nothing_else_is_left():
+    from maxq.domains.usar.baselines import GreedyFrontier
+
+    team = closed_corridor()
+    team.map.record_victim_evidence(0, 0, 2, 1.0)
+    team.states[0] = team.analyse(0)
+    assert GreedyFrontier().act(team, 0) == T.nav_action(0, T.NAV_FORWARD)  # facing east
+
+
+class StubOperator:
+    def __init__(self, driven):
+        self.driven = driven
+
+    def is_necessary(self, team, robot):
+        return True
+
+    def take_control(self, team, robot):
+        return self.driven
+
+
+@pytest.mark.parametrize("driven,over", [(0, True), (3, False)], ids=["handed-back", "drove"])
+def test_semi_autonomous_mission_ends_only_when_the_operator_hands_straight_back(driven, over):
+    team = closed_corridor(T.TaskConfig(control_mode="semi-autonomous"))
+    team.states[0] = team.analyse(0)
+    assert team.states[0].mission_done
+    team.operator = StubOperator(driven)
+    _, terminated, _ = team.step(0, T.REQUEST_HUMAN)
+    assert terminated is over

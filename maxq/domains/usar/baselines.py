@@ -4,7 +4,8 @@
   frontier cluster of the team map gets the cost ``potential_scale * distance - gain_scale *
   size`` (distance = planned path cost to the nearest cell that observes the cluster); the robot
   drives the planned path to the cheapest one, and blacklists a cluster whose goal it cannot
-  reach (no path, or no new cell within ``progress_timeout`` primitives). Victim candidates in
+  reach (no path, or no new cell within ``progress_timeout`` primitives); with no frontier
+  left it drives next to the nearest open victim candidate. Victim candidates in
   range are scanned until the evidence decides (tag if the log-likelihood ratio passes
   ``tag_llr``, dismiss below ``dismiss_llr``, at most ``max_scans``).
 * Flat Q-learning on the same state features: :class:`FlatUsarMDP` exposes the task with one
@@ -21,7 +22,7 @@ import math
 from maxq.domains.usar import task as T
 from maxq.domains.usar.interface import HEADING_STEPS
 from maxq.domains.usar.planning import distance_map
-from maxq.domains.usar.team_map import frontier_clusters, observation_spots
+from maxq.domains.usar.team_map import Frontier, frontier_clusters, observation_spots
 from maxq.mdp import MDPInfo
 from maxq.random_stream import RandomStream
 
@@ -104,6 +105,16 @@ class GreedyFrontier:
             cost = self.potential_scale * d - self.gain_scale * len(cells)
             if cost < best[0]:
                 best = (cost, spot, tuple(cells))
+        if best[1] is None:
+            # Nothing left to explore: drive next to the nearest open victim candidate (the
+            # task's mission does not end before they are resolved).
+            for cell in team._open_candidates(grid):
+                if cell in team.blacklist[robot]:
+                    continue
+                spots = observation_spots(grid, Frontier((cell,)))
+                d, spot = min(((dm.distance(*p), p) for p in spots), default=(math.inf, None))
+                if 0 < d < best[0]:
+                    best = (d, spot, (cell,))
         if best[1] is None:
             self._goal[robot] = None
             return -1

@@ -53,7 +53,8 @@ Rewards (``Rewards``; exactly Table 2, with Table 6's finer Navigate and tagging
 
 Episode end:
     terminated (:func:`mission_over`) when the robot's map has no reachable frontier and no
-    open candidate (semi-autonomously: and the robot has then asked the operator), or the robot
+    open victim candidate (semi-autonomously: and the robot has then asked the operator, who
+    handed it straight back), or the robot
     is incapacitated for good (fell, or stuck without an operator); truncated after
     ``TaskConfig.max_primitives`` primitives of the robot.
 """
@@ -238,9 +239,12 @@ class RobotState:
         claim_slots: tiles behind CLAIM_0 / CLAIM_1 (None if absent).
         cones: per heading, the nearest reachable frontier distance in the claimed sub-scene
             within that cone (inf if none).
-        mission_done: no reachable frontier left for this robot and no candidate in range.
-        served: the last action was REQUEST_HUMAN.
-        frontier_cells: reachable frontier cells in the robot's map.
+        mission_done: no reachable frontier and no reachable open victim candidate left for
+            this robot, and no candidate in range.
+        served: the last action was REQUEST_HUMAN and the operator handed the robot straight
+            back without driving it (nothing it could help with).
+        frontier_cells: reachable targets in the robot's map: frontier cells and open victim
+            candidates.
         moved: the last action was a FORWARD/BACKWARD attempt (one Navigate step is over).
         nav_target: per direction, the frontier cell Navigate(d) heads for (None if none).
         candidate_llr: the victim : decoy log-likelihood ratio of the candidate (0 without).
@@ -444,20 +448,25 @@ class UsarTeam:
         others = {iface.pose(k)[:2] for k in range(self.num_robots) if k != robot}
         dm = distance_map(grid, (r, c), climb_cost=cfg.climb_cost, blocked=others,
                           turn_cost=self.turn_cost, heading=heading)
+        # Targets: frontier cells, and open victim candidates (reported, neither tagged nor
+        # dismissed) until they are resolved: a weak report from afar is identified only from
+        # next to the cell, so the robot must go there before its mission may end.
         fmask = frontier_mask(grid)
-        # Reachable frontier cells with their best observation distance.
+        targets = fmask | ((grid.victim_llr != 0.0) & (grid.victim_state == VICTIM_NONE))
+        # Reachable targets with their best observation distance.
         frontier: dict[tuple[int, int], tuple[float, tuple[int, int]]] = {}
         dist = dm.dist
         n, m = dist.shape
         cls = grid.cls
-        for i, j in np.argwhere(fmask):
+        for i, j in np.argwhere(targets):
             best = (math.inf, None)
             for h, (dr, dc) in enumerate(HEADING_STEPS):
                 a, b = i + dr, j + dc
                 if 0 <= a < n and 0 <= b < m and dist[a, b] < best[0] and \
                         not grid.wall[a, b, (h + 2) % 4] and cls[a, b] in TRAVERSABLE:
                     best = (float(dist[a, b]), (int(a) + grid.row0, int(b) + grid.col0))
-            if best[1] is not None:
+            if best[1] is not None and (best[0] > 0 or fmask[i, j]):
+                # (A candidate seen from where the robot stands is Victim Identification's.)
                 frontier[(int(i) + grid.row0, int(j) + grid.col0)] = best
         frontier = self._unblacklisted(robot, frontier)
         # Tiles: claims of teammates, candidate slots.
@@ -674,14 +683,17 @@ class UsarTeam:
                 reward += rw.human_unnecessary
             else:
                 necessary = self.operator.is_necessary(self, robot)
-                self.operator.take_control(self, robot)
+                driven = self.operator.take_control(self, robot)
                 if necessary:
                     self.log.human_necessary += 1
                     reward += rw.human_necessary
                 else:
                     self.log.human_unnecessary += 1
                     reward += rw.human_unnecessary
-                self.served[robot] = True
+                # Served: the operator handed the robot straight back (drove it nowhere). After
+                # a drive that has not yet shown the robot anything to explore it asks again
+                # (the operator drives at most TaskConfig.operator_steps cells per request).
+                self.served[robot] = not driven
         elif action in CLAIM_ACTIONS:
             t = s.claim_slots[action - CLAIM_0]
             if t is None:
@@ -898,8 +910,10 @@ class UsarTeam:
 
 def mission_over(s: RobotState, control_mode: str) -> bool:
     """The robot's mission is over: it fell, or is stuck without an operator, or its map has
-    nothing left to explore. Semi-autonomously, "nothing left" ends the mission only once the
-    robot has asked the operator (who drives it on if the map is wrong, e.g. a misread door)."""
+    nothing left to explore (no reachable frontier, no open victim candidate). Semi-autonomously,
+    "nothing left" ends the mission only once the robot has asked the operator and the operator
+    handed it straight back (after a drive, e.g. past a misread door, the robot goes on or asks
+    again)."""
     if s.fallen or (s.disabled and control_mode == "autonomous"):
         return True
     return s.mission_done and (control_mode == "autonomous" or s.served)
