@@ -26,10 +26,10 @@ REPO_DIR = WORLDS_DIR.parent
 
 # The robots' victim sensor looks all around, as the cell-level task's sensor does (its
 # Victim Identification also takes silence from a neighbour cell as evidence): four cameras on
-# the four scanner frames, 90 deg wide each, read during SCAN sweeps every 2 s (6-7 looks per
-# sweep; rendering four label images is the costly part).
+# the four scanner frames, 90 deg wide each, read during SCAN sweeps every 1 s (3-4 looks per
+# 3.2 s sweep; rendering four label images is the costly part).
 ROBOT_VICTIM_FRAMES = ("scanner_front", "scanner_left", "scanner_back", "scanner_right")
-ROBOT_VICTIM_SENSOR = VictimSensorConfig(hfov=math.pi / 2, period=2.0)
+ROBOT_VICTIM_SENSOR = VictimSensorConfig(hfov=math.pi / 2, period=1.0)
 
 
 def resolve_world(world: str) -> Path | str:
@@ -124,9 +124,10 @@ def MakeRescueDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None) -> 
             cell_size=spec.cell_size, seed=scenario.random_seed, stream=r.number,
             ins_config=scenario.ins, wheel_sensors_config=scenario.wheel_sensors,
             move_config=scenario.move, max_wheel_speed=scenario.max_wheel_speed)
-        if scenario.senses:
-            from systems.scan_assembler import AddRobotSenses
+    if scenario.senses:  # after every robot's INS exists: each scan filters out its teammates
+        from systems.scan_assembler import AddRobotSenses
 
+        for r in scenario.robots:
             senses[r.name] = AddRobotSenses(
                 builder=builder, plant=plant, scene_graph=scene_graph, name=r.name,
                 model_instance=instances[r.name], renderer_name=renderers[r.name],
@@ -135,7 +136,9 @@ def MakeRescueDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None) -> 
                 victim=ROBOT_VICTIM_SENSOR, victim_frames=ROBOT_VICTIM_FRAMES,
                 ins_pose_port=robots[r.name].ins.GetOutputPort("ins_pose"),
                 cell_size=spec.cell_size, num_rows=spec.height, seed=scenario.random_seed,
-                stream=r.number)
+                stream=r.number,
+                teammate_pose_ports=[robots[o.name].ins.GetOutputPort("ins_pose")
+                                     for o in scenario.robots if o.name != r.name])
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")

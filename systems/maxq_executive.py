@@ -28,6 +28,13 @@ way; one that ends in the same cell (the controller's stall protection gave up, 
 bumped back) is BLOCKED (a collision); a robot whose INS height fell by more than ``fall_drop``
 or that tilted past ``flip_tilt`` has FELL. Rotations are ROTATED and a SCAN is SCANNED with the
 categorizer's neighbour classes and the victim detections reported during the sweep.
+A move blocked with a teammate (by the teammates' INS poses, which the team shares) near its
+target cell was blocked by the teammate: the robot yields (stands still ``teammate_wait_s``) and
+tries again, ``teammate_retries`` times, before the task hears of a collision; one blocked short
+of a cell the map holds traversable is re-commanded ``move_retries`` times. A robot whose map
+has nothing reachable left while a teammate still explores stands by (teammates are passing
+obstacles, and the map they grow may open frontier again) and looks again every
+``standby_poll_s``; its mission is over when no teammate explores any more.
 
 Ports (``<name>`` = robot1, robot2, ...):
 
@@ -118,6 +125,20 @@ class MaxqExecutiveConfig:
     # A FORWARD/BACKWARD blocked short of a cell the map holds traversable is re-commanded
     # this many times before the task is told BLOCKED.
     move_retries: int = 1
+    # A FORWARD/BACKWARD blocked with a teammate (by its INS position) within this distance (in
+    # m) of the target cell's centre was blocked by the teammate, not the terrain: the robot
+    # yields (waits ``teammate_wait_s``) and tries again, up to ``teammate_retries`` times,
+    # before the task hears of the collision. (A bump the task hears of marks the edge as
+    # impassable for good unless the teammate's cell is the target.)
+    teammate_yield_distance: float = 0.75
+    teammate_wait_s: float = 2.0
+    teammate_retries: int = 3
+    # A robot with nothing reachable left while a teammate still explores stands by and looks
+    # at the map again every this many seconds (see MaxqExecutive._stands_by).
+    standby_poll_s: float = 5.0
+    # A robot whose INS position is this far (in m) inside a cell other than the task's is in
+    # that cell (see MaxqExecutive._task_pose).
+    relocalize_depth: float = 0.12
     # Decisions without a primitive one robot may take in one update before it must wait.
     max_instant_decisions: int = 50
 
@@ -126,13 +147,16 @@ class MaxqExecutiveConfig:
             raise ValueError(f"MaxqExecutiveConfig.control_mode must be one of {CONTROL_MODES}, "
                              f"got {self.control_mode!r}")
         for name in ("period", "climb_tilt", "fall_drop", "flip_tilt", "primitive_timeout",
-                     "observation_timeout"):
+                     "observation_timeout", "teammate_yield_distance", "teammate_wait_s",
+                     "relocalize_depth", "standby_poll_s"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"MaxqExecutiveConfig.{name} must be > 0, "
                                  f"got {getattr(self, name)!r}")
-        if int(self.move_retries) != self.move_retries or self.move_retries < 0:
-            raise ValueError(f"MaxqExecutiveConfig.move_retries must be an integer >= 0, "
-                             f"got {self.move_retries!r}")
+        for name in ("move_retries", "teammate_retries"):
+            value = getattr(self, name)
+            if int(value) != value or value < 0:
+                raise ValueError(f"MaxqExecutiveConfig.{name} must be an integer >= 0, "
+                                 f"got {value!r}")
         if not 0 <= self.repeat_fraction <= 1:
             raise ValueError(f"MaxqExecutiveConfig.repeat_fraction must be in [0, 1], "
                              f"got {self.repeat_fraction!r}")
@@ -146,7 +170,7 @@ class RobotRun:
     """Per-robot bookkeeping of the executive (part of :class:`ExecutiveState`)."""
 
     action: int | None = None  # the action whose step is running (None: decide next)
-    waiting: str = ""  # "", "primitive", "wait", "hand_over"
+    waiting: str = ""  # "", "primitive", "wait", "yield", "standby", "hand_over"
     primitive: Primitive = Primitive.NONE  # last primitive commanded
     task_primitive: int = -1  # the same as the task's Primitive
     seq: int = 0  # its sequence number
@@ -160,6 +184,7 @@ class RobotRun:
     detection_updates: int = 0  # victim-sensor updates seen during the current sweep
     detection_time: float = -1.0  # time of the last victim-sensor update used
     retries: int = 0  # re-commands of the current move after it was blocked
+    yields: int = 0  # re-commands of the current move after a teammate blocked it
     tag_serial: int = 0
     tag_cell: tuple = (0, 0)
     help_serial: int = 0
@@ -393,6 +418,20 @@ class MaxqExecutive(LeafSystem):
                 s.own()
                 s.team.iface.record(k, rec)
                 run.waiting = ""
+            elif run.waiting == "standby":
+                if t + 1e-9 < run.until:
+                    continue
+                s.own()
+                run.spent("standby", t - run.started)
+                run.waiting = ""
+            elif run.waiting == "yield":
+                if t + 1e-9 < run.until:
+                    continue
+                s.own()
+                run.spent("yield", t - run.started)
+                self._command_primitive(context, run, k, TaskPrimitive(run.task_primitive), t,
+                                        retry=True)
+                continue
             elif run.waiting == "wait":
                 if t + 1e-9 < run.until:
                     continue
@@ -437,11 +476,16 @@ class MaxqExecutive(LeafSystem):
             count, total = run.detections.get(cell, (0, 0.0))
             run.detections[cell] = (count + 1, total + cert)
 
-    def _new_observation(self, context, run: RobotRun, k):
+    def _new_observation(self, context, run: RobotRun, k, cell=None):
+        """The categorizer's new observation (None if there is none since the last one). With
+        ``cell``, one made from another cell (the categorizer's, from the INS) is dropped: its
+        E/N/W/S neighbours are not ``cell``'s."""
         obs = np.asarray(self._inputs[k]["observations"].Eval(context), dtype=float)
         if int(obs[0]) <= run.obs_serial:
             return None
         run.obs_serial = int(obs[0])
+        if cell is not None and (int(obs[1]), int(obs[2])) != tuple(cell):
+            return None
         return self.observation_of(obs)
 
     def observation_of(self, obs_vector) -> Observation:
@@ -498,19 +542,27 @@ class MaxqExecutive(LeafSystem):
         timed_out = t - run.started > cfg.primitive_timeout
         if not (finished or timed_out):
             return None
+        view = s.team.iface.view(k)
+        task_pose = self._task_pose(view.pose, pose, run.primitive)
         observation = None
         if run.primitive == Primitive.SCAN:
             if run.finished_at < 0:
                 run.finished_at = t
-            observation = self._new_observation(context, run, k)
-            if observation is None and t - run.finished_at < cfg.observation_timeout:
+            serial = run.obs_serial
+            observation = self._new_observation(context, run, k, cell=task_pose[:2])
+            if run.obs_serial == serial and t - run.finished_at < cfg.observation_timeout:
                 return None  # the categorizer is still on it
         run.finished_at = -1.0
         run.spent(run.primitive.name, t - run.started)
-        view = s.team.iface.view(k)
-        task_pose = self._task_pose(view.pose, pose, run.primitive)
         moved = task_pose[:2] != view.pose[:2]
         outcome = self.outcome_of(run.primitive, run.start_pose, pose, run.max_tilt, moved)
+        if outcome == Outcome.BLOCKED and run.yields < cfg.teammate_retries and \
+                self._teammate_near_target(context, k, view.pose, run.primitive):
+            run.yields += 1
+            key = f"{run.primitive.name}:YIELDED"
+            run.outcomes[key] = run.outcomes.get(key, 0) + 1
+            run.waiting, run.started, run.until = "yield", t, t + cfg.teammate_wait_s
+            return None
         if outcome == Outcome.BLOCKED and run.retries < cfg.move_retries and \
                 self._ahead_traversable(s, k, view.pose, run.primitive):
             # The scans say the cell is open or climbable: a P3AT (0.49 m wide) that scraped a
@@ -539,6 +591,15 @@ class MaxqExecutive(LeafSystem):
         move_h = before[2] if primitive == Primitive.FORWARD else (before[2] + 2) % 4
         return move_h, neighbour(before[0], before[1], move_h)
 
+    def _teammate_near_target(self, context, k, before, primitive: Primitive) -> bool:
+        """A teammate's INS position is within ``teammate_yield_distance`` of the centre of the
+        cell robot k's move from task pose ``before`` goes to."""
+        _, (row, col) = self._move_target(before, primitive)
+        cx, cy = (col + 0.5) * self._cell_size, (self._num_rows - row - 0.5) * self._cell_size
+        return any(math.hypot(p[0] - cx, p[1] - cy) <= self._config.teammate_yield_distance
+                   for j in range(len(self._robots)) if j != k
+                   for p in (self._pose(context, j),))
+
     def _ahead_traversable(self, s, k, before, primitive: Primitive) -> bool:
         move_h, ahead = self._move_target(before, primitive)
         grid = s.team.map.view(k)
@@ -549,18 +610,27 @@ class MaxqExecutive(LeafSystem):
         """The (row, col, heading) the task continues from. The task reasons in cells: a
         rotation or a scan leaves the robot in its cell (whatever the INS drifted over an edge),
         a move ends in the cell ahead (or behind) or in its start cell, whichever the INS
-        position is nearer to (the start cell: the move was blocked)."""
-        heading = self._snapped(pose)[2]
-        if primitive not in (Primitive.FORWARD, Primitive.BACKWARD):
-            return before[0], before[1], heading
-        _, ahead = self._move_target(before, primitive)
+        position is nearer to (the start cell: the move was blocked). But a robot whose INS is
+        well inside another cell (``relocalize_depth`` past its edges: pushed there by a
+        teammate, or slid off rubble) is in that cell: the task continues from there."""
+        snapped = self._snapped(pose)
+        heading, ins_cell = snapped[2], snapped[:2]
         cs, rows = self._cell_size, self._num_rows
+        cx, cy = (ins_cell[1] + 0.5) * cs, (rows - ins_cell[0] - 0.5) * cs
+        well_inside = max(abs(pose[0] - cx), abs(pose[1] - cy)) <= \
+            cs / 2 - self._config.relocalize_depth
+        if primitive not in (Primitive.FORWARD, Primitive.BACKWARD):
+            cell = ins_cell if well_inside else before[:2]
+            return cell[0], cell[1], heading
+        _, ahead = self._move_target(before, primitive)
 
         def dist(cell):
             cx, cy = (cell[1] + 0.5) * cs, (rows - cell[0] - 0.5) * cs
             return math.hypot(pose[0] - cx, pose[1] - cy)
 
         cell = ahead if dist(ahead) <= dist(before[:2]) else before[:2]
+        if well_inside and ins_cell not in (ahead, tuple(before[:2])):
+            cell = ins_cell
         return cell[0], cell[1], heading
 
     def _poll_hand_over(self, context, s, k, t) -> PrimitiveRecord | None:
@@ -594,6 +664,10 @@ class MaxqExecutive(LeafSystem):
             if run.action is None:
                 team.states[k] = team.analyse(k)  # teammates changed the map meanwhile
                 if mission_over(team.states[k], self._config.control_mode):
+                    if self._stands_by(s, k):
+                        run.waiting, run.started = "standby", t
+                        run.until = t + self._config.standby_poll_s
+                        return
                     s.executors[k].end(team, k)
                     run.done = True
                     return
@@ -631,11 +705,28 @@ class MaxqExecutive(LeafSystem):
             if reward is not None:
                 run.total_reward += reward
                 s.executors[k].observe(team, k, reward, term, trunc)
+                if term and self._stands_by(s, k):
+                    # Its episode ended (the tables learned it so); a new one starts from Root
+                    # if the map opens up again.
+                    run.waiting, run.started = "standby", t
+                    run.until = t + self._config.standby_poll_s
+                    return
                 if term or trunc:
                     run.done = True
                     return
             if self._new_tag(iface, k, run):
                 return  # one tag per update, so the FrontierMap merges every one
+
+    @staticmethod
+    def _stands_by(s: ExecutiveState, k: int) -> bool:
+        """Robot k, able to go on but with nothing reachable left in its map, stands by while a
+        teammate still explores: the cells the teammates stand in are not passable now, and the
+        map they grow may open frontier again. (A robot that fell or is stuck does not.)"""
+        state = s.team.states[k]
+        if state.fallen or state.disabled:
+            return False
+        return any(not run.done and run.waiting != "standby"
+                   for j, run in enumerate(s.runs) if j != k)
 
     def _new_tag(self, iface, k, run) -> bool:
         mine = [tag for tag in iface.tags if tag[0] == k]
@@ -654,7 +745,7 @@ class MaxqExecutive(LeafSystem):
         if not retry:
             run.start_pose = tuple(self._pose(context, k))
             run.max_tilt = 0.0
-            run.retries = 0
+            run.retries = run.yields = 0
         run.detections, run.detection_updates = {}, 0
         run.finished_at = -1.0
 

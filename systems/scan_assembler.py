@@ -69,6 +69,9 @@ class DepthScan:
         serial: number of scans completed before this one finished (1 for the first complete scan;
             0 while nothing is complete).
         t_start, t_end: simulated times of the first and last capture (in seconds).
+        teammates: (num_steps, M, 6) INS poses of the robot's M teammates at each capture (what
+            the team radio reported; M = 0 for a robot alone). The categorizer drops the rays
+            that end on them.
     """
 
     ranges: np.ndarray
@@ -77,6 +80,8 @@ class DepthScan:
     serial: int = 0
     t_start: float = float("nan")
     t_end: float = float("nan")
+    teammates: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros((0, 0, POSE_SIZE)))
 
     @property
     def complete(self) -> bool:
@@ -96,22 +101,23 @@ class DepthScan:
         return self.ranges[SCANNER_DIRECTIONS.index(direction)].T.copy()
 
     @staticmethod
-    def empty(config: ScanConfig) -> "DepthScan":
+    def empty(config: ScanConfig, num_teammates: int = 0) -> "DepthScan":
         return DepthScan(
             ranges=np.full((NUM_DIRECTIONS, config.num_steps, config.num_rays), np.nan),
             poses=np.full((config.num_steps, POSE_SIZE), np.nan),
-            captured=np.zeros(config.num_steps, dtype=bool))
+            captured=np.zeros(config.num_steps, dtype=bool),
+            teammates=np.full((config.num_steps, num_teammates, POSE_SIZE), np.nan))
 
 
 # Layout of the discrete state vector.
-def _layout(config: ScanConfig) -> dict[str, slice]:
+def _layout(config: ScanConfig, num_teammates: int = 0) -> dict[str, slice]:
     n_img = NUM_DIRECTIONS * config.num_steps * config.num_rays
     n_pose = config.num_steps * POSE_SIZE
     s = config.num_steps
     o = 0
     out = {}
     for name, size in (("ranges", n_img), ("poses", n_pose), ("captured", s),
-                       ("meta", 5)):
+                       ("teammates", n_pose * num_teammates), ("meta", 5)):
         out[name] = slice(o, o + size)
         o += size
     out["size"] = slice(0, o)
@@ -135,6 +141,7 @@ class ScanAssembler(LeafSystem):
         - ranges_left
         - ranges_back
         - ranges_right
+        - teammate_poses (when num_teammates > 0)
         output_ports:
         - depth_scan
         - scan_count
@@ -142,8 +149,10 @@ class ScanAssembler(LeafSystem):
     ``scan_capture``: [k], the capture step the move controller is settled at (0..num_steps-1),
     or [-1]. ``ins_pose``: [x, y, z (m), roll, pitch, yaw (rad)] of the chassis (the INS
     estimate). ``ranges_<direction>``: num_rays ranges (m) from the RangeScanners.
-    ``depth_scan``: the latest :class:`DepthScan` (abstract; the one being captured while a SCAN
-    runs). ``scan_count``: [number of complete scans].
+    ``teammate_poses``: [x, y, z (m), roll, pitch, yaw (rad)] of each of the ``num_teammates``
+    other robots (their INS estimates, as the team radio shares them), stored with each capture
+    (:attr:`DepthScan.teammates`). ``depth_scan``: the latest :class:`DepthScan` (abstract; the
+    one being captured while a SCAN runs). ``scan_count``: [number of complete scans].
 
     State (discrete, one vector): the ranges and poses of every step, the captured flags and
     [scans completed, capturing, last step seen, first and last capture time]. The ranges inputs
@@ -152,14 +161,19 @@ class ScanAssembler(LeafSystem):
     :func:`capture_kinematic_scan`).
     """
 
-    def __init__(self, config: ScanConfig | None = None):
+    def __init__(self, config: ScanConfig | None = None, *, num_teammates: int = 0):
         super().__init__()
         self._config = config = dataclasses.replace(config) if config else ScanConfig()
         config.validate()
-        self._layout = _layout(config)
+        if int(num_teammates) != num_teammates or num_teammates < 0:
+            raise ValueError(f"ScanAssembler: num_teammates must be an integer >= 0, "
+                             f"got {num_teammates!r}")
+        self._num_teammates = int(num_teammates)
+        self._layout = _layout(config, self._num_teammates)
         initial = np.zeros(self._layout["size"].stop)
         initial[self._layout["ranges"]] = np.nan
         initial[self._layout["poses"]] = np.nan
+        initial[self._layout["teammates"]] = np.nan
         meta = self._layout["meta"].start
         initial[meta + _LAST_K] = -1.0
         initial[meta + _T_START] = np.nan
@@ -170,11 +184,14 @@ class ScanAssembler(LeafSystem):
         self._ranges_inputs = [
             self.DeclareVectorInputPort(f"ranges_{d}", config.num_rays)
             for d in SCANNER_DIRECTIONS]
+        self._teammates_input = self.DeclareVectorInputPort(
+            "teammate_poses", POSE_SIZE * self._num_teammates) if self._num_teammates else None
         self.DeclarePeriodicDiscreteUpdateEvent(config.poll_period, 0.0, self._poll)
         self.DeclareForcedDiscreteUpdateEvent(self._poll)
         state_ticket = {self.discrete_state_ticket(self._state_index)}
         self.DeclareAbstractOutputPort(
-            "depth_scan", lambda: Value[object](DepthScan.empty(config)), self._calc_scan,
+            "depth_scan", lambda: Value[object](DepthScan.empty(config, self._num_teammates)),
+            self._calc_scan,
             prerequisites_of_calc=state_ticket)
         self.DeclareVectorOutputPort(
             "scan_count", BasicVector(1), self._calc_count, prerequisites_of_calc=state_ticket)
@@ -204,6 +221,7 @@ class ScanAssembler(LeafSystem):
             captured[:] = 0.0
             x[lay["ranges"]] = np.nan
             x[lay["poses"]] = np.nan
+            x[lay["teammates"]] = np.nan
             meta[_CAPTURING] = 1.0
             meta[_T_START] = context.get_time()
             meta[_T_END] = np.nan
@@ -215,6 +233,10 @@ class ScanAssembler(LeafSystem):
             poses = x[lay["poses"]].reshape(cfg.num_steps, POSE_SIZE)
             poses[k] = self._pose_input.Eval(context)
             x[lay["poses"]] = poses.reshape(-1)
+            if self._teammates_input is not None:
+                mates = x[lay["teammates"]].reshape(cfg.num_steps, -1)
+                mates[k] = self._teammates_input.Eval(context)
+                x[lay["teammates"]] = mates.reshape(-1)
             captured[k] = 1.0
             meta[_T_END] = context.get_time()
             if np.all(captured > 0):
@@ -239,7 +261,9 @@ class ScanAssembler(LeafSystem):
             poses=x[lay["poses"]].reshape(cfg.num_steps, POSE_SIZE).copy(),
             captured=captured,
             serial=int(meta[_COMPLETED]) if captured.all() else 0,
-            t_start=float(meta[_T_START]), t_end=float(meta[_T_END]))
+            t_start=float(meta[_T_START]), t_end=float(meta[_T_END]),
+            teammates=x[lay["teammates"]].reshape(cfg.num_steps, self._num_teammates,
+                                                  POSE_SIZE).copy())
 
     def _calc_count(self, context, output):
         x = context.get_discrete_state(self._state_index).get_value()
@@ -256,9 +280,10 @@ def scan_step_yaws(num_steps: int = 20, step_deg: float = 1.0) -> np.ndarray:
 
 def AddRotatingScan(*, builder, plant, scene_graph, model_instance, renderer_name: str,
                     scan_capture_port, ins_pose_port, scanner=None, scan: ScanConfig | None = None,
-                    seed: int = 0, stream: int = 0):
+                    seed: int = 0, stream: int = 0, teammate_pose_ports=()):
     """Adds one robot's four range scanners and its ScanAssembler, connected to the move
-    controller's ``scan_capture`` output port and the INS ``ins_pose`` output port.
+    controller's ``scan_capture`` output port and the INS ``ins_pose`` output port, and (through
+    a Multiplexer) to the teammates' ``ins_pose`` ports ``teammate_pose_ports``.
 
     Returns (list of (RgbdSensor, RangeScanner) front/left/back/right, ScanAssembler). The robot's
     renderer must come from :func:`systems.range_scanner.AddSensorRenderers`."""
@@ -267,8 +292,18 @@ def AddRotatingScan(*, builder, plant, scene_graph, model_instance, renderer_nam
     pairs = AddRangeScanners(builder=builder, plant=plant, scene_graph=scene_graph,
                              model_instance=model_instance, renderer_name=renderer_name,
                              config=scanner, seed=seed, stream=stream)
-    assembler = builder.AddSystem(ScanAssembler(scan))
-    assembler.set_name(f"{plant.GetModelInstanceName(model_instance)}.scan_assembler")
+    teammate_pose_ports = list(teammate_pose_ports)
+    assembler = builder.AddSystem(ScanAssembler(scan, num_teammates=len(teammate_pose_ports)))
+    name = plant.GetModelInstanceName(model_instance)
+    assembler.set_name(f"{name}.scan_assembler")
+    if teammate_pose_ports:
+        from pydrake.systems.primitives import Multiplexer
+
+        mux = builder.AddSystem(Multiplexer([POSE_SIZE] * len(teammate_pose_ports)))
+        mux.set_name(f"{name}.teammate_poses")
+        for i, port in enumerate(teammate_pose_ports):
+            builder.Connect(port, mux.get_input_port(i))
+        builder.Connect(mux.get_output_port(0), assembler.GetInputPort("teammate_poses"))
     for (_, scanner_system), direction in zip(pairs, SCANNER_DIRECTIONS):
         builder.Connect(scanner_system.get_output_port(0), assembler.ranges_input(direction))
     if scan_capture_port is not None:
@@ -429,7 +464,8 @@ def AddRobotSenses(*, builder, plant, scene_graph, name: str, model_instance, re
                    scan_capture_port, ins_pose_port, cell_size: float, num_rows: int,
                    seed: int = 0, stream: int = 0, scanner=None, scan: ScanConfig | None = None,
                    categorizer=None, thresholds=None, victim=None, scanning_port=None,
-                   victim_frames=None, export: bool = True) -> RobotSenses:
+                   victim_frames=None, export: bool = True,
+                   teammate_pose_ports=()) -> RobotSenses:
     """Adds one robot's range scanners, ScanAssembler, TerrainCategorizer and VictimSensor.
 
     Call :func:`systems.range_scanner.AddSensorRenderers` once for all robots first and pass
@@ -440,7 +476,8 @@ def AddRobotSenses(*, builder, plant, scene_graph, name: str, model_instance, re
     leave it unconnected to keep the calibrated thresholds). ``scanning_port`` (the move
     controller's ``scanning`` output), when given, enables the victim sensor during SCAN sweeps
     only; otherwise it runs all the time. ``victim_frames``: the model frames of the victim
-    sensor's cameras (default: the single forward ``camera`` frame)."""
+    sensor's cameras (default: the single forward ``camera`` frame). ``teammate_pose_ports``:
+    the other robots' INS ``ins_pose`` ports (the categorizer drops rays that end on them)."""
     from systems.range_scanner import scanner_mounts
     from systems.terrain_categorizer import CategorizerConfig, TerrainCategorizer
     from systems.victim_sensor import AddVictimSensor
@@ -448,7 +485,8 @@ def AddRobotSenses(*, builder, plant, scene_graph, name: str, model_instance, re
     pairs, assembler = AddRotatingScan(
         builder=builder, plant=plant, scene_graph=scene_graph, model_instance=model_instance,
         renderer_name=renderer_name, scan_capture_port=scan_capture_port,
-        ins_pose_port=ins_pose_port, scanner=scanner, scan=scan, seed=seed, stream=stream)
+        ins_pose_port=ins_pose_port, scanner=scanner, scan=scan, seed=seed, stream=stream,
+        teammate_pose_ports=teammate_pose_ports)
     config = dataclasses.replace(categorizer) if categorizer else CategorizerConfig()
     config.cell_size, config.num_rows = float(cell_size), int(num_rows)
     terrain = builder.AddSystem(TerrainCategorizer(

@@ -16,6 +16,12 @@ From a complete rotating scan (:class:`~systems.scan_assembler.DepthScan`) the c
    the roughness ``R``, sums the voxels' distances to that plane (:func:`fit_plane`).
    It also reports the plane's tilt ``atan(sqrt(A^2 + B^2))`` (``B`` alone depends on
    orientation) and the mean residual ``R / n`` over the ``n`` voxels;
+   Rays that end on a teammate (a hit point inside a teammate's footprint box, by the
+   teammate's INS pose at that capture, shared over the team's radio: ``DepthScan.teammates``)
+   are dropped first, as a multi-robot laser filter drops the robots it knows of: a teammate is
+   not terrain, and a neighbour cell it stands in reads as what the rays around it show (or
+   unknown), never as a wall or an obstacle that would stay in the team map after it has left
+   (:func:`drop_teammate_rays`);
 4. counts the *floor rays* of the cell: the downward rays whose intersection with the robot's
    floor plane (0.30 m below the scanners, along the robot's z axis) lies inside the cell. A floor
    ray is *drop evidence* when it returns nothing (+inf) or reaches more than ``drop_depth`` below
@@ -182,6 +188,11 @@ class CategorizerConfig:
     scanner_height: float = 0.30
     # Period at which a new complete scan is looked for (in seconds).
     poll_period: float = 0.05
+    # A teammate's footprint box around its INS pose: half length and half width (in metres;
+    # the P3AT's 0.51 x 0.49 m with 5 cm for INS error) and the box's bottom and top relative
+    # to the INS z (in metres; the floor is 0.11 m below it, the scanner cap 0.22 m above).
+    teammate_half_extents: tuple[float, float] = (0.31, 0.30)
+    teammate_z_range: tuple[float, float] = (-0.2, 0.35)
 
     def validate(self) -> None:
         if not self.cell_size > 0:
@@ -202,6 +213,12 @@ class CategorizerConfig:
         if not self.poll_period > 0:
             raise ValueError(f"CategorizerConfig.poll_period must be > 0 (in seconds), "
                              f"got {self.poll_period!r}")
+        hl, hw = self.teammate_half_extents
+        lo, hi = self.teammate_z_range
+        if not (hl > 0 and hw > 0 and lo < hi):
+            raise ValueError("CategorizerConfig.teammate_half_extents must be two lengths > 0 "
+                             f"and teammate_z_range (lo, hi) with lo < hi, got "
+                             f"{self.teammate_half_extents!r} and {self.teammate_z_range!r}")
 
 
 # ---- pure geometry ---------------------------------------------------------------------------
@@ -495,12 +512,43 @@ def classify(f: CellFeatures, t: TerrainThresholds) -> int:
     return int(Terrain.CLIMBABLE)
 
 
+def drop_teammate_rays(pts: ScanPoints, teammates: np.ndarray,
+                       config: CategorizerConfig) -> ScanPoints:
+    """``pts`` without the rays that end on a teammate: a finite hit point inside a teammate's
+    footprint box (``config.teammate_half_extents`` around its INS x, y, along its INS yaw;
+    ``teammate_z_range`` around its INS z) at the ray's capture step. ``teammates``: (num_steps,
+    M, 6) INS poses per capture step (NaN rows: unknown). A dropped ray has no range (NaN: not a
+    point, not a missing return) and no floor hit (it is no floor ray of any cell)."""
+    teammates = np.asarray(teammates, dtype=float)
+    if teammates.size == 0 or len(pts.ranges) == 0:
+        return pts
+    hl, hw = config.teammate_half_extents
+    lo, hi = config.teammate_z_range
+    P = pts.points
+    on = np.zeros(len(pts.ranges), dtype=bool)
+    poses = teammates[pts.step]  # (M_rays, M, 6)
+    for j in range(poses.shape[1]):
+        q = poses[:, j]
+        dx, dy = P[:, 0] - q[:, 0], P[:, 1] - q[:, 1]
+        c, s = np.cos(q[:, 5]), np.sin(q[:, 5])
+        with np.errstate(invalid="ignore"):
+            inside = (np.abs(c * dx + s * dy) <= hl) & (np.abs(-s * dx + c * dy) <= hw) & \
+                (P[:, 2] >= q[:, 2] + lo) & (P[:, 2] <= q[:, 2] + hi)
+        on |= inside & pts.finite
+    if not on.any():
+        return pts
+    return dataclasses.replace(pts, ranges=np.where(on, np.nan, pts.ranges),
+                               floor_hits=np.where(on[:, None], np.nan, pts.floor_hits))
+
+
 def categorize_scan(scan: DepthScan, mounts: np.ndarray, config: CategorizerConfig,
                     thresholds: TerrainThresholds, *,
                     scanner: RangeScannerConfig | None = None
                     ) -> tuple[tuple[int, int], list[CellFeatures]]:
-    """The robot's cell and the classified features of its four neighbours (E, N, W, S)."""
+    """The robot's cell and the classified features of its four neighbours (E, N, W, S); rays
+    ending on a teammate (``scan.teammates``) are left out (:func:`drop_teammate_rays`)."""
     pts = scan_points(scan, mounts, scanner=scanner, scanner_height=config.scanner_height)
+    pts = drop_teammate_rays(pts, scan.teammates, config)
     captured = np.flatnonzero(scan.captured)
     if captured.size == 0:
         raise ValueError("the scan has no captured step")

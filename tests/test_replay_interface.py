@@ -144,3 +144,65 @@ def test_bad_executive_settings_are_named():
     with pytest.raises(ValueError, match="no start for robot"):
         MaxqExecutive(ROOM, ["robot2"], make_learner("maxq"), cell_size=0.6,
                       num_rows=ROOM.height)
+
+
+PAIR = parse_world_spec("""name: replay_pair
+cell_size: 0.6
+wall_height: 1.0
+floor: |
+  #########
+  #1 . . .#
+  #       #
+  #. . . 2#
+  #########
+""")
+
+
+@pytest.fixture(scope="module")
+def pair():
+    exe = MaxqExecutive(PAIR, ["robot1", "robot2"], make_learner("maxq"), cell_size=0.6,
+                        num_rows=PAIR.height)
+    return exe, exe.CreateDefaultContext()
+
+
+def _centre(row, col, dx=0.0, dy=0.0):
+    return np.array([(col + 0.5) * 0.6 + dx, (PAIR.height - row - 0.5) * 0.6 + dy, 0.11,
+                     0.0, 0.0, 0.0])
+
+
+def test_a_robot_pushed_well_into_another_cell_continues_from_there(pair):
+    exe, _ = pair
+    # A rotation that ended with the INS well inside the cell south of the task's: relocalized.
+    assert exe._task_pose((0, 1, 0), _centre(1, 1, dy=0.1), Primitive.ROTATE_LEFT)[:2] == (1, 1)
+    # Just over the edge (within relocalize_depth): INS drift, the task's cell stands.
+    assert exe._task_pose((0, 1, 0), _centre(1, 1, dy=0.25), Primitive.SCAN)[:2] == (0, 1)
+    # A move pushed sideways into a third cell ends there; a plain move ends ahead.
+    assert exe._task_pose((0, 1, 0), _centre(1, 2), Primitive.FORWARD)[:2] == (1, 2)
+    assert exe._task_pose((0, 1, 0), _centre(0, 2, dy=0.2), Primitive.FORWARD)[:2] == (0, 2)
+
+
+def test_a_move_blocked_near_a_teammate_yields(pair):
+    exe, context = pair
+    exe.input("robot1", "ins_pose").FixValue(context, _centre(0, 0))
+    exe.input("robot2", "ins_pose").FixValue(context, _centre(0, 1, dx=0.2))
+    assert exe._teammate_near_target(context, 0, (0, 0, 0), Primitive.FORWARD)
+    assert not exe._teammate_near_target(context, 0, (0, 0, 3), Primitive.FORWARD)  # south
+    exe.input("robot2", "ins_pose").FixValue(context, _centre(1, 3))
+    assert not exe._teammate_near_target(context, 0, (0, 0, 0), Primitive.FORWARD)
+
+
+def test_a_robot_with_nothing_reachable_stands_by_while_a_teammate_explores():
+    from types import SimpleNamespace as NS
+
+    def state(**kw):
+        return NS(fallen=False, disabled=False, **kw)
+
+    s = NS(team=NS(states=[state(), state()]), runs=[RobotRun(), RobotRun()])
+    assert MaxqExecutive._stands_by(s, 0)  # robot 2 still explores
+    s.runs[1].waiting = "standby"
+    assert not MaxqExecutive._stands_by(s, 0)  # nobody explores: the mission is over
+    s.runs[1].waiting, s.runs[1].done = "", True
+    assert not MaxqExecutive._stands_by(s, 0)
+    s.runs[1].done = False
+    s.team.states[0].fallen = True
+    assert not MaxqExecutive._stands_by(s, 0)  # a fallen robot does not wait

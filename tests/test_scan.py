@@ -151,3 +151,58 @@ def test_depth_profile_script_writes_figure_11(tmp_path):
     cloud = np.genfromtxt(tmp_path / "point_cloud.csv", delimiter=",", names=True,
                           dtype=None, encoding=None)
     assert len(cloud) > 4000 and np.min(cloud["z"]) > -0.05
+
+
+def test_rays_ending_on_a_teammate_are_not_terrain():
+    """Robot 2 stands in robot 1's east neighbour cell. Robot 1's scan sees it; with the
+    teammate's INS poses the categorizer drops those rays (the cell is open floor or unseen,
+    never an obstacle or a wall), without them the same scan reads an obstacle."""
+    from diagrams.driver import PrimitiveDriver
+    from diagrams.rescue import MakeRescueDiagram, MakeSimulator
+    from diagrams.scenario import load_scenario
+    from systems.primitives import Primitive, Status
+    from systems.terrain_categorizer import TerrainThresholds, categorize_scan
+    import dataclasses
+    import tempfile
+    from pathlib import Path
+
+    from worlds.spec import Terrain
+
+    text = """name: teammate_room
+cell_size: 0.6
+wall_height: 1.0
+floor: |
+  #########
+  #. . . .#
+  #       #
+  #. 1 2 .#
+  #       #
+  #. . . .#
+  #########
+"""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "teammate_room.yaml"
+        path.write_text(text)
+        scenario = load_scenario(scenario_text=f"{{world: {path}, senses: true, "
+                                               "robots: [{number: 1}, {number: 2}]}")
+        rescue = MakeRescueDiagram(scenario=scenario)
+        simulator = MakeSimulator(rescue=rescue, scenario=scenario)
+        driver = PrimitiveDriver(simulator, rescue, "robot1")
+        assert driver.run(Primitive.SCAN).status == Status.DONE
+        senses = rescue.senses["robot1"]
+        assembler = senses.assembler
+        scan = assembler.GetOutputPort("depth_scan").Eval(
+            assembler.GetMyContextFromRoot(simulator.get_context()))
+    assert scan.complete and scan.teammates.shape == (20, 1, 6)
+    categorizer = senses.categorizer
+    config, thresholds = categorizer.config, TerrainThresholds()
+    cell, with_mates = categorize_scan(scan, categorizer._mounts, config, thresholds)
+    _, blind = categorize_scan(dataclasses.replace(scan, teammates=np.zeros((20, 0, 6))),
+                               categorizer._mounts, config, thresholds)
+    assert cell == (1, 1)
+    east_blind, east = blind[0], with_mates[0]
+    assert east_blind.terrain == Terrain.NON_CLIMBABLE or east_blind.blocked
+    assert not east.blocked and east.terrain in (Terrain.OPEN, -1)
+    assert east.n_points < east_blind.n_points
+    # The other neighbours (open floor) read the same either way.
+    assert [f.terrain for f in with_mates[1:]] == [f.terrain for f in blind[1:]]
