@@ -227,7 +227,7 @@ def test_stack_executor_learns_exactly_as_run_episode():
         robot.observe(team, 0, r, term_, trunc)
         if term_ or trunc:
             break
-    assert robot.steps == res.steps > 50
+    assert robot.steps == res.steps > 30
     assert learner.tables()["cooling_counts"].sum() > 0
     changed = [k for k, v in learner.tables().items() if k.startswith("C") and np.any(v != 0)]
     assert changed

@@ -1,6 +1,7 @@
 """USAR task rules that keep the learner from cycling and missions from ending early: the climb
 reward pays once per rubble cell, Navigate's moves off the planned path go only into unvisited
-cells, and a blacklisted frontier is retried before a mission ends."""
+open floor, a blacklisted frontier is retried before a mission ends, open victim candidates
+keep it open, and a semi-autonomous mission ends when the operator hands straight back."""
 
 from types import SimpleNamespace
 
@@ -30,7 +31,7 @@ def nav_state(rel: int, ahead: int, behind: int):
     (0, T.FREE_NEW, T.FREE_NEW, True, True),  # B into an unvisited cell explores
     (2, T.FREE_SEEN, T.FREE_SEEN, False, True),  # facing away: B follows the path
     (1, T.FREE_SEEN, T.FREE_SEEN, False, False),  # across the axis: revisits off the path
-    (3, T.FREE_NEW, T.RISKY, True, True),
+    (3, T.FREE_NEW, T.RISKY, True, False),  # rubble off the path: the planner weighs it
     (1, T.BLOCKED, T.FREE_SEEN, True, False),  # a bump stays the learner's choice (-20)
 ], ids=["front-seen", "front-new", "back-seen", "left-seen", "right-new", "left-blocked"])
 def test_moves_are_offered_along_the_path_or_into_unvisited_cells(rel, ahead, behind, fwd, back):
@@ -148,3 +149,19 @@ def test_semi_autonomous_mission_ends_only_when_the_operator_hands_straight_back
     team.operator = StubOperator(driven)
     _, terminated, _ = team.step(0, T.REQUEST_HUMAN)
     assert terminated is over
+
+
+def test_a_claim_takes_radio_time_only_in_a_team():
+    world = spec("""
+#########
+#1 . . 2#
+#########
+""")
+    alone = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    t0 = alone.iface.clock(0)
+    alone.step(0, T.CLAIM_0)
+    assert alone.iface.clock(0) == t0
+    team = T.UsarTeam(world, num_robots=2, domain_config=PERFECT, seed=0)
+    t0 = team.iface.clock(0)
+    team.step(0, T.CLAIM_0)
+    assert team.iface.clock(0) == pytest.approx(t0 + team.config.claim_s)

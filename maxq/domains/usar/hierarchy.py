@@ -11,8 +11,8 @@ The graph (Max nodes; primitive actions of :mod:`maxq.domains.usar.task` in brac
     |   |         cells (free-new / free-seen / climbable-or-ramp / blocked)
     |   |         |-- Turn(D_E)  (offered only across D_E's axis; ends on the axis)
     |   |         |   `-- [rotate by theta = LEFT / RIGHT]
-    |   |         |-- Forward(D_E) `-- [F]   (offered along the planned path, or into a
-    |   |         `-- Backward(D_E) `-- [B]   cell not visited yet; B's tables also read the
+    |   |         |-- Forward(D_E) `-- [F]   (offered along the planned path, or into open
+    |   |         `-- Backward(D_E) `-- [B]   floor not visited yet; B's tables also read the
     |   |                                      cell behind the robot)
     |   |-- VictimIdentification  S(L_V/R, M_i): evidence bucket x scans of the candidate
     |   |   |-- TagCandidate      (offered only when the evidence supports a victim)
@@ -41,7 +41,7 @@ offered only when the robot stands across D_E's axis, where no move follows D_E 
 turn; it ends as soon as the robot is on the axis. (Without it the learned Navigate spent more
 rotations than moves, spinning between headings none of which it then drove along.)
 Forward(D_E) / Backward(D_E) hold F and B and run one primitive each; they are offered when the
-move follows the planned path or enters a cell not visited yet (:func:`forward_offered`): a
+move follows the planned path or enters open floor not visited yet (:func:`forward_offered`): a
 revisit off the path shortens the way to no target of D_E, and since the one-step Navigate
 cannot see where a turn leads, a shuttle between two visited cells (+1 along the path, -1
 back) paid as much as turning onto the path (-1, +1): the learned Navigate shuttled until the
@@ -107,21 +107,27 @@ def heading_in_frame(s, d: int) -> int:
     return x // _NAV_HEADING_STRIDE if x >= 0 else -1
 
 
+_OFF_PATH_OFFERED = (T.FREE_NEW, T.BLOCKED)
+
+
 def forward_offered(s, d: int) -> bool:
     """Navigate(d) may drive FORWARD: along the planned path (facing the D_E frame's FRONT), or
-    anywhere but into a cell already visited. A revisit off the planned path never shortens the
-    way to any target of d, and the one-step Navigate cannot see that a turn leads somewhere: a
-    shuttle between two visited cells (+1 along the path, -1 off it) paid as much as turning
-    onto the path (-1, +1), and the learned Navigate shuttled until the direction stalled."""
+    off it into open floor not visited yet (or into what the map holds as blocked: not bumping
+    is the learner's to learn). A revisit off the planned path never shortens the way to any
+    target of d, and the one-step Navigate cannot see that a turn leads somewhere: a shuttle
+    between two visited cells (+1 along the path, -1 off it) paid as much as turning onto the
+    path (-1, +1), and the learned Navigate shuttled until the direction stalled. Rubble and
+    ramps off the path are left out too: the planner weighs their risk (``climb_cost``; stuck
+    ends an autonomous mission), an off-path climb (+5, +2) does not."""
     rel = heading_in_frame(s, d)
-    return rel == 0 or (rel > 0 and s.ahead != T.FREE_SEEN)
+    return rel == 0 or (rel > 0 and s.ahead in _OFF_PATH_OFFERED)
 
 
 def backward_offered(s, d: int) -> bool:
-    """Navigate(d) may drive BACKWARD: along the planned path (facing the frame's BACK), or
-    anywhere but into a visited cell (as :func:`forward_offered`)."""
+    """Navigate(d) may drive BACKWARD: along the planned path (facing the frame's BACK), or off
+    it as :func:`forward_offered` allows."""
     rel = heading_in_frame(s, d)
-    return rel == 2 or (rel >= 0 and s.behind[d] != T.FREE_SEEN)
+    return rel == 2 or (rel >= 0 and s.behind[d] in _OFF_PATH_OFFERED)
 
 
 def _backward_abstraction(d: int) -> Abstraction:

@@ -25,7 +25,8 @@ Action space (``N_ACTIONS`` = 26):
     23    REQUEST_HUMAN (semi-autonomous only);
     24-25 CLAIM sub-scene slot 0 / 1 (the nearest / second-nearest unclaimed sub-scene with a
           reachable frontier; claims are team state, teammates skip claimed sub-scenes). A claim
-          takes ``TaskConfig.claim_s`` (a radio message).
+          takes ``TaskConfig.claim_s`` (a radio message to the teammates; a robot alone
+          sends none).
 
 Observation (:class:`RobotState`, built from the team map only, never from ground truth):
     Navigate features ``nav`` (192 values per direction): the robot's heading in the D_E frame
@@ -160,7 +161,8 @@ class TaskConfig:
         navigate_budget: Navigate primitives without progress (a new known cell, or a step
             along the planned path from nearer the target than ever since the map last grew)
             before that direction is stalled (not offered again until something new is seen).
-        claim_s: duration of a CLAIM (in seconds).
+        claim_s: duration of a CLAIM in a team (in seconds; the radio message telling the
+            teammates; a robot alone claims without one).
         max_primitives: truncation per robot and mission (None: 6 per cell of the plan + 50).
         share_map: robots plan on the merged team map (True) or on their own map.
         operator_delay_s / operator_steps: the scripted operator's answer delay (in seconds)
@@ -699,7 +701,8 @@ class UsarTeam:
             if t is None:
                 t = s.claim_slots[0]  # an absent second slot falls back to the nearest
             reward += rw.step
-            self._spend(robot, self.config.claim_s)
+            if self.num_robots > 1:  # the claim is a radio message to the teammates
+                self._spend(robot, self.config.claim_s)
             if t is not None and t != s.claim:
                 if s.claim is not None:
                     reward += rw.subscene_left_unexplored
