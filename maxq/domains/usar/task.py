@@ -714,10 +714,10 @@ class UsarTeam:
         self.steps[robot] += 1
         known_after = int((self.map.merged.cls != UNKNOWN).sum())
         pose_after = iface.pose(robot)[:2]
-        on_path = (nav_dir >= 0 and pose_after != pose_before and
-                   HEADING_STEPS.index((pose_after[0] - pose_before[0],
-                                        pose_after[1] - pose_before[1])) ==
-                   s.desired_heading[nav_dir])
+        # (A 3D robot pushed by a teammate may end a step in a cell that is no neighbour.)
+        step = (pose_after[0] - pose_before[0], pose_after[1] - pose_before[1])
+        on_path = (nav_dir >= 0 and step in HEADING_STEPS and
+                   HEADING_STEPS.index(step) == s.desired_heading[nav_dir])
         if known_after > known_before:
             self.since_progress[robot] = 0
             self.closest[robot].clear()
