@@ -34,7 +34,9 @@ tries again, ``teammate_retries`` times, before the task hears of a collision; o
 of a cell the map holds traversable is re-commanded ``move_retries`` times. A robot whose map
 has nothing reachable left while a teammate still explores stands by (teammates are passing
 obstacles, and the map they grow may open frontier again) and looks again every
-``standby_poll_s``; its mission is over when no teammate explores any more.
+``standby_poll_s``; its mission is over when no teammate explores any more. A robot does not
+start a rotation while a teammate within ``rotation_clearance`` is turning (two P3ATs turning
+side by side in 0.6 m cells push each other out of their cells).
 
 Ports (``<name>`` = robot1, robot2, ...):
 
@@ -88,6 +90,8 @@ from systems.victim_sensor import decode_detections
 
 POSE_SIZE = 6
 SUMMARY_FIELDS = ("done", "decisions", "primitives", "return")
+_ROTATIONS = (Primitive.ROTATE_FRONT, Primitive.ROTATE_LEFT, Primitive.ROTATE_BACK,
+              Primitive.ROTATE_RIGHT)
 _INIT = -1  # the pseudo action of a robot's first scan
 
 
@@ -133,6 +137,12 @@ class MaxqExecutiveConfig:
     teammate_yield_distance: float = 0.75
     teammate_wait_s: float = 2.0
     teammate_retries: int = 3
+    # A robot does not start a rotation while a teammate closer than this (in m, INS positions)
+    # is turning: a P3AT turning in place sweeps a circle of 0.36 m radius, so two turning side
+    # by side in 0.6 m cells push each other out of their cells. It waits at most
+    # rotation_wait_max (s).
+    rotation_clearance: float = 0.8
+    rotation_wait_max: float = 20.0
     # A robot with nothing reachable left while a teammate still explores stands by and looks
     # at the map again every this many seconds (see MaxqExecutive._stands_by).
     standby_poll_s: float = 5.0
@@ -148,7 +158,8 @@ class MaxqExecutiveConfig:
                              f"got {self.control_mode!r}")
         for name in ("period", "climb_tilt", "fall_drop", "flip_tilt", "primitive_timeout",
                      "observation_timeout", "teammate_yield_distance", "teammate_wait_s",
-                     "relocalize_depth", "standby_poll_s"):
+                     "relocalize_depth", "standby_poll_s", "rotation_clearance",
+                     "rotation_wait_max"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"MaxqExecutiveConfig.{name} must be > 0, "
                                  f"got {getattr(self, name)!r}")
@@ -170,7 +181,7 @@ class RobotRun:
     """Per-robot bookkeeping of the executive (part of :class:`ExecutiveState`)."""
 
     action: int | None = None  # the action whose step is running (None: decide next)
-    waiting: str = ""  # "", "primitive", "wait", "yield", "standby", "hand_over"
+    waiting: str = ""  # "", "primitive", "clearance", "wait", "yield", "standby", "hand_over"
     primitive: Primitive = Primitive.NONE  # last primitive commanded
     task_primitive: int = -1  # the same as the task's Primitive
     seq: int = 0  # its sequence number
@@ -185,6 +196,7 @@ class RobotRun:
     detection_time: float = -1.0  # time of the last victim-sensor update used
     retries: int = 0  # re-commands of the current move after it was blocked
     yields: int = 0  # re-commands of the current move after a teammate blocked it
+    clearance_retry: bool = False  # the rotation waiting for clearance is a re-command
     tag_serial: int = 0
     tag_cell: tuple = (0, 0)
     help_serial: int = 0
@@ -424,12 +436,20 @@ class MaxqExecutive(LeafSystem):
                 s.own()
                 run.spent("standby", t - run.started)
                 run.waiting = ""
+            elif run.waiting == "clearance":
+                if self._rotation_blocked(context, s, k) and \
+                        t - run.started < self._config.rotation_wait_max:
+                    continue
+                s.own()
+                self._command_primitive(context, s, run, k, TaskPrimitive(run.task_primitive),
+                                        t, retry=run.clearance_retry)
+                continue
             elif run.waiting == "yield":
                 if t + 1e-9 < run.until:
                     continue
                 s.own()
                 run.spent("yield", t - run.started)
-                self._command_primitive(context, run, k, TaskPrimitive(run.task_primitive), t,
+                self._command_primitive(context, s, run, k, TaskPrimitive(run.task_primitive), t,
                                         retry=True)
                 continue
             elif run.waiting == "wait":
@@ -571,7 +591,7 @@ class MaxqExecutive(LeafSystem):
             run.retries += 1
             key = f"{run.primitive.name}:RETRIED"
             run.outcomes[key] = run.outcomes.get(key, 0) + 1
-            self._command_primitive(context, run, k, TaskPrimitive(run.task_primitive), t,
+            self._command_primitive(context, s, run, k, TaskPrimitive(run.task_primitive), t,
                                     retry=True)
             return None
         key = f"{run.primitive.name}:{outcome.name}"
@@ -685,7 +705,7 @@ class MaxqExecutive(LeafSystem):
                 else:
                     reward, term, trunc = team.step(k, run.action)
             except NeedPrimitive as need:
-                self._command_primitive(context, run, k, need.primitive, t)
+                self._command_primitive(context, s, run, k, need.primitive, t)
                 return
             except NeedWait as need:
                 run.waiting, run.started, run.until = "wait", t, t + need.duration_s
@@ -736,10 +756,26 @@ class MaxqExecutive(LeafSystem):
             return True
         return False
 
-    def _command_primitive(self, context, run: RobotRun, k, primitive, t, *,
+    def _rotation_blocked(self, context, s: ExecutiveState, k: int) -> bool:
+        """A teammate within ``rotation_clearance`` of robot k (INS positions) is turning."""
+        here = self._pose(context, k)
+        return any(run.waiting == "primitive" and run.primitive in _ROTATIONS and
+                   math.hypot(*(self._pose(context, j)[:2] - here[:2])) <
+                   self._config.rotation_clearance
+                   for j, run in enumerate(s.runs) if j != k)
+
+    def _command_primitive(self, context, s: ExecutiveState, run: RobotRun, k, primitive, t, *,
                            retry: bool = False) -> None:
         run.primitive = primitive_by_name(TaskPrimitive(primitive).name)
         run.task_primitive = int(primitive)
+        if run.primitive in _ROTATIONS and self._rotation_blocked(context, s, k):
+            if run.waiting != "clearance":
+                run.waiting, run.started, run.clearance_retry = "clearance", t, retry
+            if t - run.started < self._config.rotation_wait_max:
+                return  # turns when the teammate has turned (see _update)
+            run.spent("clearance", t - run.started)
+        elif run.waiting == "clearance":
+            run.spent("clearance", t - run.started)
         run.seq += 1
         run.waiting, run.started = "primitive", t
         if not retry:

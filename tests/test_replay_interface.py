@@ -206,3 +206,18 @@ def test_a_robot_with_nothing_reachable_stands_by_while_a_teammate_explores():
     s.runs[1].done = False
     s.team.states[0].fallen = True
     assert not MaxqExecutive._stands_by(s, 0)  # a fallen robot does not wait
+
+
+def test_a_rotation_waits_while_a_teammate_next_to_it_turns(pair):
+    from types import SimpleNamespace as NS
+
+    exe, context = pair
+    exe.input("robot1", "ins_pose").FixValue(context, _centre(0, 0))
+    exe.input("robot2", "ins_pose").FixValue(context, _centre(0, 1))
+    s = NS(runs=[RobotRun(), RobotRun(waiting="primitive", primitive=Primitive.ROTATE_LEFT)])
+    assert exe._rotation_blocked(context, s, 0)
+    s.runs[1].primitive = Primitive.FORWARD  # a teammate driving by is no reason to wait
+    assert not exe._rotation_blocked(context, s, 0)
+    s.runs[1].primitive = Primitive.ROTATE_BACK
+    exe.input("robot2", "ins_pose").FixValue(context, _centre(1, 1))  # diagonal: 0.85 m
+    assert not exe._rotation_blocked(context, s, 0)
