@@ -18,47 +18,72 @@ Methods compared (``METHODS``):
 Scenes: training maps are ``random_world_spec(seed)`` for seeds ``train_seed .. +maps``; held-out
 maps use seeds from ``HELD_OUT_SEED`` on, which no training run uses.
 
-Measured (2-core machine, 2026-12-13; durations calibrated on the 3D P3AT, see
-``maxq.domains.usar.domain.Durations``; SCAN only when informative, turn-aware planning, the
-Turn and Tag/Dismiss wrappers of :mod:`maxq.domains.usar.hierarchy`). Training:
+Measured (2-core machine, 2026-12-14, shared with 3D runs; durations calibrated on the 3D P3AT,
+``maxq.domains.usar.domain.Durations``: SCAN 3.18 s, quarter turn 3.25 s, move 2.45 s). Training:
 ``python scripts/train_maxq.py --maps 100 --trials 500 --robots 1 --seed 0 --out
-policies/usar_maxq.npz``: 105,986 primitive steps in 57 s (1,850 steps/s); flat-q
-(``--method flat-q``): 151,277 steps in 75 s (2,007 steps/s).
+policies/usar_maxq.npz``: 103,677 primitive steps in 58 s (1,789 steps/s); flat-q (``--method
+flat-q``): 184,580 steps in 95 s (1,952 steps/s).
 
 Held-out maps (``python scripts/evaluate.py --policy policies/usar_maxq.npz --flat-policy
-policies/usar_flat_q.npz --maps 100 --seed 0 --out out/usar_eval``; times with the 7.97 s SCAN
-of the faster 3D sweep, 2026-12-13), semi-autonomous / autonomous: maxq explored 0.960 /
-0.893, victims identified 0.975 / 0.925, collisions 0.25 / 0.22, time to 90 % 926 / 897 s
-(88 / 74 missions reach 90 %), mission 1171 / 1012 s; frontier 0.978 / 0.906, 0.965 / 0.895,
-0.14 / 0.13, 817 / 789 s (89 / 72), 1046 / 894 s; flat-q 0.874 / 0.848, 0.625 / 0.600,
-9.56 / 9.55 collisions, time to 90 % 1220 / 1208 s; maxq-frozen 0.963 / 0.885, 0.965 / 0.920,
-collisions 0.82 / 0.77. (With the 13.35 s SCAN before: maxq 1245 / 1212 s to 90 %, frontier
-1120 / 1085 s; coverage, victims and collisions do not depend on durations.)
-Where MAXQ loses: victims stay short of 0.99 (the misses are cells never explored: a mission ends when the robot's map has no reachable frontier, and a misread
-or a sub-scene given up hides some), it is about 13 % slower to 90 % than greedy frontier
-(it drives more cells, 104 moves against 90 on World 3, sub-scene by sub-scene), and greedy
-frontier explores a little more. It beats frontier on victims and false tags, and flat Q on
-everything. Training seeds 1 and 2 (same commands, ``--seed 1`` / ``--seed 2``; 82 s and 60 s
-on the loaded machine) give maxq semi-autonomous explored 0.958 / 0.953, victims 0.965 /
-0.960, collisions 0.24 / 0.32, time to 90 % 1256 / 1331 s.
+policies/usar_flat_q.npz --maps 100 --seed 0 --out out/usar_eval``), semi-autonomous /
+autonomous: maxq explored 1.000 / 0.918, victims identified 1.000 / 0.935, false tags per
+mission 0.03 / 0.03, collisions 0.24 / 0.19, time to 90 % 566 / 534 s (100 / 82 missions reach
+90 %), mission 786 / 643 s; frontier 1.000 / 0.950, 0.995 / 0.945, 0.11 / 0.10, 0.13 / 0.13,
+510 / 489 s (100 / 89), 703 / 600 s; flat-q 0.692 / 0.597, 0.460 / 0.415, collisions 2.15 /
+1.70, time to 90 % 1009 / 883 s (37 / 22); maxq-frozen 1.000 / 0.915, 1.000 / 0.930, collisions
+0.25 / 0.21, 572 / 538 s. Training seed 1 (same command, ``--seed 1``): semi-autonomous explored
+1.000, victims 1.000, time to 90 % 578 s.
 
-Worlds, with the 13.35 s SCAN (``python scripts/evaluate.py --policy policies/usar_maxq.npz
---world world1 world2 world3 world4 --methods maxq frontier --robots 1 3 --repeats 3 --out
-/tmp/ev34``; with the 7.97 s SCAN World 3 one robot reaches 90 % in 578-661 s and World 4 in
-1093-1201 s, three robots 281-300 s and 585-1054 s), autonomous,
-maxq one robot / three robots (mean mission time; time to 90 % per mission): World 3 explored
-0.971 / 1.000, mission 1370 / 555 s, t90 878, 1175, 1155 / 436, 404, 444 s, victims 3, 3, 2 of
-3 with one robot and 3, 3, 3 with three, no false tags; World 4 explored 1.000 / 1.000, mission
-2078 / 1074 s, t90 1822, 1785, 1731 / 844, 848, 788 s, all victims, no false tags (frontier,
-one robot: World 3 1211 s, explored 0.951; World 4 1678 s, explored 0.951, 3 false tags in 3
-missions). Before this calibration and the scan/turn rules (issue 5's code, 4 s moves and a
-10 s SCAN after every move): World 3 about 2480 s, World 4 about 3100 s. Where the time goes
-(World 3, one robot, 3 missions): 66 SCANs per mission (877 s), 46 rotations (212 s), 105
-moves (251 s); on World 4 83 SCANs (1113 s), 63 rotations (293 s), 132 moves (318 s).
-SCANs skipped after a move (nothing the sweep reads is new): 49 per mission on World 3, 62 on
-World 4 (about 650 and 830 s). The teleoperated times of Table 7 (World 3 920 s at 93.8 %, World 4 1226 s at
-92.5 %) are not reached by one robot: World 3 reaches 93.8 % after 1150-1250 s (seeds 0-2);
-three robots are well under both.
+Where MAXQ loses: it is about 11 % slower to 90 % than greedy frontier (566 against 510 s
+semi-autonomously; the gap grows evenly, 131 / 119 s at 30 %, 394 / 358 s at 70 %), and
+autonomously it explores less (0.918 against 0.950) and finds fewer victims (0.935 against
+0.945). Per mission up to 90 % (``python scripts/usar_misses.py --policy
+policies/usar_maxq.npz --maps 100 --out DIR``, semi-autonomous): MAXQ drives 93 moves (229 s)
+against 84 (205 s), turns 39 times (128 s) against 35 (114 s), sweeps as often (56 against 55
+map SCANs), waits 23 s for the operator against 15 s and re-scans candidates 2.5 times against
+0.5 (8 against 2 s); it revisits 43 cells against 33 for the same 53 cells seen. The extra
+driving is the order the claimed sub-scenes impose (one 3 x 3 sub-scene after the other).
+Tried and not kept, since they did not help beyond the spread between training seeds: claim
+slots ranked by explore_lite's cost (3 x distance - frontier cells) instead of distance (612 /
+603 s for training seeds 0 / 1 against 589 / 580 s), each cone's target chosen by that cost
+instead of the nearest cell (588 / 572 s against 566 / 578 s), and bigger sub-scenes with the
+shipped policy (6 cells: 624 s; one sub-scene for the whole 9 x 9 map: 563 s, explored 0.993).
+Autonomously there is no operator to reopen a map closed by a misread cell or to free a robot
+from rubble: of the 13 victims MAXQ misses on the 100 maps, 6 are behind a misread cell and 7
+in missions that end stuck (frontier: 6 and 4 of 11, 1 dismissed); 15 MAXQ missions end stuck
+against 9, as its routes climb rubble more often (7.5 climbs per mission against 5.5, each
+with the 2 % stuck chance). Semi-autonomously no victim is missed (frontier: 1 dismissed).
+MAXQ beats frontier on false tags (0.03 against 0.11 per mission) and, semi-autonomously, on
+victims (1.000 against 0.995), and flat Q on everything.
+
+Before the task rules of 2026-12-14 (issue 5's gaps, with the 7.97 s SCAN: maxq 0.960 / 0.893
+explored, victims 0.975 / 0.925, 926 s to 90 % against frontier's 817 s) every one of the 5
+victims MAXQ missed semi-autonomously lay behind a frontier the mission ended with, blacklisted
+when a sub-scene was given up (traced on one map: the learned Navigate shuttled F/B between a
+floor cell and a rubble cell, +1 toward the frontier and -1 + 2 for climbing back onto the
+rubble, until the direction stalled; half the moves before 90 % were revisits, 49.5 of
+100.5 against frontier's 32 of 83); frontier's 7 were 4 behind a misread cell (the mission
+ended after the operator's first drive), 2 behind blacklisted frontiers, 1 dismissed victim. None was enclosed or
+undetectable in the ground truth. The rules that closed them: the climb reward is paid only
+onto rubble not visited before; Navigate's F and B go through Forward/Backward(D_E), offered
+along the planned path or into unvisited open floor (:mod:`maxq.domains.usar.hierarchy`); a
+blacklisted frontier is retried once nothing else is left and the map has grown; open victim
+candidates are navigation targets until tagged or dismissed; a semi-autonomous mission ends
+when the operator hands the robot straight back, not after a drive that has not shown it a
+frontier yet; a lone robot's claim sends no radio message (:mod:`maxq.domains.usar.task`).
+
+Worlds (``python scripts/evaluate.py --policy policies/usar_maxq.npz --world world3 world4
+--methods maxq frontier --robots 1 2 3 --repeats 3 --out /tmp/ev34``), autonomous, 1 / 2 / 3
+robots, mean mission time and the time to 90 % per mission: World 3 maxq 683 / 384 / 252 s,
+t90 415, 529, 498 / 261, 224, 338 / 159, 185, 133 s, every victim, no false tag; frontier 596 /
+347 / 251 s, t90 514, 507, 469 / 242, 212, 273 / 195, 202, 200 s, 26 of 27 victims, 5 false
+tags. World 4 maxq 884 / 645 / 686 s, t90 746, 580, 772 / 355, 335, 759 / 418, 276, 764 s (the
+slow team missions: one robot stuck on rubble early), all victims, 1 false tag; frontier 843 /
+501 / 540 s, t90 617, 716, 551 / 305, 264, never (a robot stuck) / 321, 296, 554 s, 26 of 27
+victims, 4 false tags. Semi-autonomously (the operator frees stuck robots) three robots reach
+90 % of World 3 in 136-139 s and of World 4 in 318-367 s, against 415-529 and 580-772 s for one
+robot. The teleoperated times of Table 7 (World 3 920 s at 93.8 %, World 4 1226 s at 92.5 %)
+are well beaten by one robot with these durations.
 """
 
 from __future__ import annotations
