@@ -14,7 +14,8 @@ duration; who acted: the robot or the scripted operator) and writes ``misses.jso
   ``max_primitives``), ``dismissed`` (the map holds the candidate as dismissed),
   ``candidate_open`` (reported but neither tagged nor dismissed), ``seen_not_reported`` (its
   cell's class is known, no victim report), ``frontier_left`` (its cell or a cell on the way is
-  still a frontier of the robot's map, blacklisted: a sub-scene given up), ``misread_closed``
+  still a frontier of the robot's map: the mission ended with it left, e.g. blacklisted when a
+  sub-scene was given up), ``misread_closed``
   (the map's reachable region is closed by a cell the ground truth can drive through but the
   map holds as an obstacle or drop), ``other``;
 * per method, means per mission of the time and count of each primitive kind up to the time
@@ -24,7 +25,6 @@ duration; who acted: the robot or the scripted operator) and writes ``misses.jso
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 from collections import Counter, deque
 from pathlib import Path
