@@ -165,3 +165,26 @@ def test_a_claim_takes_radio_time_only_in_a_team():
     t0 = team.iface.clock(0)
     team.step(0, T.CLAIM_0)
     assert team.iface.clock(0) == pytest.approx(t0 + team.config.claim_s)
+
+
+def test_a_claim_moves_to_a_much_nearer_free_subscene():
+    width = 18
+    world = spec("#" * (2 * width + 1) + "\n#1" + " ." * (width - 1) + "#\n"
+                 + "#" * (2 * width + 1))
+    for margin, moves in ((8.0, True), (None, False)):
+        team = T.UsarTeam(world, config=T.TaskConfig(reclaim_margin=margin),
+                          domain_config=PERFECT, seed=0)
+        # The map knows the corridor up to cell 15, so (0, 16) is the claimed sub-scene's
+        # target 15 moves away; the south wall of cell 2 is not known, so (1, 2) is a target
+        # of the free sub-scene (0, 0), 2 moves away.
+        for c in range(0, 16):
+            team.map.record_class(0, 0, c, 0)
+            team.map.record_wall(0, 0, c, 1)
+            if c != 2:
+                team.map.record_wall(0, 0, c, 3)
+        team.map.record_wall(0, 0, 0, 2)
+        team.claims[0] = team.tile_of(0, 16)
+        s = team.analyse(0)
+        assert s.claim == (team.tile_of(1, 2) if moves else team.tile_of(0, 16))
+    with pytest.raises(ValueError, match="reclaim_margin"):
+        T.UsarTeam(world, config=T.TaskConfig(reclaim_margin=-1.0))

@@ -169,6 +169,10 @@ class TaskConfig:
             and how many cells it drives a robot (see :mod:`maxq.domains.usar.operator`).
         scan_after_move: ``"informative"`` (SCAN after a move only when the sweep can add to
             the map: :meth:`UsarTeam.scan_informative`) or ``"always"`` (after every move).
+        reclaim_margin: a held claim moves to the nearest free sub-scene (claim slot 0) when
+            that one's nearest target is nearer than the claimed one's by more than this (in
+            planning cost: flat moves, see ``climb_cost`` and ``turn_aware``); None: a claim
+            is kept until its sub-scene is explored or given up.
         turn_aware: plan paths that count quarter turns (``Durations.rotate_90_s`` over
             ``move_s`` flat moves each; reversing is free, the robot drives backward; see
             :mod:`maxq.domains.usar.planning`) instead of cells only.
@@ -187,6 +191,7 @@ class TaskConfig:
     operator_steps: int = 6
     scan_after_move: str = "informative"
     turn_aware: bool = True
+    reclaim_margin: float | None = 8.0
     rewards: Rewards = dataclasses.field(default_factory=Rewards)
     # What a blocked move teaches the map: "cell" (the cell beyond is an obstacle: in the
     # cell-level domain only blocking cells and walls stop a move) or "edge" (the edge cannot be
@@ -208,6 +213,9 @@ class TaskConfig:
         if self.bump_marks not in ("cell", "edge"):
             raise ValueError(f"TaskConfig.bump_marks must be 'cell' or 'edge', "
                              f"got {self.bump_marks!r}")
+        if self.reclaim_margin is not None and self.reclaim_margin < 0:
+            raise ValueError(f"TaskConfig.reclaim_margin must be >= 0 or None, got "
+                             f"{self.reclaim_margin!r}")
         if self.climb_cost < 1:
             raise ValueError(f"TaskConfig.climb_cost must be >= 1, got {self.climb_cost!r}")
 
@@ -485,6 +493,15 @@ class UsarTeam:
         if not ranked:  # every tile claimed by teammates: share the nearest ones
             ranked = sorted((min(x[0] for x in v), t) for t, v in tiles.items())
         slots = tuple(t for _, t in ranked[:2]) + (None,) * (2 - min(2, len(ranked)))
+        margin = cfg.reclaim_margin
+        if claim is not None and margin is not None and slots[0] not in (None, claim) and \
+                min(x[0] for x in tiles[claim]) > ranked[0][0] + margin:
+            # The robot has drifted away from its sub-scene (its nearest target is farther than
+            # the nearest target of another free sub-scene by more than the margin): the claim
+            # moves there, as explore_lite re-picks its goal; the rest of the old one stays a
+            # target for later (or for a teammate).
+            claim = self.claims[robot] = slots[0]
+            self.stalled[robot].clear()
         slot_feats = []
         for t in slots:
             if t is None:
