@@ -21,40 +21,42 @@ maps use seeds from ``HELD_OUT_SEED`` on, which no training run uses.
 Measured (2-core machine, 2026-12-14, shared with 3D runs; durations calibrated on the 3D P3AT,
 ``maxq.domains.usar.domain.Durations``: SCAN 3.18 s, quarter turn 3.25 s, move 2.45 s). Training:
 ``python scripts/train_maxq.py --maps 100 --trials 500 --robots 1 --seed 0 --out
-policies/usar_maxq.npz``: 103,677 primitive steps in 58 s (1,789 steps/s); flat-q (``--method
-flat-q``): 184,580 steps in 95 s (1,952 steps/s).
+policies/usar_maxq.npz``: 91,767 primitive steps in 52 s (1,778 steps/s); flat-q (``--method
+flat-q``): 157,542 steps in 81 s (1,947 steps/s).
 
 Held-out maps (``python scripts/evaluate.py --policy policies/usar_maxq.npz --flat-policy
 policies/usar_flat_q.npz --maps 100 --seed 0 --out out/usar_eval``), semi-autonomous /
-autonomous: maxq explored 1.000 / 0.918, victims identified 1.000 / 0.935, false tags per
-mission 0.03 / 0.03, collisions 0.24 / 0.19, time to 90 % 566 / 534 s (100 / 82 missions reach
-90 %), mission 786 / 643 s; frontier 1.000 / 0.950, 0.995 / 0.945, 0.11 / 0.10, 0.13 / 0.13,
-510 / 489 s (100 / 89), 703 / 600 s; flat-q 0.692 / 0.597, 0.460 / 0.415, collisions 2.15 /
-1.70, time to 90 % 1009 / 883 s (37 / 22); maxq-frozen 1.000 / 0.915, 1.000 / 0.930, collisions
-0.25 / 0.21, 572 / 538 s. Training seed 1 (same command, ``--seed 1``): semi-autonomous explored
-1.000, victims 1.000, time to 90 % 578 s.
+autonomous: maxq explored 1.000 / 0.915, victims identified 1.000 / 0.910, false tags per
+mission 0.05 / 0.03, collisions 0.29 / 0.23, time to 90 % 549 / 534 s (100 / 83 missions reach
+90 %), mission 734 / 610 s; frontier 1.000 / 0.950, 0.995 / 0.945, 0.11 / 0.10, 0.13 / 0.13,
+510 / 489 s (100 / 89), 703 / 600 s; flat-q 1.000 / 0.903, 0.545 / 0.500, false tags 0.42 /
+0.37, collisions 1.46 / 1.11, time to 90 % 765 / 744 s (100 / 80); maxq-frozen 1.000 / 0.911,
+1.000 / 0.905, collisions 0.25 / 0.20, 554 / 533 s. Training seed 1 (same command, ``--seed
+1``): semi-autonomous explored 1.000, victims 1.000, time to 90 % 576 s.
 
-Where MAXQ loses: it is about 11 % slower to 90 % than greedy frontier (566 against 510 s
-semi-autonomously; the gap grows evenly, 131 / 119 s at 30 %, 394 / 358 s at 70 %), and
-autonomously it explores less (0.918 against 0.950) and finds fewer victims (0.935 against
+Where MAXQ loses: it is about 8 % slower to 90 % than greedy frontier (549 against 510 s
+semi-autonomously; the gap grows evenly, 132 / 119 s at 30 %, 396 / 358 s at 70 %), and
+autonomously it explores less (0.915 against 0.950) and finds fewer victims (0.910 against
 0.945). Per mission up to 90 % (``python scripts/usar_misses.py --policy
-policies/usar_maxq.npz --maps 100 --out DIR``, semi-autonomous): MAXQ drives 93 moves (229 s)
-against 84 (205 s), turns 39 times (128 s) against 35 (114 s), sweeps as often (56 against 55
-map SCANs), waits 23 s for the operator against 15 s and re-scans candidates 2.5 times against
-0.5 (8 against 2 s); it revisits 43 cells against 33 for the same 53 cells seen. The extra
-driving is the order the claimed sub-scenes impose (one 3 x 3 sub-scene after the other).
-Tried and not kept, since they did not help beyond the spread between training seeds: claim
-slots ranked by explore_lite's cost (3 x distance - frontier cells) instead of distance (612 /
-603 s for training seeds 0 / 1 against 589 / 580 s), each cone's target chosen by that cost
-instead of the nearest cell (588 / 572 s against 566 / 578 s), and bigger sub-scenes with the
-shipped policy (6 cells: 624 s; one sub-scene for the whole 9 x 9 map: 563 s, explored 0.993).
-Autonomously there is no operator to reopen a map closed by a misread cell or to free a robot
-from rubble: of the 13 victims MAXQ misses on the 100 maps, 6 are behind a misread cell and 7
-in missions that end stuck (frontier: 6 and 4 of 11, 1 dismissed); 15 MAXQ missions end stuck
-against 9, as its routes climb rubble more often (7.5 climbs per mission against 5.5, each
-with the 2 % stuck chance). Semi-autonomously no victim is missed (frontier: 1 dismissed).
-MAXQ beats frontier on false tags (0.03 against 0.11 per mission) and, semi-autonomously, on
-victims (1.000 against 0.995), and flat Q on everything.
+policies/usar_maxq.npz --maps 100 --out DIR``, semi-autonomous): MAXQ drives 92 moves (224 s)
+against 84 (205 s), turns 38 times (125 s) against 35 (114 s), sweeps as often (55 map SCANs),
+waits as long for the operator (16 against 15 s) and re-scans candidates 2.3 times against 0.5
+(7 against 2 s); it revisits 41 cells against 33 for the same 53 cells seen. The extra driving
+is the order the claimed sub-scenes impose (one 3 x 3 sub-scene after the other); letting a
+claim move to a much nearer free sub-scene (``TaskConfig.reclaim_margin``) cut it from 566 to
+549 s (training seed 1: 578 to 576 s). Tried before that rule and not kept, since they did not
+help beyond the spread between training seeds: claim slots ranked by explore_lite's cost (3 x
+distance - frontier cells) instead of distance (612 / 603 s for training seeds 0 / 1 against
+589 / 580 s), each cone's target chosen by that cost instead of the nearest cell (588 / 572 s
+against 566 / 578 s), and bigger sub-scenes (6 cells: 624 s; one sub-scene for the whole 9 x 9
+map: 563 s, explored 0.993). Autonomously there is no operator to reopen a map closed by a
+misread cell or to free a robot from rubble: of the 18 victims MAXQ misses on the 100 maps, 7
+are behind a misread cell, 9 in missions that end stuck and 2 are candidates left open (no
+path to them in the map); frontier misses 11 (6, 4, 1 dismissed). 11 MAXQ missions end stuck
+against 9 (6.1 climbs per mission against 5.5, each with the 2 % stuck chance).
+Semi-autonomously no victim is missed (frontier: 1 dismissed). MAXQ beats frontier on false
+tags (0.05 against 0.11 per mission) and, semi-autonomously, on victims (1.000 against 0.995),
+and flat Q on victims, false tags, collisions and time.
 
 Before the task rules of 2026-12-14 (issue 5's gaps, with the 7.97 s SCAN: maxq 0.960 / 0.893
 explored, victims 0.975 / 0.925, 926 s to 90 % against frontier's 817 s) every one of the 5
@@ -70,20 +72,22 @@ along the planned path or into unvisited open floor (:mod:`maxq.domains.usar.hie
 blacklisted frontier is retried once nothing else is left and the map has grown; open victim
 candidates are navigation targets until tagged or dismissed; a semi-autonomous mission ends
 when the operator hands the robot straight back, not after a drive that has not shown it a
-frontier yet; a lone robot's claim sends no radio message (:mod:`maxq.domains.usar.task`).
+frontier yet; a lone robot's claim sends no radio message; a claim moves to a free sub-scene
+whose nearest target is more than 8 moves nearer (:mod:`maxq.domains.usar.task`).
 
 Worlds (``python scripts/evaluate.py --policy policies/usar_maxq.npz --world world3 world4
 --methods maxq frontier --robots 1 2 3 --repeats 3 --out /tmp/ev34``), autonomous, 1 / 2 / 3
-robots, mean mission time and the time to 90 % per mission: World 3 maxq 683 / 384 / 252 s,
-t90 415, 529, 498 / 261, 224, 338 / 159, 185, 133 s, every victim, no false tag; frontier 596 /
+robots, mean mission time and the time to 90 % per mission: World 3 maxq 620 / 330 / 220 s,
+t90 348, 339, 382 / 243, 268, 228 / 169, 160, 210 s, every victim, no false tag; frontier 596 /
 347 / 251 s, t90 514, 507, 469 / 242, 212, 273 / 195, 202, 200 s, 26 of 27 victims, 5 false
-tags. World 4 maxq 884 / 645 / 686 s, t90 746, 580, 772 / 355, 335, 759 / 418, 276, 764 s (the
-slow team missions: one robot stuck on rubble early), all victims, 1 false tag; frontier 843 /
-501 / 540 s, t90 617, 716, 551 / 305, 264, never (a robot stuck) / 321, 296, 554 s, 26 of 27
-victims, 4 false tags. Semi-autonomously (the operator frees stuck robots) three robots reach
-90 % of World 3 in 136-139 s and of World 4 in 318-367 s, against 415-529 and 580-772 s for one
-robot. The teleoperated times of Table 7 (World 3 920 s at 93.8 %, World 4 1226 s at 92.5 %)
-are well beaten by one robot with these durations.
+tags. World 4 maxq 837 / 614 / 598 s, t90 704, 737, 636 / 339, 408, 710 / 295, 364, 710 s, all
+victims, no false tag; frontier 843 / 501 / 540 s, t90 617, 716, 551 / 305, 264, never / 321,
+296, 554 s, 26 of 27 victims, 4 false tags. Semi-autonomously (the operator at hand) the two
+slow World 4 team missions reach 90 % in 363 and 376 s: two robots cover 90 % of World 4 in
+339-408 s and three in 348-376 s, against 636-737 s for one; on World 3 three robots take
+160-199 s against 339-382 s for one. The teleoperated times of
+Table 7 (World 3 920 s at 93.8 %, World 4 1226 s at 92.5 %) are well beaten by one robot with
+these durations.
 """
 
 from __future__ import annotations
