@@ -23,7 +23,8 @@ The graph (Max nodes; primitive actions of :mod:`maxq.domains.usar.task` in brac
     |   `-- HumanControl      (no state)
     |       `-- [request_human]
     |-- ClaimSubscene(k), k = 0, 1 (offered only without a claim: a claim is kept until
-    |   |                        its sub-scene is explored or given up)
+    |   |                        its sub-scene is explored or given up, or moves to a much
+    |   |                        nearer free one, TaskConfig.reclaim_margin)
     |   `-- [claim sub-scene slot k]
     `-- HumanControl
 
@@ -55,8 +56,9 @@ either one by the sign of the ratio; what is learned is when to stop scanning an
 decoys at strongly negative evidence: 6 false tags on 40 held-out maps.)
 
 Termination (a subtask whose predicate holds is not offered to its parent):
-    Root: mission complete (no reachable frontier, no candidate; semi-autonomously after asking
-    the operator, who may find the map wrong and drive on) or the robot is out (fell, or stuck
+    Root: mission complete (no reachable frontier, no open victim candidate; semi-autonomously
+    after asking the operator and being handed straight back: an operator who finds the map
+    wrong drives the robot on) or the robot is out (fell, or stuck
     with no operator). SearchSubscene: no claimed sub-scene (it was explored: goal) and
     no candidate, nothing left to navigate to, or the robot disabled without an operator
     (non-goal, pseudo-reward -10, Table 2 "exit a sub-scene when there are still accessible
