@@ -448,7 +448,17 @@ class MissionMonitor(LeafSystem):
             "collision_log": [[t, a, b] for t, a, b in s.collisions],
             "incapacitation_log": [[t, r, why] for t, r, why in incapacitations],
             "stuck_recovery_log": [[t0, t1, r] for t0, t1, r in s.stuck_recoveries],
+            "tag_log": self._tag_log(context),
         }
+
+    def _tag_log(self, context) -> list:
+        """[time (s), robot, row, col, true] of every victim tag (true: within one cell of a
+        victim, as :func:`score_tags` scores it)."""
+        if not self._tags_input.HasValue(context):
+            return []
+        return [[float(t.time), str(t.robot), int(t.row), int(t.col),
+                 score_tags([t], self._victims)[1] == 0]
+                for t in self._tags_input.Eval(context)]
 
     def series(self, context) -> dict[str, np.ndarray]:
         """The time series so far as column name -> array (what ``timeseries.csv`` holds)."""

@@ -145,6 +145,10 @@ def test_a_victim_is_found_and_tagged(tmp_path_factory):
     assert m["victims_total"] == 1
     assert m["victims_found"] == 1
     assert m["false_tags"] == 0
+    # The tag log: who tagged which cell when, and whether it is within a cell of the victim.
+    assert m["tag_log"] and all(true for *_, true in m["tag_log"])
+    assert all(robot == "robot1" and abs(row - 0) + abs(col - 3) <= 2
+               for _, robot, row, col, _ in m["tag_log"])
 
 
 @pytest.fixture(scope="module")
