@@ -29,8 +29,9 @@ bumped back) is BLOCKED (a collision); a robot whose INS height fell by more tha
 or that tilted past ``flip_tilt`` has FELL. Rotations are ROTATED and a SCAN is SCANNED with the
 categorizer's neighbour classes and the victim detections reported during the sweep.
 A move blocked with a teammate (by the teammates' INS poses, which the team shares) near its
-target cell was blocked by the teammate: the robot yields (stands still ``teammate_wait_s``) and
-tries again, ``teammate_retries`` times, before the task hears of a collision; one blocked short
+target cell or touching the robot was blocked by the teammate: the robot yields (stands still
+``teammate_wait_s``) and tries again, ``teammate_retries`` times, before the task hears of a
+collision, and then the task hears that a robot blocked it (the map learns no obstacle); one blocked short
 of a cell the map holds traversable is re-commanded ``move_retries`` times. A robot whose map
 has nothing reachable left while a teammate still explores stands by (teammates are passing
 obstacles, and the map they grow may open frontier again) and looks again every
@@ -135,6 +136,9 @@ class MaxqExecutiveConfig:
     # before the task hears of the collision. (A bump the task hears of marks the edge as
     # impassable for good unless the teammate's cell is the target.)
     teammate_yield_distance: float = 0.75
+    # ... or a teammate within this distance (in m) of the robot itself (touching it: 0.49 m
+    # wide bodies), which pins or shoves it whatever the target.
+    teammate_contact_distance: float = 0.65
     teammate_wait_s: float = 2.0
     teammate_retries: int = 3
     # A robot does not start a rotation while a teammate closer than this (in m, INS positions)
@@ -158,6 +162,7 @@ class MaxqExecutiveConfig:
                              f"got {self.control_mode!r}")
         for name in ("period", "climb_tilt", "fall_drop", "flip_tilt", "primitive_timeout",
                      "observation_timeout", "teammate_yield_distance", "teammate_wait_s",
+                     "teammate_contact_distance",
                      "relocalize_depth", "standby_poll_s", "rotation_clearance",
                      "rotation_wait_max"):
             if not getattr(self, name) > 0:
@@ -576,8 +581,9 @@ class MaxqExecutive(LeafSystem):
         run.spent(run.primitive.name, t - run.started)
         moved = task_pose[:2] != view.pose[:2]
         outcome = self.outcome_of(run.primitive, run.start_pose, pose, run.max_tilt, moved)
-        if outcome == Outcome.BLOCKED and run.yields < cfg.teammate_retries and \
-                self._teammate_near_target(context, k, view.pose, run.primitive):
+        by_robot = outcome == Outcome.BLOCKED and \
+            self._teammate_blocking(context, k, view.pose, run.primitive)
+        if by_robot and run.yields < cfg.teammate_retries:
             run.yields += 1
             key = f"{run.primitive.name}:YIELDED"
             run.outcomes[key] = run.outcomes.get(key, 0) + 1
@@ -601,7 +607,7 @@ class MaxqExecutive(LeafSystem):
             primitive=TaskPrimitive(run.task_primitive), outcome=outcome, pose=task_pose,
             clock=t, observation=observation,
             detections=self._detections(run) if run.primitive == Primitive.SCAN else (),
-            stuck=view.stuck, fallen=fallen)
+            stuck=view.stuck, fallen=fallen, blocked_by_robot=by_robot)
         run.primitives += 1
         return rec
 
@@ -611,12 +617,16 @@ class MaxqExecutive(LeafSystem):
         move_h = before[2] if primitive == Primitive.FORWARD else (before[2] + 2) % 4
         return move_h, neighbour(before[0], before[1], move_h)
 
-    def _teammate_near_target(self, context, k, before, primitive: Primitive) -> bool:
-        """A teammate's INS position is within ``teammate_yield_distance`` of the centre of the
-        cell robot k's move from task pose ``before`` goes to."""
+    def _teammate_blocking(self, context, k, before, primitive: Primitive) -> bool:
+        """A teammate (by its INS position) is within ``teammate_yield_distance`` of the centre
+        of the cell robot k's move from task pose ``before`` goes to, or within
+        ``teammate_contact_distance`` of robot k."""
+        cfg = self._config
         _, (row, col) = self._move_target(before, primitive)
         cx, cy = (col + 0.5) * self._cell_size, (self._num_rows - row - 0.5) * self._cell_size
-        return any(math.hypot(p[0] - cx, p[1] - cy) <= self._config.teammate_yield_distance
+        here = self._pose(context, k)
+        return any(math.hypot(p[0] - cx, p[1] - cy) <= cfg.teammate_yield_distance or
+                   math.hypot(p[0] - here[0], p[1] - here[1]) <= cfg.teammate_contact_distance
                    for j in range(len(self._robots)) if j != k
                    for p in (self._pose(context, j),))
 

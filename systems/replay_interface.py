@@ -68,6 +68,8 @@ class PrimitiveRecord:
         clock: simulated time (s) when it finished.
         observation / detections: the categorizer's reading and the victim reports of a SCAN.
         stuck / fallen: the robot's flags after it.
+        blocked_by_robot: a BLOCKED move was stopped by a teammate (the executive judges it from
+            the teammates' INS poses), not by the terrain.
         scans: for a hand-over, the SCAN records the operator's driving produced, in order.
     """
 
@@ -79,6 +81,7 @@ class PrimitiveRecord:
     detections: tuple[Detection, ...] = ()
     stuck: bool = False
     fallen: bool = False
+    blocked_by_robot: bool = False
     scans: tuple = ()
 
 
@@ -88,6 +91,7 @@ class _RobotView:
     clock: float = 0.0
     stuck: bool = False
     fallen: bool = False
+    blocked_by_robot: bool = False
     observation: Observation | None = None
     detections: tuple[Detection, ...] = ()
 
@@ -158,6 +162,7 @@ class ReplayRescue:
         self._cursor[robot] = k + 1
         v = self._views[robot]
         v.pose, v.clock, v.stuck, v.fallen = rec.pose, rec.clock, rec.stuck, rec.fallen
+        v.blocked_by_robot = rec.blocked_by_robot
         if rec.observation is not None:
             v.observation, v.detections = rec.observation, tuple(rec.detections)
         elif rec.primitive != Primitive.SCAN and rec.outcome != Outcome.ROTATED:
@@ -181,6 +186,9 @@ class ReplayRescue:
         if rec is None:
             raise NeedPrimitive(robot, primitive)
         return rec.outcome
+
+    def blocked_by_robot(self, robot: int) -> bool:
+        return self._views[robot].blocked_by_robot
 
     def observe_neighbours(self, robot: int) -> Observation:
         obs = self._views[robot].observation

@@ -185,10 +185,34 @@ def test_a_move_blocked_near_a_teammate_yields(pair):
     exe, context = pair
     exe.input("robot1", "ins_pose").FixValue(context, _centre(0, 0))
     exe.input("robot2", "ins_pose").FixValue(context, _centre(0, 1, dx=0.2))
-    assert exe._teammate_near_target(context, 0, (0, 0, 0), Primitive.FORWARD)
-    assert not exe._teammate_near_target(context, 0, (0, 0, 3), Primitive.FORWARD)  # south
+    assert exe._teammate_blocking(context, 0, (0, 0, 0), Primitive.FORWARD)
+    assert not exe._teammate_blocking(context, 0, (0, 0, 3), Primitive.FORWARD)  # south
     exe.input("robot2", "ins_pose").FixValue(context, _centre(1, 3))
-    assert not exe._teammate_near_target(context, 0, (0, 0, 0), Primitive.FORWARD)
+    assert not exe._teammate_blocking(context, 0, (0, 0, 0), Primitive.FORWARD)
+    # A teammate touching the robot (centres 0.5 m apart) blocks whatever the target.
+    exe.input("robot2", "ins_pose").FixValue(context, _centre(0, 0, dx=0.5))
+    assert exe._teammate_blocking(context, 0, (0, 0, 3), Primitive.FORWARD)
+
+
+def test_a_move_a_teammate_blocked_teaches_the_map_no_obstacle():
+    from maxq.domains.usar.task import TaskConfig, UsarTeam
+
+    iface = ReplayRescue(PAIR, [(0, 0, 0), (1, 3, 0)])
+    iface.bootstrapping = True  # as the executive builds its team: no first scans
+    team = UsarTeam(PAIR, num_robots=2, interface=iface,
+                    config=TaskConfig(bump_marks="edge"))  # as the executive sets it
+    iface.bootstrapping = False
+    for blocked_by_robot, wall in ((True, False), (False, True)):
+        iface.begin_step(0)
+        iface.begin_pass(0)
+        iface.record(0, PrimitiveRecord(primitive=TaskPrimitive.FORWARD, outcome=Outcome.BLOCKED,
+                                        pose=(0, 0, 0), clock=3.4,
+                                        blocked_by_robot=blocked_by_robot))
+        iface.begin_pass(0)
+        s = team.analyse(0)
+        team._move(0, s, 0, forward=True)
+        assert iface.blocked_by_robot(0) == blocked_by_robot
+        assert team.map.view(0).wall_at(0, 0, 0) == wall
 
 
 def test_a_robot_with_nothing_reachable_stands_by_while_a_teammate_explores():

@@ -47,6 +47,21 @@ def test_outcomes_by_ground_truth_class():
     assert d.execute(0, Primitive.BACKWARD) == Outcome.BLOCKED  # backing into large rubble
 
 
+def test_a_move_into_a_teammate_is_blocked_by_a_robot():
+    d = UsarDomain(spec("""
+#######
+#1 2 R#
+#######
+"""), num_robots=2, config=PERFECT, seed=0)
+    assert d.execute(0, Primitive.FORWARD) == Outcome.BLOCKED
+    assert d.blocked_by_robot(0)
+    assert d.execute(1, Primitive.FORWARD) == Outcome.BLOCKED  # large rubble
+    assert not d.blocked_by_robot(1)
+    assert d.execute(1, Primitive.ROTATE_LEFT) == Outcome.ROTATED
+    assert d.execute(1, Primitive.FORWARD) == Outcome.BLOCKED  # the wall
+    assert not d.blocked_by_robot(1)
+
+
 def test_drop_incapacitates_and_stuck_needs_teleop():
     d = UsarDomain(spec("""
 #######

@@ -205,6 +205,7 @@ class UsarDomain:
         self._clock = [0.0] * num_robots
         self.stuck = [False] * num_robots
         self.fallen = [False] * num_robots
+        self._last_blocker = [False] * num_robots  # the last blocked move hit a teammate
         self._occupant = -np.ones((self.height, self.width), dtype=np.int64)
         for k in range(num_robots):
             r, c = starts[k + 1]
@@ -249,7 +250,9 @@ class UsarDomain:
         r, c = self.row[robot], self.col[robot]
         dr, dc = HEADING_STEPS[h]
         nr, nc = r + dr, c + dc
+        self._last_blocker[robot] = False
         if self._walls[r, c, h] or self._occupant[nr, nc] >= 0 or self._terrain[nr, nc] in _BLOCKING:
+            self._last_blocker[robot] = not self._walls[r, c, h] and self._occupant[nr, nc] >= 0
             self.collisions += 1
             self._clock[robot] += d.bump_s
             return Outcome.BLOCKED
@@ -272,6 +275,9 @@ class UsarDomain:
             self.incapacitations += 1
             return Outcome.STUCK
         return Outcome.CLIMBED
+
+    def blocked_by_robot(self, robot: int) -> bool:
+        return bool(self._last_blocker[robot])
 
     def observe_neighbours(self, robot: int) -> Observation:
         scan = self._require_scan(robot)

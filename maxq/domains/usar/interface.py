@@ -122,6 +122,10 @@ class RescueInterface(Protocol):
     def execute(self, robot: int, primitive: Primitive) -> Outcome:
         """Runs one primitive to completion and reports what happened."""
 
+    def blocked_by_robot(self, robot: int) -> bool:
+        """True when the robot's last FORWARD/BACKWARD was BLOCKED by a teammate (the team shares
+        its positions), not by the terrain: the map must not learn an obstacle from it."""
+
     def observe_neighbours(self, robot: int) -> Observation:
         """Terrain classes of the four neighbour cells, from the last SCAN at this pose."""
 

@@ -782,8 +782,9 @@ class UsarTeam:
         out = iface.execute(robot, Primitive.FORWARD if forward else Primitive.BACKWARD)
         if out == Outcome.BLOCKED:
             # A bump: the cell (or its edge) is not traversable; the map learns it.
-            if not grid.wall_at(r, c, move_h) and (r + dr, c + dc) not in \
-                    {iface.pose(k)[:2] for k in range(self.num_robots) if k != robot}:
+            if not grid.wall_at(r, c, move_h) and not iface.blocked_by_robot(robot) and \
+                    (r + dr, c + dc) not in {iface.pose(k)[:2]
+                                             for k in range(self.num_robots) if k != robot}:
                 if self.config.bump_marks == "edge":
                     self.map.record_wall(robot, r, c, move_h)
                 else:
