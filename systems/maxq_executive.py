@@ -31,13 +31,14 @@ categorizer's neighbour classes and the victim detections reported during the sw
 A move blocked with a teammate (by the teammates' INS poses, which the team shares) near its
 target cell or touching the robot was blocked by the teammate: the robot yields (stands still
 ``teammate_wait_s``) and tries again, ``teammate_retries`` times, before the task hears of a
-collision, and then the task hears that a robot blocked it (the map learns no obstacle); one blocked short
+collision, and then the task hears that a robot blocked it (the map learns no obstacle; the
+same way blocked by a robot again within ``robot_block_memory`` is an ordinary block); one blocked short
 of a cell the map holds traversable is re-commanded ``move_retries`` times. A robot whose map
 has nothing reachable left while a teammate still explores stands by (teammates are passing
 obstacles, and the map they grow may open frontier again) and looks again every
 ``standby_poll_s``; its mission is over when no teammate explores any more. A robot does not
-start a rotation while a teammate within ``rotation_clearance`` is turning (two P3ATs turning
-side by side in 0.6 m cells push each other out of their cells).
+start a rotation or a SCAN while a teammate within ``rotation_clearance`` is turning or scanning
+(two P3ATs turning side by side in 0.6 m cells push each other out of their cells).
 
 Ports (``<name>`` = robot1, robot2, ...):
 
@@ -91,8 +92,9 @@ from systems.victim_sensor import decode_detections
 
 POSE_SIZE = 6
 SUMMARY_FIELDS = ("done", "decisions", "primitives", "return")
-_ROTATIONS = (Primitive.ROTATE_FRONT, Primitive.ROTATE_LEFT, Primitive.ROTATE_BACK,
-              Primitive.ROTATE_RIGHT)
+# Primitives that turn the robot in place (a SCAN sweeps +-10 deg): the clearance rule.
+_TURNING = (Primitive.ROTATE_FRONT, Primitive.ROTATE_LEFT, Primitive.ROTATE_BACK,
+              Primitive.ROTATE_RIGHT, Primitive.SCAN)
 _INIT = -1  # the pseudo action of a robot's first scan
 
 
@@ -141,10 +143,15 @@ class MaxqExecutiveConfig:
     teammate_contact_distance: float = 0.65
     teammate_wait_s: float = 2.0
     teammate_retries: int = 3
-    # A robot does not start a rotation while a teammate closer than this (in m, INS positions)
-    # is turning: a P3AT turning in place sweeps a circle of 0.36 m radius, so two turning side
-    # by side in 0.6 m cells push each other out of their cells. It waits at most
-    # rotation_wait_max (s).
+    # A move into the same cell blocked by a teammate again within this long (in s) is told to
+    # the task as an ordinary block (the map marks the edge, the planner goes around): two
+    # robots that want each other's way would otherwise retry it for ever.
+    robot_block_memory: float = 60.0
+    # A robot does not start a rotation or a SCAN while a teammate closer than this (in m, INS
+    # positions) is turning or scanning: a P3AT turning in place sweeps a circle of 0.36 m
+    # radius, so two turning side by side in 0.6 m cells push each other out of their cells
+    # (and a sweep's corners swing 5 cm, enough to jam it against a teammate next to it). It
+    # waits at most rotation_wait_max (s).
     rotation_clearance: float = 0.8
     rotation_wait_max: float = 20.0
     # A robot with nothing reachable left while a teammate still explores stands by and looks
@@ -162,7 +169,7 @@ class MaxqExecutiveConfig:
                              f"got {self.control_mode!r}")
         for name in ("period", "climb_tilt", "fall_drop", "flip_tilt", "primitive_timeout",
                      "observation_timeout", "teammate_yield_distance", "teammate_wait_s",
-                     "teammate_contact_distance",
+                     "teammate_contact_distance", "robot_block_memory",
                      "relocalize_depth", "standby_poll_s", "rotation_clearance",
                      "rotation_wait_max"):
             if not getattr(self, name) > 0:
@@ -202,6 +209,7 @@ class RobotRun:
     retries: int = 0  # re-commands of the current move after it was blocked
     yields: int = 0  # re-commands of the current move after a teammate blocked it
     clearance_retry: bool = False  # the rotation waiting for clearance is a re-command
+    robot_blocks: dict = dataclasses.field(default_factory=dict)  # cell -> last robot block (s)
     tag_serial: int = 0
     tag_cell: tuple = (0, 0)
     help_serial: int = 0
@@ -600,6 +608,9 @@ class MaxqExecutive(LeafSystem):
             self._command_primitive(context, s, run, k, TaskPrimitive(run.task_primitive), t,
                                     retry=True)
             return None
+        if by_robot:
+            by_robot = self._first_robot_block(run, self._move_target(view.pose,
+                                                                      run.primitive)[1], t)
         key = f"{run.primitive.name}:{outcome.name}"
         run.outcomes[key] = run.outcomes.get(key, 0) + 1
         fallen = view.fallen or outcome == Outcome.FELL
@@ -616,6 +627,14 @@ class MaxqExecutive(LeafSystem):
         """(heading id, cell) a FORWARD/BACKWARD from task pose ``before`` goes to."""
         move_h = before[2] if primitive == Primitive.FORWARD else (before[2] + 2) % 4
         return move_h, neighbour(before[0], before[1], move_h)
+
+    def _first_robot_block(self, run: RobotRun, target, t: float) -> bool:
+        """Records that a teammate blocked the way into ``target`` at ``t``; False if one did
+        within ``robot_block_memory`` before (then the block is told as an ordinary one, so the
+        planner goes around instead of two robots retrying each other's way for ever)."""
+        last = run.robot_blocks.get(tuple(target), -math.inf)
+        run.robot_blocks[tuple(target)] = t
+        return t - last >= self._config.robot_block_memory
 
     def _teammate_blocking(self, context, k, before, primitive: Primitive) -> bool:
         """A teammate (by its INS position) is within ``teammate_yield_distance`` of the centre
@@ -767,9 +786,10 @@ class MaxqExecutive(LeafSystem):
         return False
 
     def _rotation_blocked(self, context, s: ExecutiveState, k: int) -> bool:
-        """A teammate within ``rotation_clearance`` of robot k (INS positions) is turning."""
+        """A teammate within ``rotation_clearance`` of robot k (INS positions) is turning or
+        scanning."""
         here = self._pose(context, k)
-        return any(run.waiting == "primitive" and run.primitive in _ROTATIONS and
+        return any(run.waiting == "primitive" and run.primitive in _TURNING and
                    math.hypot(*(self._pose(context, j)[:2] - here[:2])) <
                    self._config.rotation_clearance
                    for j, run in enumerate(s.runs) if j != k)
@@ -778,7 +798,7 @@ class MaxqExecutive(LeafSystem):
                            retry: bool = False) -> None:
         run.primitive = primitive_by_name(TaskPrimitive(primitive).name)
         run.task_primitive = int(primitive)
-        if run.primitive in _ROTATIONS and self._rotation_blocked(context, s, k):
+        if run.primitive in _TURNING and self._rotation_blocked(context, s, k):
             if run.waiting != "clearance":
                 run.waiting, run.started, run.clearance_retry = "clearance", t, retry
             if t - run.started < self._config.rotation_wait_max:

@@ -245,3 +245,12 @@ def test_a_rotation_waits_while_a_teammate_next_to_it_turns(pair):
     s.runs[1].primitive = Primitive.ROTATE_BACK
     exe.input("robot2", "ins_pose").FixValue(context, _centre(1, 1))  # diagonal: 0.85 m
     assert not exe._rotation_blocked(context, s, 0)
+
+
+def test_the_same_way_blocked_by_a_teammate_twice_is_an_ordinary_block(pair):
+    exe, _ = pair
+    run = RobotRun()
+    assert exe._first_robot_block(run, (0, 1), 10.0)
+    assert not exe._first_robot_block(run, (0, 1), 30.0)  # again within 60 s: go around
+    assert exe._first_robot_block(run, (1, 0), 31.0)  # another way
+    assert exe._first_robot_block(run, (0, 1), 100.0)  # long after
