@@ -32,8 +32,8 @@ A move blocked with a teammate (by the teammates' INS poses, which the team shar
 target cell or touching the robot was blocked by the teammate: the robot yields (stands still
 ``teammate_wait_s``) and tries again, ``teammate_retries`` times, before the task hears of a
 collision, and then the task hears that a robot blocked it (the map learns no obstacle; the
-same way blocked by a robot again within ``robot_block_memory`` is an ordinary block); one blocked short
-of a cell the map holds traversable is re-commanded ``move_retries`` times. A robot whose map
+same way blocked by a robot again within ``robot_block_memory`` is an ordinary block); one
+blocked short of a cell the map holds traversable is re-commanded ``move_retries`` times. A robot whose map
 has nothing reachable left while a teammate still explores stands by (teammates are passing
 obstacles, and the map they grow may open frontier again) and looks again every
 ``standby_poll_s``; its mission is over when no teammate explores any more. A robot does not
@@ -444,10 +444,8 @@ class MaxqExecutive(LeafSystem):
                 s.team.iface.record(k, rec)
                 run.waiting = ""
             elif run.waiting == "standby":
-                if t + 1e-9 < run.until:
+                if not self._end_wait(s, run, t):
                     continue
-                s.own()
-                run.spent("standby", t - run.started)
                 run.waiting = ""
             elif run.waiting == "clearance":
                 if self._rotation_blocked(context, s, k) and \
@@ -458,18 +456,14 @@ class MaxqExecutive(LeafSystem):
                                         t, retry=run.clearance_retry)
                 continue
             elif run.waiting == "yield":
-                if t + 1e-9 < run.until:
+                if not self._end_wait(s, run, t):
                     continue
-                s.own()
-                run.spent("yield", t - run.started)
                 self._command_primitive(context, s, run, k, TaskPrimitive(run.task_primitive), t,
                                         retry=True)
                 continue
             elif run.waiting == "wait":
-                if t + 1e-9 < run.until:
+                if not self._end_wait(s, run, t):
                     continue
-                s.own()
-                run.spent("wait", t - run.started)
                 s.team.iface.record(k, self._plain_record(context, s, k, WAIT, t))
                 run.waiting = ""
             elif run.waiting == "hand_over":
@@ -482,6 +476,16 @@ class MaxqExecutive(LeafSystem):
                 run.waiting = ""
             s.own()
             self._advance(context, s, k, t)
+
+    @staticmethod
+    def _end_wait(s: ExecutiveState, run: RobotRun, t: float) -> bool:
+        """False while the robot's timed wait (standby, yield, wait) runs; at its end, books its
+        time under its name and returns True."""
+        if t + 1e-9 < run.until:
+            return False
+        s.own()
+        run.spent(run.waiting, t - run.started)
+        return True
 
     def _pose(self, context, k) -> np.ndarray:
         return np.asarray(self._inputs[k]["ins_pose"].Eval(context), dtype=float)

@@ -95,6 +95,19 @@ class Rig:
         self.step()
 
 
+
+def _executive_kwargs(mode: str) -> dict:
+    """MakeTeleopDiagram arguments of ``mode``: none for pure teleoperation; semi-autonomously
+    an untrained MaxqExecutive that the person serves as its operator."""
+    if mode != "semi-autonomous":
+        return {}
+    from diagrams.mission_runner import load_mission_learner
+    from maxq.domains.usar.task import TaskConfig
+    from systems.maxq_executive import MaxqExecutiveConfig
+
+    return dict(learner=load_mission_learner(None, mode), task=TaskConfig(control_mode=mode),
+                executive=MaxqExecutiveConfig(control_mode=mode))
+
 def test_buttons_have_the_documented_keys():
     rig = Rig()
     keys = set(rig.fake.keys.values())
@@ -444,20 +457,14 @@ def test_teleop_script_writes_mission_metrics_at_the_time_limit(tmp_path, capsys
 def test_person_is_the_operator_of_the_maxq_executive(tmp_path):
     """With the mission's MaxqExecutive, the teleop reads its help requests and the person takes
     a robot from it and hands it back through the mission's own arbiters."""
-    from diagrams.mission_runner import load_mission_learner
-    from maxq.domains.usar.task import TaskConfig
-    from systems.maxq_executive import MaxqExecutiveConfig
-
     spec = parse_world_spec(TELEOP_WORLD)
     path = tmp_path / f"{spec.name}.yaml"
     path.write_text(TELEOP_WORLD)
     scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east")])
     fake = FakeClicks()
-    mode = "semi-autonomous"
     teleop = MakeTeleopDiagram(
         scenario=scenario, click_source=fake, teleop=TeleopConfig(initial_human=False),
-        learner=load_mission_learner(None, mode), task=TaskConfig(control_mode=mode),
-        executive=MaxqExecutiveConfig(control_mode=mode))
+        **_executive_kwargs("semi-autonomous"))
     assert not teleop.arbiters and not teleop.diagram.HasInputPort("robot1.command")
     simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
     simulator.Initialize()
@@ -522,15 +529,7 @@ def test_a_persons_tags_reach_the_team_map_and_are_scored(tmp_path, mode):
     scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east"),
                                                  RobotConfig(number=2, heading="east")])
     fake = FakeClicks()
-    kwargs = {}
-    if mode == "semi-autonomous":
-        from diagrams.mission_runner import load_mission_learner
-        from maxq.domains.usar.task import TaskConfig
-        from systems.maxq_executive import MaxqExecutiveConfig
-
-        kwargs = dict(learner=load_mission_learner(None, mode),
-                      task=TaskConfig(control_mode=mode),
-                      executive=MaxqExecutiveConfig(control_mode=mode))
+    kwargs = _executive_kwargs(mode)
     teleop = MakeTeleopDiagram(scenario=scenario, click_source=fake,
                                teleop=TeleopConfig(initial_human=mode == "teleoperated"),
                                **kwargs)
@@ -595,19 +594,13 @@ def test_a_help_request_of_the_executive_is_served_by_the_person_and_learned_fro
     the robot waits for the person, who takes it (T), drives it and hands it back (T); the
     request is counted (necessary or not by Table 2's rule) and the RequestHuman value table
     learns its reward; the run's metrics carry the count as scripts/teleop.py writes them."""
-    from diagrams.mission_runner import load_mission_learner
-    from maxq.domains.usar.task import TaskConfig
-    from systems.maxq_executive import MaxqExecutiveConfig
-
     path = tmp_path / "teleop_room2.yaml"
     path.write_text(ROOM_1X2)
     scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east")])
     fake = FakeClicks()
-    mode = "semi-autonomous"
     teleop = MakeTeleopDiagram(
         scenario=scenario, click_source=fake, teleop=TeleopConfig(initial_human=False),
-        learner=load_mission_learner(None, mode), task=TaskConfig(control_mode=mode),
-        executive=MaxqExecutiveConfig(control_mode=mode))
+        **_executive_kwargs("semi-autonomous"))
     simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
     simulator.Initialize()
     diagram, context = teleop.diagram, simulator.get_mutable_context()
@@ -654,7 +647,8 @@ def test_a_help_request_of_the_executive_is_served_by_the_person_and_learned_fro
     after = exe_state().learner.tables()["V/RequestHuman"]
     assert not np.array_equal(before, after)  # the MAXQ table learned from the outcome
     # scripts/teleop.py records the count as missions do.
-    paths = teleop.write_metrics(context, tmp_path / "out", control_mode=f"{mode} (person)",
+    paths = teleop.write_metrics(context, tmp_path / "out",
+                                 control_mode="semi-autonomous (person)",
                                  human_requests=(log.human_necessary, log.human_unnecessary))
     data = json.loads(paths[0].read_text())
     assert (data["human_requests"], data["human_requests_unnecessary"]) == (1, 1)
@@ -673,15 +667,7 @@ def test_map_tiles_grow_and_the_depth_scan_is_drawn(tmp_path, mode):
     path.write_text(TELEOP_WORLD)
     scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east")])
     fake = FakeClicks()
-    kwargs = {}
-    if mode == "semi-autonomous":
-        from diagrams.mission_runner import load_mission_learner
-        from maxq.domains.usar.task import TaskConfig
-        from systems.maxq_executive import MaxqExecutiveConfig
-
-        kwargs = dict(learner=load_mission_learner(None, mode),
-                      task=TaskConfig(control_mode=mode),
-                      executive=MaxqExecutiveConfig(control_mode=mode))
+    kwargs = _executive_kwargs(mode)
     teleop = MakeTeleopDiagram(scenario=scenario, click_source=fake, point_clouds=True,
                                teleop=TeleopConfig(initial_human=mode == "teleoperated"),
                                **kwargs)
