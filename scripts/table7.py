@@ -17,6 +17,15 @@ folder ``DIR/<world>_<config>/`` (``metrics.json``, ``timeseries.csv``, ``explor
 * ``DIR/table7_explored.png``: explored percentage over simulated time, one panel per world.
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
+
+Measured (2026-12-14, seed 0, the shipped policy; ``--worlds world3 world4``): one robot reaches
+the thesis's coverage in 581 s on World 3 (98.8 % explored in all) and 731 s on World 4 (100 %),
+autonomous and semi-autonomous alike (one request each), every victim found, no false tag; the
+teleoperated runs took 920 s and 1226 s. Three robots: World 3 279 s (0.48 of one robot), World
+4 456 s (0.62: the team is not twice as fast there; the cell-level task shows the same limit),
+all victims, no false tags. About 85 s of wall time per one-robot mission, 110-230 s for three.
+World 1 / World 2 (``scripts/experiments.py``): one robot 580 s / 874 s to 100 %, three robots
+210 s / 468 s (the teleoperated runs: 432 s and 526 s).
 """
 
 import argparse
