@@ -51,6 +51,12 @@ the missions that have none yet. The table and the claims,
 with their numbers, are printed.
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
+
+Measured (2026-12-14, ``--jobs 2``, seed 0; about 25 minutes): the team claims hold in all three
+pairs (time to the single robot's final coverage: structured 339 s vs 727 s, unstructured
+autonomous 400 s vs 766 s, semi-autonomous 431 s vs 766 s). The semi-autonomous claim does not:
+semi-autonomous explores as much or more (99.4 % vs 99.4 % with one robot, 100 % vs 99.4 % with
+three) but with as many incapacitations (0 vs 0, 4 vs 4), so "fewer" fails on this seed.
 """
 
 from __future__ import annotations
