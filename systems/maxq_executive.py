@@ -645,13 +645,17 @@ class MaxqExecutive(LeafSystem):
         of the cell robot k's move from task pose ``before`` goes to, or within
         ``teammate_contact_distance`` of robot k."""
         cfg = self._config
-        _, (row, col) = self._move_target(before, primitive)
-        cx, cy = (col + 0.5) * self._cell_size, (self._num_rows - row - 0.5) * self._cell_size
+        cx, cy = self._centre(self._move_target(before, primitive)[1])
         here = self._pose(context, k)
         return any(math.hypot(p[0] - cx, p[1] - cy) <= cfg.teammate_yield_distance or
                    math.hypot(p[0] - here[0], p[1] - here[1]) <= cfg.teammate_contact_distance
                    for j in range(len(self._robots)) if j != k
                    for p in (self._pose(context, j),))
+
+    def _centre(self, cell) -> np.ndarray:
+        """World (x, y) of the centre of ``cell`` = (row, col) (in metres)."""
+        return np.array([(cell[1] + 0.5) * self._cell_size,
+                         (self._num_rows - cell[0] - 0.5) * self._cell_size])
 
     def _ahead_traversable(self, s, k, before, primitive: Primitive) -> bool:
         move_h, ahead = self._move_target(before, primitive)
@@ -668,18 +672,16 @@ class MaxqExecutive(LeafSystem):
         teammate, or slid off rubble) is in that cell: the task continues from there."""
         snapped = self._snapped(pose)
         heading, ins_cell = snapped[2], snapped[:2]
-        cs, rows = self._cell_size, self._num_rows
-        cx, cy = (ins_cell[1] + 0.5) * cs, (rows - ins_cell[0] - 0.5) * cs
+        cx, cy = self._centre(ins_cell)
         well_inside = max(abs(pose[0] - cx), abs(pose[1] - cy)) <= \
-            cs / 2 - self._config.relocalize_depth
+            self._cell_size / 2 - self._config.relocalize_depth
         if primitive not in (Primitive.FORWARD, Primitive.BACKWARD):
             cell = ins_cell if well_inside else before[:2]
             return cell[0], cell[1], heading
         _, ahead = self._move_target(before, primitive)
 
         def dist(cell):
-            cx, cy = (cell[1] + 0.5) * cs, (rows - cell[0] - 0.5) * cs
-            return math.hypot(pose[0] - cx, pose[1] - cy)
+            return math.hypot(*(np.asarray(pose[:2]) - self._centre(cell)))
 
         cell = ahead if dist(ahead) <= dist(before[:2]) else before[:2]
         if well_inside and ins_cell not in (ahead, tuple(before[:2])):
@@ -718,8 +720,7 @@ class MaxqExecutive(LeafSystem):
                 team.states[k] = team.analyse(k)  # teammates changed the map meanwhile
                 if mission_over(team.states[k], self._config.control_mode):
                     if self._stands_by(s, k):
-                        run.waiting, run.started = "standby", t
-                        run.until = t + self._config.standby_poll_s
+                        self._stand_by(run, t)
                         return
                     s.executors[k].end(team, k)
                     run.done = True
@@ -761,14 +762,16 @@ class MaxqExecutive(LeafSystem):
                 if term and self._stands_by(s, k):
                     # Its episode ended (the tables learned it so); a new one starts from Root
                     # if the map opens up again.
-                    run.waiting, run.started = "standby", t
-                    run.until = t + self._config.standby_poll_s
+                    self._stand_by(run, t)
                     return
                 if term or trunc:
                     run.done = True
                     return
             if self._new_tag(iface, k, run):
                 return  # one tag per update, so the FrontierMap merges every one
+
+    def _stand_by(self, run: RobotRun, t: float) -> None:
+        run.waiting, run.started, run.until = "standby", t, t + self._config.standby_poll_s
 
     @staticmethod
     def _stands_by(s: ExecutiveState, k: int) -> bool:

@@ -494,7 +494,7 @@ class MoveController(LeafSystem):
             else:
                 return self._rotate(x, t, pose, x[_TYAW] - half, math.radians(0.25), start,
                                     settle_time=0.0)
-        centre = math.radians(-cfg.scan_half_angle_deg + (k + 0.5) * cfg.scan_step_deg)
+        centre = self._scan_target(x) - x[_TYAW]  # bin k's centre, from the cell heading
         # The capture is read at the assembler's next poll, about one update later: trigger
         # that much early so the captures straddle the bin centres instead of trailing them.
         if offset >= centre - cfg.scan_sweep_rate * cfg.period:

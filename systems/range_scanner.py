@@ -269,6 +269,16 @@ def AddSensorRenderers(*, plant: MultibodyPlant, scene_graph: SceneGraph,
     return names
 
 
+def model_frame(plant, model_instance, name: str, purpose: str):
+    """The frame ``name`` of ``model_instance``; a ValueError naming the model, the frame, what
+    it is for (``purpose``) and the model's frames if there is none."""
+    if not plant.HasFrameNamed(name, model_instance):
+        valid = sorted(plant.get_frame(i).name() for i in plant.GetFrameIndices(model_instance))
+        raise ValueError(f"model {plant.GetModelInstanceName(model_instance)!r} has no frame "
+                         f"{name!r} for the {purpose}; its frames are: {', '.join(valid)}")
+    return plant.GetFrameByName(name, model_instance)
+
+
 def AddRangeScanners(*, builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph,
                      model_instance, renderer_name: str,
                      config: RangeScannerConfig | None = None, seed: int = 0, stream: int = 0,
@@ -287,13 +297,8 @@ def AddRangeScanners(*, builder: DiagramBuilder, plant: MultibodyPlant, scene_gr
     model_name = plant.GetModelInstanceName(model_instance)
     out = []
     for index, direction in enumerate(SCANNER_DIRECTIONS):
-        frame_name = frame_prefix + direction
-        if not plant.HasFrameNamed(frame_name, model_instance):
-            valid = sorted(plant.get_frame(i).name()
-                           for i in plant.GetFrameIndices(model_instance))
-            raise ValueError(f"model {model_name!r} has no frame {frame_name!r} for the "
-                             f"{direction} range scanner; its frames are: {', '.join(valid)}")
-        frame = plant.GetFrameByName(frame_name, model_instance)
+        frame = model_frame(plant, model_instance, frame_prefix + direction,
+                            f"{direction} range scanner")
         X_BS = frame.GetFixedPoseInBodyFrame()
         parent = plant.GetBodyFrameIdOrThrow(frame.body().index())
         sensor = builder.AddSystem(RgbdSensor(parent, X_BS @ RigidTransform(R_SCANNER_CAMERA),

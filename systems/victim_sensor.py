@@ -45,7 +45,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.sensors import CameraInfo, ImageDepth32F, ImageLabel16I, RgbdSensor
 
-from systems.range_scanner import R_SCANNER_CAMERA
+from systems.range_scanner import R_SCANNER_CAMERA, model_frame
 from systems.terrain_categorizer import pose_to_matrix
 
 POSE_SIZE = 6
@@ -349,12 +349,7 @@ def AddVictimSensor(*, builder: DiagramBuilder, plant: MultibodyPlant, scene_gra
     body = plant.GetBodyByName(body_name, model_instance)
     poses = []
     for name in (list(frame_names) if frame_names else [frame_name]):
-        if not plant.HasFrameNamed(name, model_instance):
-            valid = sorted(plant.get_frame(i).name()
-                           for i in plant.GetFrameIndices(model_instance))
-            raise ValueError(f"model {model_name!r} has no frame {name!r} for the victim "
-                             f"sensor; its frames are: {', '.join(valid)}")
-        frame = plant.GetFrameByName(name, model_instance)
+        frame = model_frame(plant, model_instance, name, "victim sensor")
         if frame.body().index() != body.index():
             raise ValueError(f"frame {name!r} is not attached to the INS body {body_name!r}")
         poses.append(frame.GetFixedPoseInBodyFrame() @ RigidTransform(R_SCANNER_CAMERA))
