@@ -1,15 +1,18 @@
 """USAR task rules that keep the learner from cycling and missions from ending early: the climb
 reward pays once per rubble cell, Navigate's moves off the planned path go only into unvisited
 open floor, a blacklisted frontier is retried before a mission ends, open victim candidates
-keep it open, and a semi-autonomous mission ends when the operator hands straight back."""
+keep it open, a semi-autonomous mission ends when the operator hands straight back, and a
+robot with nothing left in its map stands by while a teammate explores."""
 
 from types import SimpleNamespace
 
 import pytest
 
 from maxq.domains.usar import task as T
+from maxq.domains.usar.baselines import GreedyFrontier, run_policy_mission
 from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig
 from maxq.domains.usar.hierarchy import backward_offered, build_hierarchy, forward_offered
+from maxq.random_stream import RandomStream
 from worlds.spec import parse_world_spec
 
 PERFECT = DomainConfig(confusion=PERFECT_CONFUSION, stuck_probability=0.0)
@@ -188,3 +191,48 @@ def test_a_claim_moves_to_a_much_nearer_free_subscene():
         assert s.claim == (team.tile_of(1, 2) if moves else team.tile_of(0, 16))
     with pytest.raises(ValueError, match="reclaim_margin"):
         T.UsarTeam(world, config=T.TaskConfig(reclaim_margin=-1.0))
+
+
+# Robot 0 starts boxed in: a wall south, robot 1 east; robot 1 can go east or south.
+BOXED_IN = """
+###########
+#1 2 . . .#
+### #######
+#. . . . .#
+###########
+"""
+
+
+def test_a_robot_boxed_in_by_a_teammate_stands_by_and_then_explores():
+    world = spec(BOXED_IN)
+    team = T.UsarTeam(world, num_robots=2, domain_config=PERFECT, seed=0)
+    assert team.states[0].mission_done and not team.states[1].mission_done
+    t0 = team.iface.clock(0)
+    assert team.stand_by(0, [False, False])  # robot 1 explores: robot 0 waits and looks again
+    assert team.iface.clock(0) == pytest.approx(t0 + team.config.standby_s)
+    assert not team.stand_by(0, [False, True])  # nobody explores any more: its mission is over
+    alone = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    assert not alone.stand_by(0, [False])
+    # As robot 0 of the learning MDP: the reset returns once robot 1 has made way.
+    mdp = T.UsarRobotMDP([world], num_robots=2, domain_config=PERFECT,
+                         teammates=lambda seed: GreedyFrontier().act)
+    s = mdp.reset(RandomStream(0))
+    assert not T.mission_over(s, "autonomous") and mdp.team.steps[1] >= 1
+    assert mdp.team.iface.clock(0) >= team.config.standby_s
+    greedy, term, trunc = GreedyFrontier(), False, False
+    while not (term or trunc):
+        s, _, term, trunc = mdp.step(greedy.act(mdp.team, 0))
+    assert mdp.team.explored_fraction() == 1.0 and mdp.team.steps[0] >= 3
+
+
+def test_a_greedy_team_waits_for_a_boxed_in_teammate():
+    # The same world with the robots swapped: robot 1 is the boxed-in one.
+    world = spec(BOXED_IN.replace("1 2", "2 1"))
+    team = T.UsarTeam(world, num_robots=2, domain_config=PERFECT, seed=0)
+    assert team.states[1].mission_done
+    team.iface.spend(0, 3.0)  # robot 1 decides first, boxed in
+    m = run_policy_mission(team, [GreedyFrontier().act, GreedyFrontier().act])
+    assert m["explored_fraction"] == 1.0
+    assert team.steps[1] >= 3  # it left its start cell once robot 0 made way
+    with pytest.raises(ValueError, match="standby_s"):
+        T.UsarTeam(world, config=T.TaskConfig(standby_s=0.0))

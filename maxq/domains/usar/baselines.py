@@ -128,7 +128,8 @@ class GreedyFrontier:
 
 def run_policy_mission(team: T.UsarTeam, policies, *, max_primitives: int | None = None) -> dict:
     """Runs a team mission: the robot with the earliest clock acts next (``policies[k](team, k)
-    -> action``) until every robot is done; returns the metrics."""
+    -> action``) until every robot is done (a robot with nothing left in its map stands by while
+    a teammate explores: :meth:`UsarTeam.stand_by`); returns the metrics."""
     import time
 
     start = time.perf_counter()
@@ -136,7 +137,14 @@ def run_policy_mission(team: T.UsarTeam, policies, *, max_primitives: int | None
     limit = max_primitives or team.max_primitives
     while not all(done):
         k = min((team.iface.clock(j), j) for j in range(team.num_robots) if not done[j])[1]
+        if team.standing_by[k]:
+            team.states[k] = team.analyse(k)  # teammates changed the map meanwhile
+            if T.mission_over(team.states[k], team.config.control_mode):
+                done[k] = not team.stand_by(k, done)
+                continue
         _, term, trunc = team.step(k, policies[k](team, k))
+        if term and team.stand_by(k, done):
+            continue
         if term or trunc or team.steps[k] >= limit:
             done[k] = True
     return team.metrics(wall_time_s=time.perf_counter() - start)

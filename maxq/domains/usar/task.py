@@ -173,6 +173,10 @@ class TaskConfig:
             that one's nearest target is nearer than the claimed one's by more than this (in
             planning cost: flat moves, see ``climb_cost`` and ``turn_aware``); None: a claim
             is kept until its sub-scene is explored or given up.
+        standby_s: in a team, a robot whose map has nothing reachable left while a teammate
+            still explores stands by this long (in seconds) and looks again (teammates are
+            passing obstacles, and the map they grow may open frontier again;
+            :meth:`UsarTeam.stand_by`).
         turn_aware: plan paths that count quarter turns (``Durations.rotate_90_s`` over
             ``move_s`` flat moves each; reversing is free, the robot drives backward; see
             :mod:`maxq.domains.usar.planning`) instead of cells only.
@@ -192,6 +196,7 @@ class TaskConfig:
     scan_after_move: str = "informative"
     turn_aware: bool = True
     reclaim_margin: float | None = 8.0
+    standby_s: float = 5.0
     rewards: Rewards = dataclasses.field(default_factory=Rewards)
     # What a blocked move teaches the map: "cell" (the cell beyond is an obstacle: in the
     # cell-level domain only blocking cells and walls stop a move) or "edge" (the edge cannot be
@@ -216,6 +221,8 @@ class TaskConfig:
         if self.reclaim_margin is not None and self.reclaim_margin < 0:
             raise ValueError(f"TaskConfig.reclaim_margin must be >= 0 or None, got "
                              f"{self.reclaim_margin!r}")
+        if not self.standby_s > 0:
+            raise ValueError(f"TaskConfig.standby_s must be > 0, got {self.standby_s!r}")
         if self.climb_cost < 1:
             raise ValueError(f"TaskConfig.climb_cost must be >= 1, got {self.climb_cost!r}")
 
@@ -346,6 +353,7 @@ class UsarTeam:
         self.served = [False] * num_robots
         self.moved = [False] * num_robots
         self.claim_end = [""] * num_robots  # why the last claim ended: explored / given_up
+        self.standing_by = [False] * num_robots  # (stand_by)
         self.log = MissionLog()
         self.total_cells = spec.num_cells
         self._real = np.zeros((spec.height, spec.width), dtype=bool)
@@ -662,6 +670,7 @@ class UsarTeam:
             s = self.states[robot] = self.analyse(robot)
         iface = self.iface
         self.served[robot] = False
+        self.standing_by[robot] = False
         reward = 0.0
         claim_before = s.claim
         known_before = int((self.map.merged.cls != UNKNOWN).sum())
@@ -764,6 +773,21 @@ class UsarTeam:
         self.log.rewards += reward
         self._record_coverage()
         return reward, terminated, truncated
+
+    def stand_by(self, robot: int, done: Sequence[bool]) -> bool:
+        """For a robot whose mission is over in its map (:func:`mission_over`): when it can
+        still move and a teammate still explores (``done[j]`` false and not standing by), it
+        stands by, spending ``TaskConfig.standby_s`` on its clock, and this returns True (look
+        again then); otherwise False: its mission is over. Alone it never stands by."""
+        s = self.states[robot]
+        if s is None or s.fallen or s.disabled:
+            return False
+        if not any(not done[j] and not self.standing_by[j]
+                   for j in range(self.num_robots) if j != robot):
+            return False
+        self.standing_by[robot] = True
+        self._spend(robot, self.config.standby_s)
+        return True
 
     def _spend(self, robot: int, duration_s: float) -> None:
         """Advances the robot's clock without acting (a radio message)."""
@@ -1015,33 +1039,47 @@ class UsarRobotMDP:
     def reset(self, stream: RandomStream, state=None) -> RobotState:
         """A new mission on a scene drawn from ``stream``. A draw whose start is already a
         finished mission (the first scan sees no frontier, e.g. misread walls all around) is
-        redrawn: it holds no decision to learn from."""
+        redrawn: it holds no decision to learn from. (In a team, robot 0 boxed in by teammates
+        at the start stands by until they make way.)"""
         for _ in range(100):
             self.scene_index = stream.integer(len(self.scenes))
             self.team = UsarTeam(self.scenes[self.scene_index], num_robots=self.num_robots,
                                  config=self.config, domain_config=self.domain_config,
                                  seed=stream.seed_for_child())
-            if not self.team.states[self.robot].mission_done:
-                break
+            if not self.team.states[self.robot].mission_done or self.num_robots > 1:
+                break  # (in a team, teammates may open it: robot 0 stands by)
         self._policies = [None] + [self.teammates(stream.seed_for_child())
                                    for _ in range(1, self.num_robots)]
         self._done = [False] * self.num_robots
+        if self.num_robots > 1 and mission_over(self.team.states[self.robot],
+                                                self.config.control_mode):
+            self._team_moves_on(True, False)  # boxed in by teammates at the start
         return self.team.states[self.robot]
 
     def step(self, action: int) -> tuple[RobotState, float, bool, bool]:
         team = self.team
         reward, term, trunc = team.step(self.robot, int(action))
-        self._done[0] = term or trunc
-        while True:
-            self._teammates_act()
-            if not self._done[0] and self.num_robots > 1:
-                team.states[self.robot] = team.analyse(self.robot)  # teammates changed the map
-                term = mission_over(team.states[self.robot], self.config.control_mode)
-                if term:  # finished by teammates: they go on to the end of their missions
-                    self._done[0] = True
-                    continue
-            break
+        if self.num_robots == 1:
+            self._done[0] = term or trunc
+        else:
+            term = self._team_moves_on(term, trunc)
         return team.states[self.robot], reward, term, trunc
+
+    def _team_moves_on(self, term: bool, trunc: bool) -> bool:
+        """The teammates act until robot 0 decides again; returns whether robot 0's episode is
+        over. A robot 0 with nothing left in its map stands by while a teammate explores (this
+        returns once it has something to do again)."""
+        team = self.team
+        while True:
+            if trunc or (term and not team.stand_by(self.robot, self._done)):
+                self._done[0] = True
+                self._teammates_act()  # the teammates go on to the ends of their missions
+                return term
+            self._teammates_act()
+            team.states[self.robot] = team.analyse(self.robot)  # teammates changed the map
+            term = mission_over(team.states[self.robot], self.config.control_mode)
+            if not term:
+                return False
 
     def _teammates_act(self) -> None:
         """Teammates act until robot 0 has the earliest clock again (all of them to the end of
@@ -1055,11 +1093,14 @@ class UsarRobotMDP:
             t, k = min(waiting)
             if t > team.iface.clock(self.robot) and not self._done[0]:
                 break
-            if team.states[k] is None or team.states[k].step != team.steps[k]:
+            if team.states[k] is None or team.states[k].step != team.steps[k] or \
+                    team.standing_by[k]:
                 team.states[k] = team.analyse(k)
             policy = self._policies[k]
             if mission_over(team.states[k], self.config.control_mode):
-                self._done[k] = True  # e.g. boxed in by teammates at the start: nothing to do
+                if team.stand_by(k, self._done):
+                    continue  # e.g. boxed in by teammates at the start: it looks again later
+                self._done[k] = True
                 end = getattr(policy, "end", None)
                 if end is not None:
                     end(team, k)
@@ -1068,4 +1109,6 @@ class UsarRobotMDP:
             observe = getattr(policy, "observe", None)
             if observe is not None:
                 observe(team, k, r_k, t_k, tr_k)
-            self._done[k] = t_k or tr_k
+            # (A teammate whose episode ended, the tables learned it so, stands by while
+            # another explores; its policy starts again from Root if the map opens up.)
+            self._done[k] = tr_k or (t_k and not team.stand_by(k, self._done))
