@@ -12,7 +12,12 @@ drives at most ``max_steps`` cells of it through the robot's move controller
 per cell a rotation if needed, FORWARD, and a SCAN, as the robot's own moves are followed by
 scans. Then it hands the robot back (``operator_status`` = [serial, 0]). With nothing left to
 see (an unnecessary request) it hands back right after the delay. A FORWARD that ends in the
-same cell (a bump) ends the drive.
+same cell (a bump) ends the drive. A robot that asked because it is stuck (reason
+:attr:`~systems.command_arbiter.HelpReason.STUCK`) is first driven free: backed out into the
+cell behind it, or turned and driven into another neighbour (the first one of behind, left,
+right, ahead that the ground truth says is open, then climbable, with no wall between and no
+teammate in it), the way a teleoperator rocks a robot off what it is caught on; the drive
+towards unseen cells is then planned from where it got to.
 
 Ports (``<name>`` per robot, in the order given):
 
@@ -33,16 +38,19 @@ import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from maxq.domains.usar.interface import rotate_to
+from maxq.domains.usar.interface import HEADING_STEPS, rotate_to
 from maxq.domains.usar.operator import ScriptedOperator
 from systems.command_arbiter import (
     OPERATOR,
+    HelpReason,
     OPERATOR_STATUS_SIZE,
     REQUEST_SIZE,
     encode_seq,
 )
 from systems.primitives import COMMAND_SIZE, STATUS_SIZE, Primitive, Status, primitive_by_name
 from systems.replay_interface import snap_pose
+from worlds.reachability import PASSABLE
+from worlds.spec import Terrain
 
 POSE_SIZE = 6
 
@@ -81,6 +89,7 @@ class OperatorRun:
     started: float = 0.0
     start_cell: tuple = ()
     cells_driven: int = 0
+    replan: bool = False  # a freeing drive runs: plan the drive to unseen cells after it
 
 
 class _TeamView:
@@ -165,12 +174,18 @@ class HumanOperator(LeafSystem):
                 if run.answering_until >= 0 and t + 1e-9 >= run.answering_until:
                     run.answering_until = -1.0
                     run.served, run.active = serial, True
-                    run.plan = self._plan(context, k)
+                    reason = int(round(self._inputs[k]["request"].Eval(context)[1]))
+                    run.replan = reason == HelpReason.STUCK
+                    run.plan = self._free_plan(context, k) if run.replan else \
+                        self._plan(context, k)
                     run.busy, run.cells_driven = False, 0
                 continue
             if run.busy and not self._finished(context, k, run, t):
                 continue
             run.busy = False
+            if not run.plan and run.replan:
+                run.replan = False
+                run.plan = self._plan(context, k)
             if not run.plan:
                 run.active = False  # hand the robot back
                 continue
@@ -187,10 +202,32 @@ class HumanOperator(LeafSystem):
             return False
         if run.code == Primitive.FORWARD:
             if self._cell(context, k)[:2] == run.start_cell or not done:
-                run.plan = []  # a bump (or a timeout): the drive ends here
+                run.plan, run.replan = [], False  # a bump (or a timeout): the drive ends here
             else:
                 run.cells_driven += 1
         return True
+
+    def _free_plan(self, context, k) -> list[Primitive]:
+        """The drive that frees a stuck robot: into the first neighbour of behind, left, right,
+        ahead that is open (else climbable) by the ground truth, with no wall between and no
+        teammate in it; backward into the cell behind, else turn and forward. Empty if
+        there is none."""
+        spec = self._spec
+        r, c, heading = self._cell(context, k)
+        others = {self._cell(context, j)[:2] for j in range(len(self._robots)) if j != k}
+        order = [(heading + q) % 4 for q in (2, 1, 3, 0)]
+        for drivable in ({Terrain.OPEN}, PASSABLE):
+            for h in order:
+                dr, dc = HEADING_STEPS[h]
+                q = (r + dr, c + dc)
+                if not spec.in_bounds(*q) or spec.wall_between(r, c, h) or q in others or \
+                        spec.terrain(*q) not in drivable:
+                    continue
+                if h == (heading + 2) % 4:
+                    return [Primitive.BACKWARD]
+                turn = [] if h == heading else [primitive_by_name(rotate_to(h).name)]
+                return turn + [Primitive.FORWARD]
+        return []
 
     def _plan(self, context, k) -> list[Primitive]:
         """Rotations, FORWARDs and SCANs of the drive towards unseen cells (may be empty)."""

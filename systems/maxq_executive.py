@@ -39,6 +39,13 @@ obstacles, and the map they grow may open frontier again) and looks again every
 ``standby_poll_s``; its mission is over when no teammate explores any more. A robot does not
 start a rotation or a SCAN while a teammate within ``rotation_clearance`` is turning or scanning
 (two P3ATs turning side by side in 0.6 m cells push each other out of their cells).
+A robot that cannot turn where it stands (a rotation finished STUCK twice in a row: a P3AT
+skid-steering on a ramp or on rubble) drives out of its cell, backward or forward into a cell the
+map holds traversable (``recovery_moves``, a navigation stack's recovery behaviour), and the task
+hears of the rotation from there. Semi-autonomously, a robot whose primitives finished STUCK
+``stuck_help_reports`` times in a row (the move controller's stuck detection; the MissionMonitor's
+stuck run begins at two) tells the task it is stuck: the hierarchy's Human Control asks for the
+operator (reason STUCK), who frees it; autonomously it goes on trying by itself.
 
 Ports (``<name>`` = robot1, robot2, ...):
 
@@ -95,6 +102,7 @@ SUMMARY_FIELDS = ("done", "decisions", "primitives", "return")
 # Primitives that turn the robot in place (a SCAN sweeps +-10 deg): the clearance rule.
 _TURNING = (Primitive.ROTATE_FRONT, Primitive.ROTATE_LEFT, Primitive.ROTATE_BACK,
               Primitive.ROTATE_RIGHT, Primitive.SCAN)
+_ROTATIONS = _TURNING[:4]
 _INIT = -1  # the pseudo action of a robot's first scan
 
 
@@ -160,6 +168,17 @@ class MaxqExecutiveConfig:
     # A robot whose INS position is this far (in m) inside a cell other than the task's is in
     # that cell (see MaxqExecutive._task_pose).
     relocalize_depth: float = 0.12
+    # Semi-autonomously, a robot whose primitives finished STUCK (the move controller's stall
+    # protection) this many times in a row cannot go on by itself: the task hears that it is
+    # stuck (disabled), so Human Control is asked for (reason STUCK) and the operator frees it.
+    # Autonomously it keeps trying (the MissionMonitor judges whether it recovers). 0: never.
+    stuck_help_reports: int = 3
+    # A rotation that finished STUCK twice in a row (the robot cannot turn where it stands: a
+    # P3AT skid-steering on a ramp or on rubble) is followed by a recovery drive, as a
+    # navigation stack's recovery behaviours do: BACKWARD into the cell behind, else FORWARD
+    # into the cell ahead, whichever the map holds traversable with no teammate in it; the task
+    # hears of the rotation from where that left the robot. At most this many in a row.
+    recovery_moves: int = 1
     # Decisions without a primitive one robot may take in one update before it must wait.
     max_instant_decisions: int = 50
 
@@ -175,7 +194,8 @@ class MaxqExecutiveConfig:
             if not getattr(self, name) > 0:
                 raise ValueError(f"MaxqExecutiveConfig.{name} must be > 0, "
                                  f"got {getattr(self, name)!r}")
-        for name in ("move_retries", "teammate_retries"):
+        for name in ("move_retries", "teammate_retries", "stuck_help_reports",
+                     "recovery_moves"):
             value = getattr(self, name)
             if int(value) != value or value < 0:
                 raise ValueError(f"MaxqExecutiveConfig.{name} must be an integer >= 0, "
@@ -207,6 +227,9 @@ class RobotRun:
     detection_updates: int = 0  # victim-sensor updates seen during the current sweep
     detection_time: float = -1.0  # time of the last victim-sensor update used
     retries: int = 0  # re-commands of the current move after it was blocked
+    stuck_reports: int = 0  # primitives in a row that finished STUCK
+    recoveries: int = 0  # recovery drives since the robot last finished a primitive DONE
+    recovering: bool = False  # the primitive running is a recovery drive after a rotation
     yields: int = 0  # re-commands of the current move after a teammate blocked it
     clearance_retry: bool = False  # the rotation waiting for clearance is a re-command
     robot_blocks: dict = dataclasses.field(default_factory=dict)  # cell -> last robot block (s)
@@ -581,6 +604,23 @@ class MaxqExecutive(LeafSystem):
             return None
         view = s.team.iface.view(k)
         task_pose = self._task_pose(view.pose, pose, run.primitive)
+        if finished and run.finished_at < 0:  # (a SCAN is polled until its observation came)
+            run.stuck_reports = run.stuck_reports + 1 if int(state) == Status.STUCK else 0
+            if not run.stuck_reports:
+                run.recoveries = 0
+        recovering, run.recovering = run.recovering, False
+        if run.primitive in _ROTATIONS and finished and run.stuck_reports >= 2 and \
+                run.recoveries < cfg.recovery_moves:
+            move = self._recovery_move(s, k, view.pose)
+            if move is not None:
+                run.spent(run.primitive.name, t - run.started)
+                run.recoveries += 1
+                key = f"{run.primitive.name}:RECOVERY"
+                run.outcomes[key] = run.outcomes.get(key, 0) + 1
+                rotation = run.task_primitive
+                self._command_primitive(context, s, run, k, move, t, retry=True)
+                run.task_primitive, run.recovering = rotation, True
+                return None
         observation = None
         if run.primitive == Primitive.SCAN:
             if run.finished_at < 0:
@@ -593,6 +633,8 @@ class MaxqExecutive(LeafSystem):
         run.spent(run.primitive.name, t - run.started)
         moved = task_pose[:2] != view.pose[:2]
         outcome = self.outcome_of(run.primitive, run.start_pose, pose, run.max_tilt, moved)
+        if recovering and outcome != Outcome.FELL:
+            outcome = Outcome.ROTATED  # the task's rotation, told from where the drive ended
         by_robot = outcome == Outcome.BLOCKED and \
             self._teammate_blocking(context, k, view.pose, run.primitive)
         if by_robot and run.yields < cfg.teammate_retries:
@@ -618,11 +660,13 @@ class MaxqExecutive(LeafSystem):
         key = f"{run.primitive.name}:{outcome.name}"
         run.outcomes[key] = run.outcomes.get(key, 0) + 1
         fallen = view.fallen or outcome == Outcome.FELL
+        stuck = view.stuck or (self._config.control_mode == "semi-autonomous" and
+                               0 < cfg.stuck_help_reports <= run.stuck_reports)
         rec = PrimitiveRecord(
             primitive=TaskPrimitive(run.task_primitive), outcome=outcome, pose=task_pose,
             clock=t, observation=observation,
             detections=self._detections(run) if run.primitive == Primitive.SCAN else (),
-            stuck=view.stuck, fallen=fallen, blocked_by_robot=by_robot)
+            stuck=stuck, fallen=fallen, blocked_by_robot=by_robot)
         run.primitives += 1
         return rec
 
@@ -656,6 +700,19 @@ class MaxqExecutive(LeafSystem):
         """World (x, y) of the centre of ``cell`` = (row, col) (in metres)."""
         return np.array([(cell[1] + 0.5) * self._cell_size,
                          (self._num_rows - cell[0] - 0.5) * self._cell_size])
+
+    def _recovery_move(self, s, k, pose) -> TaskPrimitive | None:
+        """BACKWARD if the cell behind task pose ``pose`` is traversable in the robot's map
+        (no known wall between, no teammate in it), else FORWARD if the cell ahead is, else
+        None."""
+        grid = s.team.map.view(k)
+        mates = {s.team.iface.pose(j)[:2] for j in range(len(self._robots)) if j != k}
+        for primitive in (Primitive.BACKWARD, Primitive.FORWARD):
+            move_h, cell = self._move_target(pose, primitive)
+            if not grid.wall_at(pose[0], pose[1], move_h) and cell not in mates and \
+                    grid.class_at(*cell) in TRAVERSABLE:
+                return TaskPrimitive[primitive.name]
+        return None
 
     def _ahead_traversable(self, s, k, before, primitive: Primitive) -> bool:
         move_h, ahead = self._move_target(before, primitive)
@@ -706,6 +763,7 @@ class MaxqExecutive(LeafSystem):
             return None
         pose = self._pose(context, k)
         view = s.team.iface.view(k)
+        run.stuck_reports = 0  # the operator has freed it (or found nothing to free)
         rec = PrimitiveRecord(primitive=HAND_OVER, outcome=None, pose=self._snapped(pose),
                               clock=t, stuck=False, fallen=view.fallen,
                               scans=tuple(run.handover_scans))

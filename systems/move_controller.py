@@ -36,7 +36,10 @@ instead and holds [k] for ``capture_time`` seconds once settled (8 s; the thesis
 10 s for its stop-and-go sweep). The status's ``elapsed_s`` is the scan's simulated duration.
 
 Stuck: when the remaining distance (or angle) has not decreased by ``progress_distance``
-(``progress_angle``) within ``stuck_timeout`` seconds, the wheels stop and the status is STUCK.
+(``progress_angle``; ``rotate_progress_angle`` for a ROTATE primitive) within ``stuck_timeout``
+seconds, the wheels stop and the status is STUCK. A turn in place creeping on rubble (a P3AT
+skid-steering with its wheels on broken ground turned 1 rad in 150 s on World 4) is stuck too: a
+quarter turn takes 3.25 s, so less than 2 deg in 3 s is no way to turn.
 
 Stall protection (linear motion): the P3AT's firmware cuts motor power for a while ("stallwait")
 when the drive pushes hard and the wheels fail to turn. Here the wheels can turn while the robot
@@ -127,6 +130,7 @@ class MoveControllerConfig:
     stuck_timeout: float = 3.0
     progress_distance: float = 0.01
     progress_angle: float = 0.002
+    rotate_progress_angle: float = 0.035
     # Stall protection of linear motion (see the module docstring): off when False; the fraction
     # of the commanded wheel-rim speed below which the chassis counts as stalled (1), the time
     # constant of the chassis speed filter (s), how long a stall lasts before the wheels are
@@ -182,7 +186,8 @@ class MoveControllerConfig:
         for name in ("period", "position_tolerance", "heading_tolerance", "stuck_timeout",
                      "lookahead", "scan_tolerance", "capture_time", "stall_filter_time",
                      "stall_time", "stall_wait", "stall_level_pitch", "stall_pitch",
-                     "scan_min_rotate_speed", "scan_sweep_rate", "scan_sweep_gain"):
+                     "scan_min_rotate_speed", "scan_sweep_rate", "scan_sweep_gain",
+                     "rotate_progress_angle"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"MoveControllerConfig.{name} must be > 0, got "
                                  f"{getattr(self, name)!r}")
@@ -352,7 +357,7 @@ class MoveController(LeafSystem):
             left, right = self._linear(x, t, pose)
         elif mode == _ROTATE:
             left, right = self._rotate(x, t, pose, x[_TYAW], cfg.heading_tolerance,
-                                       self._finish)
+                                       self._finish, progress=cfg.rotate_progress_angle)
         elif mode == _SCAN:
             left, right = self._scan(x, t, pose)
         if x[_STATUS] == Status.BUSY:
@@ -437,14 +442,15 @@ class MoveController(LeafSystem):
         return False
 
     def _rotate(self, x, t, pose, target_yaw, tolerance, on_settled, *, min_speed=None,
-                settle_time=None) -> tuple[float, float]:
+                settle_time=None, progress=None) -> tuple[float, float]:
         cfg = self._config
         if x[_PHASE] == _SETTLING:
             return self._settle(x, t, on_settled, settle_time)
         error = wrap_angle_scalar(target_yaw - pose[5])
         if abs(error) <= tolerance:
             return self._settle(x, t, on_settled, settle_time)
-        if not self._progress(x, t, abs(error), cfg.progress_angle):
+        if not self._progress(x, t, abs(error),
+                              cfg.progress_angle if progress is None else progress):
             return 0.0, 0.0
         w_min = cfg.min_rotate_speed if min_speed is None else min_speed
         w = min(self._speeds.rotate, max(w_min, cfg.slow_down_rotate * abs(error)))

@@ -310,3 +310,23 @@ def test_stall_protection_config_errors():
                          ("stall_backoff_speed", -0.5)]:
         with pytest.raises(ValueError, match=field):
             MoveController(MoveControllerConfig(**{field: value}), cell_size=0.6)
+
+
+@pytest.mark.parametrize("rate_deg_s,stuck", [(0.4, True), (5.0, False)])
+def test_a_turn_creeping_on_rubble_is_stuck(rate_deg_s, stuck):
+    """A ROTATE whose yaw creeps (0.4 deg/s, as a P3AT skid-steering on broken ground) ends
+    STUCK after the stuck timeout; a slow but real turn (5 deg/s) goes on."""
+    ctrl, context = _controller("default")
+    period = ctrl.config.period
+    cmd = command(Primitive.ROTATE_LEFT, 1)
+    status = None
+    for k in range(round(6.0 / period)):
+        t = k * period
+        yaw = math.radians(rate_deg_s) * t
+        ctrl.GetInputPort("ins_pose").FixValue(context, np.array([0.9, 0.9, 0.11, 0, 0, yaw]))
+        _, status = _step(ctrl, context, cmd, t=t)
+        if status[0] != Status.BUSY:
+            break
+    assert (status[0] == Status.STUCK) == stuck
+    if stuck:
+        assert ctrl.config.stuck_timeout < status[2] < ctrl.config.stuck_timeout + 2.5

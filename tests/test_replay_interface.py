@@ -254,3 +254,66 @@ def test_the_same_way_blocked_by_a_teammate_twice_is_an_ordinary_block(pair):
     assert not exe._first_robot_block(run, (0, 1), 30.0)  # again within 60 s: go around
     assert exe._first_robot_block(run, (1, 0), 31.0)  # another way
     assert exe._first_robot_block(run, (0, 1), 100.0)  # long after
+
+
+def _single(mode="autonomous"):
+    exe = MaxqExecutive(ROOM, ["robot1"], make_learner("maxq", control_mode=mode),
+                        cell_size=0.6, num_rows=ROOM.height,
+                        config=MaxqExecutiveConfig(control_mode=mode))
+    context = exe.CreateDefaultContext()
+    return exe, context, exe.get_state(context)
+
+
+def _finish(exe, context, s, primitive, state, seq, pose, t=4.0):
+    """Robot 1's ``primitive`` (commanded with ``seq``) finished with ``state`` at ``pose``."""
+    from maxq.domains.usar.interface import Primitive as TaskPrimitive
+
+    run = s.runs[0]
+    run.primitive, run.task_primitive = primitive, int(TaskPrimitive[primitive.name])
+    run.seq, run.started, run.finished_at, run.start_pose = seq, 0.0, -1.0, tuple(pose)
+    exe.input("robot1", "ins_pose").FixValue(context, pose)
+    exe.input("robot1", "status").FixValue(context, [float(state), float(seq), 1.0])
+    return exe._poll_primitive(context, s, 0, t)
+
+
+@pytest.mark.parametrize("mode", ["autonomous", "semi-autonomous"])
+def test_a_robot_stuck_three_times_in_a_row_asks_for_help_only_semi_autonomously(mode):
+    from systems.primitives import Status
+
+    exe, context, s = _single(mode)
+    pose = np.array([0.3, 0.9, 0.11, 0.0, 0.0, 0.0])  # cell (0, 0), facing east
+
+    def finish(state, seq):
+        return _finish(exe, context, s, Primitive.FORWARD, state, seq, pose)
+
+    assert not finish(Status.STUCK, 1).stuck  # one stall is a bump
+    assert not finish(Status.DONE, 2).stuck  # not in a row
+    assert not finish(Status.STUCK, 3).stuck
+    assert not finish(Status.STUCK, 4).stuck
+    assert finish(Status.STUCK, 5).stuck == (mode == "semi-autonomous")
+    assert s.runs[0].stuck_reports == 3
+
+
+def test_a_robot_that_cannot_turn_drives_out_of_its_cell():
+    from maxq.domains.usar.interface import Primitive as TaskPrimitive
+    from systems.primitives import Status
+
+    exe, context, s = _single()
+    s.team.map.record_class(0, 0, 1, 0)  # the map holds the cell ahead, (0, 1), open
+    pose = np.array([0.3, 0.9, 0.11, 0.0, 0.0, 0.3])  # cell (0, 0), facing east
+    assert _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 1, pose) is not None
+    # Stuck turning twice in a row: a recovery drive forward (behind is the wall), no record.
+    assert _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 2, pose) is None
+    run = s.runs[0]
+    assert run.primitive == Primitive.FORWARD and run.recovering
+    assert run.task_primitive == int(TaskPrimitive.ROTATE_LEFT)
+    # The drive ends in (0, 1): the task hears of its rotation from there.
+    exe.input("robot1", "ins_pose").FixValue(context, np.array([0.9, 0.9, 0.11, 0, 0, 0.3]))
+    exe.input("robot1", "status").FixValue(context, [float(Status.DONE), float(run.seq), 2.5])
+    rec = exe._poll_primitive(context, s, 0, 8.0)
+    assert rec.primitive == TaskPrimitive.ROTATE_LEFT and rec.outcome == Outcome.ROTATED
+    assert rec.pose[:2] == (0, 1) and not run.recovering
+    # Without a traversable cell behind or ahead there is no recovery drive.
+    exe, context, s = _single()
+    _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 1, pose)
+    assert _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 2, pose) is not None

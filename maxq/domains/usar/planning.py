@@ -1,7 +1,9 @@
 """Shortest paths over an occupancy grid (Dijkstra over known traversable cells).
 
 Moves are the four headings; an edge known to be a wall is impassable; entering climbable rubble
-costs ``climb_cost`` (its stuck risk and slower drive), other traversable cells cost 1. Cells in
+or a ramp (downhill) costs ``climb_cost`` (rubble: its stuck risk and slower drive; a ramp: the
+P3AT cannot turn on its slope, a rotation on World 4's 14 deg ramp stalls after 16-18 deg, so a
+robot that drives onto one must leave it straight), open floor costs 1. Cells in
 ``blocked`` (e.g. teammates' cells) are impassable. Distances are in these cost units; with
 ``climb_cost=1`` they are cell counts.
 
@@ -24,7 +26,12 @@ from maxq.domains.usar.team_map import OccupancyGrid
 from worlds.spec import Terrain
 
 _STEPS = ((0, 1), (-1, 0), (0, -1), (1, 0))
-_COST_LUT_BASE = {int(Terrain.OPEN): 1.0, int(Terrain.DOWNHILL): 1.0}
+
+
+def _cell_costs(climb_cost: float) -> dict[int, float]:
+    """Cost of entering each traversable class."""
+    return {int(Terrain.OPEN): 1.0, int(Terrain.CLIMBABLE): float(climb_cost),
+            int(Terrain.DOWNHILL): float(climb_cost)}
 
 
 @dataclasses.dataclass
@@ -105,8 +112,7 @@ def distance_map(grid: OccupancyGrid, start: tuple[int, int], *, climb_cost: flo
     si, sj = start[0] - grid.row0, start[1] - grid.col0
     if not (0 <= si < n and 0 <= sj < m):
         return DistanceMap(grid, start, dist, parent)
-    cost_of = dict(_COST_LUT_BASE)
-    cost_of[int(Terrain.CLIMBABLE)] = float(climb_cost)
+    cost_of = _cell_costs(climb_cost)
     cls = grid.cls.tolist()
     wall = grid.wall
     blocked_idx = {(r - grid.row0, c - grid.col0) for r, c in blocked}
@@ -149,8 +155,7 @@ def _turn_aware(grid: OccupancyGrid, start, climb_cost, blocked, turn_cost: floa
     si, sj = start[0] - grid.row0, start[1] - grid.col0
     if not (0 <= si < n and 0 <= sj < m):
         return DistanceMap(grid, start, dist, parent, sp, spa, best_axis)
-    cost_of = dict(_COST_LUT_BASE)
-    cost_of[int(Terrain.CLIMBABLE)] = float(climb_cost)
+    cost_of = _cell_costs(climb_cost)
     cls = grid.cls.tolist()
     wall = grid.wall.tolist()
     blocked_idx = {(r - grid.row0, c - grid.col0) for r, c in blocked}

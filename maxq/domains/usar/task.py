@@ -195,7 +195,7 @@ class TaskConfig:
     operator_steps: int = 6
     scan_after_move: str = "informative"
     turn_aware: bool = True
-    reclaim_margin: float | None = 8.0
+    reclaim_margin: float | None = 0.0
     standby_s: float = 5.0
     rewards: Rewards = dataclasses.field(default_factory=Rewards)
     # What a blocked move teaches the map: "cell" (the cell beyond is an obstacle: in the
