@@ -6,7 +6,7 @@ one JSON file (written atomically, with a format version). Machines are noisy: c
 ratios printed within one run, not absolute numbers across machines.
 
 Usage:
-    python scripts/benchmark.py --out DIR [--only physics,sensors,maxq,usar]
+    python scripts/benchmark.py --out DIR [--only physics,sensors,maxq,usar,mission]
 """
 
 from __future__ import annotations

@@ -284,7 +284,7 @@ class MapVisualizer(LeafSystem):
 
         from systems.terrain_categorizer import scan_points
 
-        if not scan.complete or scan.serial <= s.scan_serials.get(robot, 0):
+        if scan.serial <= s.scan_serials.get(robot, 0):  # (0 while a scan is captured)
             return
         points = scan_points(scan, self._mounts[robot]).points
         points = points[np.all(np.isfinite(points), axis=1)]

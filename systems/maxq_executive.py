@@ -125,8 +125,11 @@ class MaxqExecutiveConfig:
     # ... or it tilted by more than this (in radians).
     flip_tilt: float = 1.0
     # A detection at least this certain (mean over the sweep's reports) is "high certainty"
-    # (Table 6).
-    high_certainty: float = 0.5
+    # (Table 6). The victim sensor draws a decoy's false alarms' certainty from (0.2, 0.6)
+    # (VictimSensorConfig.false_alarm_certainty) and a victim's from its hits and range (0.85
+    # and more within two cells): at 0.6 no false alarm is of high certainty. (At 0.5 one false
+    # alarm of a decoy next to the robot read "high" and was tagged, World 4 at 701 s.)
+    high_certainty: float = 0.6
     # A cell counts as reported by a sweep when the victim sensor reported it in at least this
     # fraction of its updates during the sweep.
     repeat_fraction: float = 0.5

@@ -36,10 +36,12 @@ instead and holds [k] for ``capture_time`` seconds once settled (8 s; the thesis
 10 s for its stop-and-go sweep). The status's ``elapsed_s`` is the scan's simulated duration.
 
 Stuck: when the remaining distance (or angle) has not decreased by ``progress_distance``
-(``progress_angle``; ``rotate_progress_angle`` for a ROTATE primitive) within ``stuck_timeout``
-seconds, the wheels stop and the status is STUCK. A turn in place creeping on rubble (a P3AT
-skid-steering with its wheels on broken ground turned 1 rad in 150 s on World 4) is stuck too: a
-quarter turn takes 3.25 s, so less than 2 deg in 3 s is no way to turn.
+(``progress_angle``) within ``stuck_timeout`` seconds, the wheels stop and the status is STUCK.
+A turn creeping on rubble or a ramp (a P3AT skid-steering on broken ground turned 1 rad in 150 s
+on World 4; a sweep jammed against a wall crept 20 deg in 70 s) is stuck too: a quarter turn
+takes 3.25 s and a sweep turns 10 deg/s, so less than 2 deg in 3 s is no way to turn. A SCAN
+that ends STUCK leaves the steps it captured (the assembler finishes a partial scan on the
+``scan_capture`` = [``SCAN_END``] the controller holds for one update when any SCAN ends).
 
 Stall protection (linear motion): the P3AT's firmware cuts motor power for a while ("stallwait")
 when the drive pushes hard and the wheels fail to turn. Here the wheels can turn while the robot
@@ -65,7 +67,14 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from systems.ground_truth import POSE_SIZE
 from systems.ins import wrap_angle_scalar, wrap_angle
-from systems.primitives import COMMAND_SIZE, ROTATION_YAW, STATUS_SIZE, Primitive, Status
+from systems.primitives import (
+    COMMAND_SIZE,
+    ROTATION_YAW,
+    SCAN_END,
+    STATUS_SIZE,
+    Primitive,
+    Status,
+)
 from systems.wheel_drive import DRIVE_SIZE
 
 WHEEL_RADIUS = 0.11  # m, the P3AT's wheels (models/p3at.sdf)
@@ -129,8 +138,7 @@ class MoveControllerConfig:
     # Stuck detection: time without progress (in s) and the progress that counts (m, rad).
     stuck_timeout: float = 3.0
     progress_distance: float = 0.01
-    progress_angle: float = 0.002
-    rotate_progress_angle: float = 0.035
+    progress_angle: float = 0.035
     # Stall protection of linear motion (see the module docstring): off when False; the fraction
     # of the commanded wheel-rim speed below which the chassis counts as stalled (1), the time
     # constant of the chassis speed filter (s), how long a stall lasts before the wheels are
@@ -187,7 +195,7 @@ class MoveControllerConfig:
                      "lookahead", "scan_tolerance", "capture_time", "stall_filter_time",
                      "stall_time", "stall_wait", "stall_level_pitch", "stall_pitch",
                      "scan_min_rotate_speed", "scan_sweep_rate", "scan_sweep_gain",
-                     "rotate_progress_angle"):
+                     "progress_distance", "progress_angle"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"MoveControllerConfig.{name} must be > 0, got "
                                  f"{getattr(self, name)!r}")
@@ -257,7 +265,8 @@ class MoveController(LeafSystem):
     primitive, preempting the current one. ``ins_pose`` = [x, y, z (m), roll, pitch, yaw (rad)].
     ``drive`` = [left, right] wheel speeds (in rad/s) for :class:`WheelDrive`. ``status`` =
     [state, seq, elapsed_s] (see :class:`Status`). ``scan_capture`` = [k] while settled at scan
-    step k, else [-1]. ``target`` = [x (m), y (m), yaw (rad)] of the current primitive's target
+    step k (sweeping: for the update its yaw passes bin k's centre), [``SCAN_END``] for the update a
+    SCAN ends, else [-1]. ``target`` = [x (m), y (m), yaw (rad)] of the current primitive's target
     (cell centre and heading). ``stall`` = [stopped by the stall protection now (0 or 1), stalls
     in the current primitive]. ``scanning`` = [1 while a SCAN sweep runs, else 0] (the victim
     sensor of a robot runs only then, see :func:`systems.scan_assembler.AddRobotSenses`). All
@@ -357,7 +366,7 @@ class MoveController(LeafSystem):
             left, right = self._linear(x, t, pose)
         elif mode == _ROTATE:
             left, right = self._rotate(x, t, pose, x[_TYAW], cfg.heading_tolerance,
-                                       self._finish, progress=cfg.rotate_progress_angle)
+                                       self._finish)
         elif mode == _SCAN:
             left, right = self._scan(x, t, pose)
         if x[_STATUS] == Status.BUSY:
@@ -366,6 +375,8 @@ class MoveController(LeafSystem):
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
 
     def _finish(self, x, t, status=Status.DONE):
+        if x[_MODE] == _SCAN:
+            x[_CAPTURE] = SCAN_END  # for this update: the assembler finishes the scan
         x[_MODE], x[_STATUS], x[_ELAPSED] = _IDLE, status, t - x[_T_START]
 
     def _progress(self, x, t, to_go: float, eps: float) -> bool:
@@ -442,15 +453,14 @@ class MoveController(LeafSystem):
         return False
 
     def _rotate(self, x, t, pose, target_yaw, tolerance, on_settled, *, min_speed=None,
-                settle_time=None, progress=None) -> tuple[float, float]:
+                settle_time=None) -> tuple[float, float]:
         cfg = self._config
         if x[_PHASE] == _SETTLING:
             return self._settle(x, t, on_settled, settle_time)
         error = wrap_angle_scalar(target_yaw - pose[5])
         if abs(error) <= tolerance:
             return self._settle(x, t, on_settled, settle_time)
-        if not self._progress(x, t, abs(error),
-                              cfg.progress_angle if progress is None else progress):
+        if not self._progress(x, t, abs(error), cfg.progress_angle):
             return 0.0, 0.0
         w_min = cfg.min_rotate_speed if min_speed is None else min_speed
         w = min(self._speeds.rotate, max(w_min, cfg.slow_down_rotate * abs(error)))

@@ -51,6 +51,12 @@ class Status(enum.IntEnum):
     STUCK = 3  # no progress within the stuck timeout; wheels stopped
 
 
+# ``scan_capture`` value the MoveController holds for one update when a SCAN ends (DONE or
+# STUCK): the ScanAssembler then finishes the scan with the steps it captured (a sweep stopped
+# by a wall or a teammate still reads the cells those steps saw). Capture steps are 0..19 and
+# -1 means "no capture now".
+SCAN_END = -2
+
 # Absolute target yaw (Drake frame, in radians) of each rotation primitive.
 ROTATION_YAW = {
     Primitive.ROTATE_FRONT: 0.0,

@@ -15,7 +15,11 @@ direction ``d`` (row of the stored array) is the range profile of scanner ``d`` 
 tagged with the INS pose of that capture.
 
 A scan starts when ``scan_capture`` changes to 0 from anything else and is complete when every
-step has been captured; an interrupted SCAN leaves an incomplete scan (``complete = False``).
+step has been captured. A SCAN that ends before (the sweep stopped by a wall, a teammate or
+rubble: the move controller's stuck detection) finishes the scan with the steps captured so far
+when the controller signals the end (``scan_capture`` = [``SCAN_END``]): it gets its serial like
+a complete one, with ``complete = False``, and the categorizer reads the cells those steps saw.
+A SCAN preempted by another command leaves an unfinished scan (serial 0).
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from systems.primitives import SCAN_END
 from systems.range_scanner import SCANNER_DIRECTIONS
 
 POSE_SIZE = 6  # x, y, z (m), roll, pitch, yaw (rad), as the INS outputs
@@ -66,8 +71,8 @@ class DepthScan:
         poses: (num_steps, 6) INS pose [x, y, z, roll, pitch, yaw] of the chassis at each capture
             (NaN where not captured).
         captured: (num_steps,) bool.
-        serial: number of scans completed before this one finished (1 for the first complete scan;
-            0 while nothing is complete).
+        serial: number of scans finished up to this one (1 for the first; 0 while this one is
+            being captured or was never finished).
         t_start, t_end: simulated times of the first and last capture (in seconds).
         teammates: (num_steps, M, 6) INS poses of the robot's M teammates at each capture (what
             the team radio reported; M = 0 for a robot alone). The categorizer drops the rays
@@ -147,12 +152,13 @@ class ScanAssembler(LeafSystem):
         - scan_count
 
     ``scan_capture``: [k], the capture step the move controller is settled at (0..num_steps-1),
-    or [-1]. ``ins_pose``: [x, y, z (m), roll, pitch, yaw (rad)] of the chassis (the INS
+    [``SCAN_END``] when a SCAN ends, or [-1]. ``ins_pose``: [x, y, z (m), roll, pitch, yaw (rad)] of the chassis (the INS
     estimate). ``ranges_<direction>``: num_rays ranges (m) from the RangeScanners.
     ``teammate_poses``: [x, y, z (m), roll, pitch, yaw (rad)] of each of the ``num_teammates``
     other robots (their INS estimates, as the team radio shares them), stored with each capture
     (:attr:`DepthScan.teammates`). ``depth_scan``: the latest :class:`DepthScan` (abstract; the
-    one being captured while a SCAN runs). ``scan_count``: [number of complete scans].
+    one being captured while a SCAN runs). ``scan_count``: [number of finished scans] (complete, or
+    ended early with some steps captured).
 
     State (discrete, one vector): the ranges and poses of every step, the captured flags and
     [scans completed, capturing, last step seen, first and last capture time]. The ranges inputs
@@ -208,6 +214,15 @@ class ScanAssembler(LeafSystem):
         cfg, lay = self._config, self._layout
         k = int(round(float(self._capture_input.Eval(context)[0])))
         current = context.get_discrete_state(self._state_index).get_value()
+        if k == SCAN_END:
+            m = lay["meta"].start
+            if current[m + _CAPTURING] and np.any(current[lay["captured"]] > 0):
+                x = current.copy()  # the SCAN ended early: finish it with what it captured
+                x[m + _COMPLETED] += 1.0
+                x[m + _CAPTURING] = 0.0
+                x[m + _LAST_K] = -1.0
+                discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
+            return
         if k < 0 and current[lay["meta"].start + _LAST_K] < 0:
             return  # idle, nothing changes (the update keeps the current state)
         x = current.copy()
@@ -260,7 +275,7 @@ class ScanAssembler(LeafSystem):
             ranges=x[lay["ranges"]].reshape(NUM_DIRECTIONS, cfg.num_steps, cfg.num_rays).copy(),
             poses=x[lay["poses"]].reshape(cfg.num_steps, POSE_SIZE).copy(),
             captured=captured,
-            serial=int(meta[_COMPLETED]) if captured.all() else 0,
+            serial=int(meta[_COMPLETED]) if captured.any() and not meta[_CAPTURING] else 0,
             t_start=float(meta[_T_START]), t_end=float(meta[_T_END]),
             teammates=x[lay["teammates"]].reshape(cfg.num_steps, self._num_teammates,
                                                   POSE_SIZE).copy())

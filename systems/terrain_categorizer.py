@@ -186,8 +186,11 @@ class CategorizerConfig:
     plane_fit: str = "principal"
     # Height of the scanner frames above the robot's floor (in metres).
     scanner_height: float = 0.30
-    # Period at which a new complete scan is looked for (in seconds).
+    # Period at which a new finished scan is looked for (in seconds).
     poll_period: float = 0.05
+    # A scan that ended early (the sweep stopped: see systems.scan_assembler) is categorized
+    # from the steps it captured when it has at least this many (of 20).
+    min_scan_steps: int = 5
     # A teammate's footprint box around its INS pose: half length and half width (in metres;
     # the P3AT's 0.51 x 0.49 m with 5 cm for INS error) and the box's bottom and top relative
     # to the INS z (in metres; the floor is 0.11 m below it, the scanner cap 0.22 m above).
@@ -198,6 +201,9 @@ class CategorizerConfig:
         if not self.cell_size > 0:
             raise ValueError(f"CategorizerConfig.cell_size must be > 0 (in metres), "
                              f"got {self.cell_size!r}")
+        if int(self.min_scan_steps) != self.min_scan_steps or self.min_scan_steps < 1:
+            raise ValueError(f"CategorizerConfig.min_scan_steps must be a positive integer, "
+                             f"got {self.min_scan_steps!r}")
         if int(self.num_rows) != self.num_rows or self.num_rows < 1:
             raise ValueError(f"CategorizerConfig.num_rows must be a positive integer, "
                              f"got {self.num_rows!r}")
@@ -597,7 +603,8 @@ def decode_observations(v) -> tuple[int, tuple[int, int], list[dict]]:
 
 
 class TerrainCategorizer(LeafSystem):
-    """Classifies the four neighbour cells of every complete rotating scan.
+    """Classifies the four neighbour cells of every finished rotating scan (complete, or ended
+    early with at least ``CategorizerConfig.min_scan_steps`` steps).
 
     .. pydrake_system::
 
@@ -675,7 +682,8 @@ class TerrainCategorizer(LeafSystem):
             discrete_state.get_mutable_vector(self._thr_index).SetFromVector(thr)
         obs = context.get_discrete_state(self._obs_index).get_value()
         scan = self._scan_input.Eval(context)
-        if scan.serial <= int(obs[0]) or not scan.complete:
+        if scan.serial <= int(obs[0]) or \
+                int(np.count_nonzero(scan.captured)) < self._config.min_scan_steps:
             return
         robot_cell, features = categorize_scan(
             scan, self._mounts, self._config, TerrainThresholds.from_vector(thr),

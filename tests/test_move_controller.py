@@ -330,3 +330,20 @@ def test_a_turn_creeping_on_rubble_is_stuck(rate_deg_s, stuck):
     assert (status[0] == Status.STUCK) == stuck
     if stuck:
         assert ctrl.config.stuck_timeout < status[2] < ctrl.config.stuck_timeout + 2.5
+
+
+def test_a_scan_that_cannot_turn_ends_stuck_and_signals_its_end():
+    from systems.primitives import SCAN_END
+
+    ctrl, context = _controller("default")  # the INS yaw never moves: the sweep is jammed
+    period = ctrl.config.period
+    captures, status = [], None
+    for k in range(round(8.0 / period)):
+        _, status = _step(ctrl, context, command(Primitive.SCAN, 1), t=k * period)
+        captures.append(int(ctrl.GetOutputPort("scan_capture").Eval(context)[0]))
+        if status[0] != Status.BUSY:
+            break
+    assert status[0] == Status.STUCK
+    assert captures[-1] == SCAN_END and SCAN_END not in captures[:-1]
+    _step(ctrl, context, command(Primitive.SCAN, 1), t=len(captures) * period)
+    assert int(ctrl.GetOutputPort("scan_capture").Eval(context)[0]) == -1  # for one update

@@ -206,3 +206,94 @@ floor: |
     assert east.n_points < east_blind.n_points
     # The other neighbours (open floor) read the same either way.
     assert [f.terrain for f in with_mates[1:]] == [f.terrain for f in blind[1:]]
+
+
+def _step_assembler(assembler, context, k, t):
+    assembler.GetInputPort("scan_capture").FixValue(context, [float(k)])
+    context.SetTime(t)
+    assembler.CalcForcedDiscreteVariableUpdate(context, context.get_mutable_discrete_state())
+
+
+def test_a_scan_that_ends_early_is_finished_with_the_steps_it_captured():
+    from systems.primitives import SCAN_END
+    from systems.scan_assembler import ScanAssembler
+
+    assembler = ScanAssembler(ScanConfig())
+    context = assembler.CreateDefaultContext()
+    assembler.GetInputPort("ins_pose").FixValue(context, np.zeros(6))
+    for d in SCANNER_DIRECTIONS:
+        assembler.ranges_input(d).FixValue(context, np.full(100, 2.0))
+    t = 0.0
+    for k in (0, -1, 1, -1, 2, 3, 4, -1):  # a sweep that stops after step 4 (stuck) ...
+        _step_assembler(assembler, context, k, t)
+        t += 0.1
+    scan = assembler.GetOutputPort("depth_scan").Eval(context)
+    assert scan.serial == 0  # ... is still being captured
+    _step_assembler(assembler, context, SCAN_END, t)  # ... until the controller ends the SCAN
+    scan = assembler.GetOutputPort("depth_scan").Eval(context)
+    assert scan.serial == 1 and not scan.complete
+    assert np.flatnonzero(scan.captured).tolist() == [0, 1, 2, 3, 4]
+    assert assembler.GetOutputPort("scan_count").Eval(context)[0] == 1
+    _step_assembler(assembler, context, SCAN_END, t + 0.1)  # a second end changes nothing
+    assert assembler.GetOutputPort("depth_scan").Eval(context).serial == 1
+    # The next SCAN starts a new scan; one that ends before any capture adds no scan.
+    _step_assembler(assembler, context, 0, t + 0.2)
+    assert assembler.GetOutputPort("depth_scan").Eval(context).serial == 0
+    fresh = ScanAssembler(ScanConfig())
+    fresh_context = fresh.CreateDefaultContext()
+    _step_assembler(fresh, fresh_context, SCAN_END, 0.0)
+    assert fresh.GetOutputPort("scan_count").Eval(fresh_context)[0] == 0
+
+
+def test_the_categorizer_reads_a_scan_cut_short_if_it_has_enough_steps(rig):
+    from systems.terrain_categorizer import CategorizerConfig, TerrainCategorizer, \
+        decode_observations
+
+    full = rig.scan((1, 1), heading=0.0)
+    for steps, read in ((6, True), (3, False)):
+        partial = DepthScan(ranges=full.ranges.copy(), poses=full.poses.copy(),
+                            captured=np.arange(20) < steps, serial=7, t_start=full.t_start,
+                            t_end=full.t_end)
+        partial.ranges[:, steps:] = np.nan
+        partial.poses[steps:] = np.nan
+        categorizer = TerrainCategorizer(rig.mounts, CategorizerConfig(num_rows=ROOM.height))
+        context = categorizer.CreateDefaultContext()
+        categorizer.GetInputPort("depth_scan").FixValue(context, partial)
+        categorizer.CalcForcedDiscreteVariableUpdate(context, context.get_mutable_discrete_state())
+        serial, cell, cells = decode_observations(
+            categorizer.GetOutputPort("observations").Eval(context))
+        assert (serial == 7) == read
+        if read:
+            assert cell == (1, 1)
+            assert [c["terrain"] for c in cells] == [0, 0, 0, 0]  # open floor all round
+
+
+def test_merged_perception_boxes_render_the_same_depth_images(monkeypatch):
+    """The anchored boxes' perception role is one mesh (diagrams.static_geometry): a scan next
+    to rubble, a chair and a victim reads the same ranges as with every box on its own."""
+    import diagrams.static_geometry as SG
+
+    spec = parse_world_spec("""name: merge_room
+cell_size: 0.6
+wall_height: 1.0
+floor: |
+  #######
+  #r . v#
+  #     #
+  #. 1 c#
+  #     #
+  #. . R#
+  #######
+""")
+    depth_profile = _depth_profile_module()
+    scans = {}
+    anchor = SG.AnchorStaticGeometry
+    for merge in (True, False):
+        monkeypatch.setattr(SG, "AnchorStaticGeometry",
+                            lambda *a, merge=merge, **k: anchor(*a, merge_perception=merge))
+        diagram, handles = depth_profile.MakeScanDiagram(spec=spec, heading_yaw=0.0, seed=1)
+        scans[merge], _, _ = depth_profile.RunScan(diagram, handles)
+    a, b = scans[True].ranges, scans[False].ranges
+    assert np.array_equal(np.isfinite(a), np.isfinite(b)) and np.isfinite(a).sum() > 1000
+    finite = np.isfinite(a)
+    np.testing.assert_allclose(a[finite], b[finite], atol=1e-4)

@@ -23,7 +23,7 @@ The graph (Max nodes; primitive actions of :mod:`maxq.domains.usar.task` in brac
     |   `-- HumanControl      (no state)
     |       `-- [request_human]
     |-- ClaimSubscene(k), k = 0, 1 (offered only without a claim: a claim is kept until
-    |   |                        its sub-scene is explored or given up, or moves to a much
+    |   |                        its sub-scene is explored or given up, or moves to a
     |   |                        nearer free one, TaskConfig.reclaim_margin)
     |   `-- [claim sub-scene slot k]
     `-- HumanControl

@@ -172,7 +172,11 @@ class TaskConfig:
         reclaim_margin: a held claim moves to the nearest free sub-scene (claim slot 0) when
             that one's nearest target is nearer than the claimed one's by more than this (in
             planning cost: flat moves, see ``climb_cost`` and ``turn_aware``); None: a claim
-            is kept until its sub-scene is explored or given up.
+            is kept until its sub-scene is explored or given up. The default 0 keeps every
+            robot on its nearest free sub-scene, as explore_lite re-picks its goal: with 8, a
+            3D team of three on World 4 took 456 s to 92.5 % (0.62 of one robot's time), with
+            0 256-356 s (0.41-0.59), and the cell-level World 4 team of three 299 against 236
+            s to 90 % (median of 8 seeds); one robot on the held-out maps, 549 against 522 s.
         standby_s: in a team, a robot whose map has nothing reachable left while a teammate
             still explores stands by this long (in seconds) and looks again (teammates are
             passing obstacles, and the map they grow may open frontier again;
