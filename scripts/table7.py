@@ -18,14 +18,16 @@ folder ``DIR/<world>_<config>/`` (``metrics.json``, ``timeseries.csv``, ``explor
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
-Measured (2026-12-14, seed 0, the shipped policy; ``--worlds world3 world4``): one robot reaches
-the thesis's coverage in 581 s on World 3 (98.8 % explored in all) and 731 s on World 4 (100 %),
-autonomous and semi-autonomous alike (one request each), every victim found, no false tag; the
-teleoperated runs took 920 s and 1226 s. Three robots: World 3 279 s (0.48 of one robot), World
-4 456 s (0.62: the team is not twice as fast there; the cell-level task shows the same limit),
-all victims, no false tags. About 85 s of wall time per one-robot mission, 110-230 s for three.
-World 1 / World 2 (``scripts/experiments.py``): one robot 580 s / 874 s to 100 %, three robots
-210 s / 468 s (the teleoperated runs: 432 s and 526 s).
+Measured (2026-12-14, seed 0, the shipped policy, ``python scripts/table7.py --jobs 2 --out
+out/table7``, 10 minutes): one robot reaches the thesis's coverage in 461 s on World 3 (100 %
+explored in the end) and 630 s on World 4 (100 %), autonomous and semi-autonomous alike, every
+victim found, no false tag, against the teleoperated 920 s and 1226 s. Three robots: World 3
+187 s (0.41 of one robot's time), World 4 262 s (0.42), all victims, no false tags. On World 1
+and World 2 one robot is slower than the teleoperator (100 % in 503 s and 961 s against 432 s
+and 526 s: an open hall and rooms that a person crosses at a glance, cell by cell for the
+robot, every cell swept); three robots take 215 s and 428 s. Real-time factor 10.0-11.1 for
+one robot with two missions running at once, 3.4-3.7 for three. Before the claim and
+recovery rules of this date (reclaim margin 8): World 3 581 / 279 s, World 4 731 / 456 s.
 """
 
 import argparse

@@ -18,45 +18,41 @@ Methods compared (``METHODS``):
 Scenes: training maps are ``random_world_spec(seed)`` for seeds ``train_seed .. +maps``; held-out
 maps use seeds from ``HELD_OUT_SEED`` on, which no training run uses.
 
-Measured (2-core machine, 2026-12-14, shared with 3D runs; durations calibrated on the 3D P3AT,
+Measured (2-core machine, 2026-12-14; durations calibrated on the 3D P3AT,
 ``maxq.domains.usar.domain.Durations``: SCAN 3.18 s, quarter turn 3.25 s, move 2.45 s). Training:
-``python scripts/train_maxq.py --maps 100 --trials 500 --robots 1 --seed 0 --out
-policies/usar_maxq.npz``: 91,767 primitive steps in 52 s (1,778 steps/s); flat-q (``--method
-flat-q``): 157,542 steps in 81 s (1,947 steps/s).
+``python scripts/train_maxq.py --maps 100 --trials 500 --robots 1 --seed 0 --control-mode
+semi-autonomous --out policies/usar_maxq.npz``: 87,785 primitive steps in 50 s (1,767 steps/s);
+flat-q (``--method flat-q``): about 80 s.
 
 Held-out maps (``python scripts/evaluate.py --policy policies/usar_maxq.npz --flat-policy
 policies/usar_flat_q.npz --maps 100 --seed 0 --out out/usar_eval``), semi-autonomous /
-autonomous: maxq explored 1.000 / 0.915, victims identified 1.000 / 0.910, false tags per
-mission 0.05 / 0.03, collisions 0.29 / 0.23, time to 90 % 549 / 534 s (100 / 83 missions reach
-90 %), mission 734 / 610 s; frontier 1.000 / 0.950, 0.995 / 0.945, 0.11 / 0.10, 0.13 / 0.13,
-510 / 489 s (100 / 89), 703 / 600 s; flat-q 1.000 / 0.903, 0.545 / 0.500, false tags 0.42 /
-0.37, collisions 1.46 / 1.11, time to 90 % 765 / 744 s (100 / 80); maxq-frozen 1.000 / 0.911,
-1.000 / 0.905, collisions 0.25 / 0.20, 554 / 533 s. Training seed 1 (same command, ``--seed
-1``): semi-autonomous explored 1.000, victims 1.000, time to 90 % 576 s.
+autonomous: maxq explored 0.999 / 0.910, victims identified 0.995 / 0.935, false tags per
+mission 0.02 / 0.01, collisions 0.23 / 0.23, time to 90 % 522 / 498 s (100 / 81 missions reach
+90 %), mission 705 / 582 s; frontier 0.999 / 0.932, 1.000 / 0.935, 0.14 / 0.13, 0.16 / 0.16,
+513 / 487 s (99 / 83), 711 / 593 s; flat-q 0.921 / 0.897, 0.455 / 0.445, false tags 0.43 /
+0.39, collisions 0.51 / 0.50, time to 90 % 660 / 651 s (86 / 80); maxq-frozen 1.000 / 0.920,
+0.995 / 0.945, collisions 0.21 / 0.20, 525 / 500 s. Training seeds 1 and 2 (same command,
+``--seed``, before the ramp cost): semi-autonomous time to 90 % 546 and 525 s.
 
-Where MAXQ loses: it is about 8 % slower to 90 % than greedy frontier (549 against 510 s
-semi-autonomously; the gap grows evenly, 132 / 119 s at 30 %, 396 / 358 s at 70 %), and
-autonomously it explores less (0.915 against 0.950) and finds fewer victims (0.910 against
-0.945). Per mission up to 90 % (``python scripts/usar_misses.py --policy
-policies/usar_maxq.npz --maps 100 --out DIR``, semi-autonomous): MAXQ drives 92 moves (224 s)
-against 84 (205 s), turns 38 times (125 s) against 35 (114 s), sweeps as often (55 map SCANs),
-waits as long for the operator (16 against 15 s) and re-scans candidates 2.3 times against 0.5
-(7 against 2 s); it revisits 41 cells against 33 for the same 53 cells seen. The extra driving
-is the order the claimed sub-scenes impose (one 3 x 3 sub-scene after the other); letting a
-claim move to a much nearer free sub-scene (``TaskConfig.reclaim_margin``) cut it from 566 to
-549 s (training seed 1: 578 to 576 s). Tried before that rule and not kept, since they did not
-help beyond the spread between training seeds: claim slots ranked by explore_lite's cost (3 x
-distance - frontier cells) instead of distance (612 / 603 s for training seeds 0 / 1 against
-589 / 580 s), each cone's target chosen by that cost instead of the nearest cell (588 / 572 s
-against 566 / 578 s), and bigger sub-scenes (6 cells: 624 s; one sub-scene for the whole 9 x 9
-map: 563 s, explored 0.993). Autonomously there is no operator to reopen a map closed by a
-misread cell or to free a robot from rubble: of the 18 victims MAXQ misses on the 100 maps, 7
-are behind a misread cell, 9 in missions that end stuck and 2 are candidates left open (no
-path to them in the map); frontier misses 11 (6, 4, 1 dismissed). 11 MAXQ missions end stuck
-against 9 (6.1 climbs per mission against 5.5, each with the 2 % stuck chance).
-Semi-autonomously no victim is missed (frontier: 1 dismissed). MAXQ beats frontier on false
-tags (0.05 against 0.11 per mission) and, semi-autonomously, on victims (1.000 against 0.995),
-and flat Q on victims, false tags, collisions and time.
+Where MAXQ loses: to 90 % it is 1.8 % slower than greedy frontier semi-autonomously (522
+against 513 s; on the 99 maps both reach 90 %, 521 against 513 s, a paired difference of 8 +-
+10 s, standard error), and autonomously it explores less (0.910 against 0.932). Per mission
+up to 90 % (``python scripts/usar_misses.py --policy policies/usar_maxq.npz --maps 100 --mode
+semi-autonomous --out DIR``, before the ramp cost): MAXQ drives as far as frontier (84 moves,
+205 s, 34 revisits against 33), turns less (110 against 114 s) and sweeps as often (55 map
+SCANs), but waits longer for the operator (22 against 15 s: it climbs more rubble, 6 of its
+requests before 90 % were for a stuck robot against 2) and re-scans candidates 2.3 times
+against 0.5 (7 against 2 s): Table 6 pays +2 for a tag at high certainty and -2 at low, so
+it scans a candidate of middling evidence once more before tagging, which also gives it
+fewer false tags (0.02 against 0.14). The reclaim rule closed most of the gap: with a claim
+kept until it is more than 8 moves farther than a free sub-scene, MAXQ was 8 % slower (549
+against 510 s), the extra driving being the order the claimed 3 x 3 sub-scenes impose; with 0
+(the claim always moves to the nearest free sub-scene, as explore_lite re-picks its goal) its
+driving is frontier's. Tried before and not kept: claim slots ranked by explore_lite's cost
+(3 x distance - frontier cells) instead of distance, each cone's target chosen by that cost,
+and bigger sub-scenes (6 cells; one sub-scene for the whole 9 x 9 map). Autonomously there is
+no operator to reopen a map closed by a misread cell or to free a robot from rubble. MAXQ beats
+frontier on false tags and flat Q on victims, false tags, collisions and time.
 
 Before the task rules of 2026-12-14 (issue 5's gaps, with the 7.97 s SCAN: maxq 0.960 / 0.893
 explored, victims 0.975 / 0.925, 926 s to 90 % against frontier's 817 s) every one of the 5
@@ -73,21 +69,24 @@ blacklisted frontier is retried once nothing else is left and the map has grown;
 candidates are navigation targets until tagged or dismissed; a semi-autonomous mission ends
 when the operator hands the robot straight back, not after a drive that has not shown it a
 frontier yet; a lone robot's claim sends no radio message; a claim moves to a free sub-scene
-whose nearest target is more than 8 moves nearer (:mod:`maxq.domains.usar.task`).
+whose nearest target is nearer (:mod:`maxq.domains.usar.task`).
 
-Worlds (``python scripts/evaluate.py --policy policies/usar_maxq.npz --world world3 world4
---methods maxq frontier --robots 1 2 3 --repeats 3 --out /tmp/ev34``), autonomous, 1 / 2 / 3
-robots, mean mission time and the time to 90 % per mission: World 3 maxq 620 / 330 / 220 s,
-t90 348, 339, 382 / 243, 268, 228 / 169, 160, 210 s, every victim, no false tag; frontier 596 /
-347 / 251 s, t90 514, 507, 469 / 242, 212, 273 / 195, 202, 200 s, 26 of 27 victims, 5 false
-tags. World 4 maxq 837 / 614 / 598 s, t90 704, 737, 636 / 339, 408, 710 / 295, 364, 710 s, all
-victims, no false tag; frontier 843 / 501 / 540 s, t90 617, 716, 551 / 305, 264, never / 321,
-296, 554 s, 26 of 27 victims, 4 false tags. Semi-autonomously (the operator at hand) the two
-slow World 4 team missions reach 90 % in 363 and 376 s: two robots cover 90 % of World 4 in
-339-408 s and three in 348-376 s, against 636-737 s for one; on World 3 three robots take
-160-199 s against 339-382 s for one. The teleoperated times of
-Table 7 (World 3 920 s at 93.8 %, World 4 1226 s at 92.5 %) are well beaten by one robot with
-these durations.
+Teams on Worlds 3 and 4 (``python scripts/evaluate.py --policy policies/usar_maxq.npz --world
+world3 world4 --methods maxq frontier --robots 1 2 3 --repeats 5 --control-modes autonomous
+semi-autonomous --out out/usar_teams``; coverage over time and over team steps in the PNGs
+there), autonomous, the time to 90 % of the five missions with 1 / 2 / 3 robots: World 3 maxq
+398, 462, 363, 371, 418 / 261, 373, 247, 267, 238 / 171, 145, 213, 154, 166 s (median 398 /
+261 / 166: two robots 0.66, three 0.42 of one robot's time); frontier 429-490 / 198-256 /
+157-210 s (one mission of three never reached 90 %). World 4 maxq never (stuck), 733, 660,
+571, 653 / 347, 397, 377, 349, 332 / 342, 232, 310, 302, 247 s (median 657 / 349 / 302: 0.53
+and 0.46); frontier 525-715 / 309-354 / 196-257 s. Semi-autonomously World 4 maxq 571-733 /
+332-414 / 246-306 s (median 660 / 377 / 264: 0.57 and 0.40). Every victim identified by the
+maxq teams (one robot alone missed one on World 4, stuck), false tags 0-0.2 per mission against
+frontier's 0.2-0.6. A robot with nothing left in its map stands by while a teammate explores
+(:meth:`maxq.domains.usar.task.UsarTeam.stand_by`): before that rule robots boxed in by their
+teammates at the start ended their missions at 10 s, and World 4 with three robots took 755 s
+to 90 % on its first mission. The teleoperated times of Table 7 (World 3 920 s at 93.8 %,
+World 4 1226 s at 92.5 %) are well beaten by one robot with these durations.
 """
 
 from __future__ import annotations
