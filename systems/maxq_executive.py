@@ -44,8 +44,10 @@ skid-steering on a ramp or on rubble) drives out of its cell, backward or forwar
 map holds traversable (``recovery_moves``, a navigation stack's recovery behaviour), and the task
 hears of the rotation from there. Semi-autonomously, a robot whose primitives finished STUCK
 ``stuck_help_reports`` times in a row (the move controller's stuck detection; the MissionMonitor's
-stuck run begins at two) tells the task it is stuck: the hierarchy's Human Control asks for the
-operator (reason STUCK), who frees it; autonomously it goes on trying by itself.
+stuck run begins at two; a STUCK with a teammate in the way or within ``rotation_clearance`` of a
+turn does not count: the yield and clearance rules wait for it) tells the task it is stuck: the
+hierarchy's Human Control asks for the operator (reason STUCK), who frees it; autonomously it
+goes on trying by itself.
 
 Ports (``<name>`` = robot1, robot2, ...):
 
@@ -608,9 +610,12 @@ class MaxqExecutive(LeafSystem):
         view = s.team.iface.view(k)
         task_pose = self._task_pose(view.pose, pose, run.primitive)
         if finished and run.finished_at < 0:  # (a SCAN is polled until its observation came)
-            run.stuck_reports = run.stuck_reports + 1 if int(state) == Status.STUCK else 0
-            if not run.stuck_reports:
-                run.recoveries = 0
+            if int(state) != Status.STUCK:
+                run.stuck_reports = run.recoveries = 0
+            elif not self._pinned_by_teammate(context, k, view.pose, run.primitive):
+                # (A robot jammed against a teammate is not stuck: the yield and clearance
+                # rules wait for the teammate to move.)
+                run.stuck_reports += 1
         recovering, run.recovering = run.recovering, False
         if run.primitive in _ROTATIONS and finished and run.stuck_reports >= 2 and \
                 run.recoveries < cfg.recovery_moves:
@@ -696,6 +701,16 @@ class MaxqExecutive(LeafSystem):
         here = self._pose(context, k)
         return any(math.hypot(p[0] - cx, p[1] - cy) <= cfg.teammate_yield_distance or
                    math.hypot(p[0] - here[0], p[1] - here[1]) <= cfg.teammate_contact_distance
+                   for j in range(len(self._robots)) if j != k
+                   for p in (self._pose(context, j),))
+
+    def _pinned_by_teammate(self, context, k, before, primitive: Primitive) -> bool:
+        """A move's way is blocked by a teammate (:meth:`_teammate_blocking`), or a teammate
+        is within ``rotation_clearance`` of a robot turning or sweeping."""
+        if primitive in (Primitive.FORWARD, Primitive.BACKWARD):
+            return self._teammate_blocking(context, k, before, primitive)
+        here = self._pose(context, k)
+        return any(math.hypot(p[0] - here[0], p[1] - here[1]) <= self._config.rotation_clearance
                    for j in range(len(self._robots)) if j != k
                    for p in (self._pose(context, j),))
 

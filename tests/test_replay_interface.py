@@ -317,3 +317,24 @@ def test_a_robot_that_cannot_turn_drives_out_of_its_cell():
     exe, context, s = _single()
     _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 1, pose)
     assert _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 2, pose) is not None
+
+
+def test_a_stall_against_a_teammate_is_not_counted_as_stuck():
+    from systems.primitives import Status
+
+    exe = MaxqExecutive(PAIR, ["robot1", "robot2"], make_learner("maxq"), cell_size=0.6,
+                        num_rows=PAIR.height,
+                        config=MaxqExecutiveConfig(control_mode="semi-autonomous"))
+    context = exe.CreateDefaultContext()
+    s = exe.get_state(context)
+    run = s.runs[0]
+    exe.input("robot2", "ins_pose").FixValue(context, _centre(0, 1, dx=0.1))  # in the way
+    for seq in (1, 2, 3, 4):
+        rec = _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, seq, _centre(0, 0))
+        if rec is not None:
+            assert not rec.stuck
+    assert run.stuck_reports == 0
+    exe.input("robot2", "ins_pose").FixValue(context, _centre(1, 3))  # gone
+    for seq in (5, 6, 7):
+        rec = _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, seq, _centre(0, 0))
+    assert run.stuck_reports == 3 and rec.stuck
