@@ -236,3 +236,28 @@ def test_a_greedy_team_waits_for_a_boxed_in_teammate():
     assert team.steps[1] >= 3  # it left its start cell once robot 0 made way
     with pytest.raises(ValueError, match="standby_s"):
         T.UsarTeam(world, config=T.TaskConfig(standby_s=0.0))
+
+
+def test_bump_edges_are_opened_again_when_nothing_else_is_reachable():
+    world = spec("""
+###########
+#1 . . . .#
+###########
+""")
+    team = T.UsarTeam(world, config=T.TaskConfig(bump_marks="edge"), domain_config=PERFECT,
+                      seed=0)
+    assert not team.analyse(0).mission_done
+    # A blocked move east marked the edge (a teammate or a door post stopped the 3D robot).
+    team.map.record_wall(0, 0, 0, 0)
+    team.bump_walls.add((0, 0, 0))
+    s = team.analyse(0)
+    assert not s.mission_done and not team.map.view(0).wall_at(0, 0, 0)  # opened again
+    # Blocked again with no new cell known since: the edge stays closed, the mission is over.
+    team.map.record_wall(0, 0, 0, 0)
+    team.bump_walls.add((0, 0, 0))
+    assert team.analyse(0).mission_done and team.map.view(0).wall_at(0, 0, 0)
+    # A wall a sweep saw is not forgiven.
+    scanned = T.UsarTeam(world, config=T.TaskConfig(bump_marks="edge"), domain_config=PERFECT,
+                         seed=0)
+    scanned.map.record_wall(0, 0, 0, 0)
+    assert scanned.analyse(0).mission_done

@@ -206,7 +206,8 @@ class TaskConfig:
     # cell-level domain only blocking cells and walls stop a move) or "edge" (the edge cannot be
     # crossed: the 3D robot, 0.47 m wide in 0.57 m doors, can be stopped by a door post or a
     # sideways tilt with the cell beyond open; a later sweep must not reopen it, and the cell may
-    # still be reached from another side).
+    # still be reached from another side; when nothing else is reachable and the map has grown,
+    # the bump edges are opened again: UsarTeam.analyse).
     bump_marks: str = "cell"
 
     def validate(self) -> None:
@@ -358,6 +359,10 @@ class UsarTeam:
         self.moved = [False] * num_robots
         self.claim_end = [""] * num_robots  # why the last claim ended: explored / given_up
         self.standing_by = [False] * num_robots  # (stand_by)
+        # Edges marked impassable by a blocked move (bump_marks = "edge"), and the team map's
+        # known cells when they were last forgiven (see analyse).
+        self.bump_walls: set[tuple[int, int, int]] = set()
+        self.forgiven_known = -1
         self.log = MissionLog()
         self.total_cells = spec.num_cells
         self._real = np.zeros((spec.height, spec.width), dtype=bool)
@@ -491,6 +496,20 @@ class UsarTeam:
                 # (A candidate seen from where the robot stands is Victim Identification's.)
                 frontier[(int(i) + grid.row0, int(j) + grid.col0)] = best
         frontier = self._unblacklisted(robot, frontier)
+        if not frontier and self.bump_walls:
+            # Nothing reachable, but blocked moves closed edges: a 3D robot is stopped by a
+            # teammate that pinned it, a door post or a sideways tilt as well as by a wall, so
+            # when the map has grown since they were last forgiven, the bump edges are opened
+            # again (as blacklisted frontiers are retried) and the robot looks once more. (Three
+            # robots jostling in World 4's start office closed it for two of them, who stood by
+            # for 500 s.) A real wall stops the next move again, or a sweep maps it.
+            known = int((self.map.merged.cls != UNKNOWN).sum())
+            if known != self.forgiven_known:
+                self.forgiven_known = known
+                for edge in self.bump_walls:
+                    self.map.forget_wall(*edge)
+                self.bump_walls.clear()
+                return self.analyse(robot)
         # Tiles: claims of teammates, candidate slots.
         tiles: dict[tuple[int, int], list] = {}
         for cell, (d, spot) in frontier.items():
@@ -815,6 +834,7 @@ class UsarTeam:
                                              for k in range(self.num_robots) if k != robot}:
                 if self.config.bump_marks == "edge":
                     self.map.record_wall(robot, r, c, move_h)
+                    self.bump_walls.add((r, c, move_h))
                 else:
                     self.map.record_class(robot, r + dr, c + dc, int(Terrain.NON_CLIMBABLE))
             return rw.collision

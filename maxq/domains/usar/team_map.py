@@ -177,6 +177,17 @@ class OccupancyGrid:
             self.wall[i + dr, j + dc, (heading + 2) % 4] = True
             self.version += 1
 
+    def clear_wall(self, row: int, col: int, heading: int) -> None:
+        """Opens the edge on side ``heading`` of (row, col), on both sides (if in the grid)."""
+        dr, dc = _STEPS[heading]
+        if not (self.contains(row, col) and self.contains(row + dr, col + dc)):
+            return
+        i, j = row - self.row0, col - self.col0
+        if self.wall[i, j, heading] or self.wall[i + dr, j + dc, (heading + 2) % 4]:
+            self.wall[i, j, heading] = False
+            self.wall[i + dr, j + dc, (heading + 2) % 4] = False
+            self.version += 1
+
     def add_victim_evidence(self, row: int, col: int, llr: float) -> None:
         self.ensure(row, col)
         self.victim_llr[row - self.row0, col - self.col0] += llr
@@ -380,6 +391,12 @@ class TeamMap:
     def record_wall(self, robot: int, row: int, col: int, heading: int) -> None:
         self.robots[robot].set_wall(row, col, heading)
         self.merged.set_wall(row, col, heading)
+
+    def forget_wall(self, row: int, col: int, heading: int) -> None:
+        """Opens an edge in every robot's grid and the merged one (a wall that only a blocked
+        move put there: see ``UsarTeam.bump_walls``)."""
+        for g in (*self.robots, self.merged):
+            g.clear_wall(row, col, heading)
 
     def record_victim_evidence(self, robot: int, row: int, col: int, llr: float) -> None:
         self.robots[robot].add_victim_evidence(row, col, llr)
