@@ -261,19 +261,3 @@ def test_bump_edges_are_opened_again_when_nothing_else_is_reachable():
                          seed=0)
     scanned.map.record_wall(0, 0, 0, 0)
     assert scanned.analyse(0).mission_done
-
-
-def test_a_claim_skips_a_sub_scene_a_teammate_claimed_since_the_robot_looked():
-    world = spec("""
-#############
-#1 . . . . .#
-#           #
-#2 . . . . .#
-#############
-""")
-    team = T.UsarTeam(world, num_robots=2, domain_config=PERFECT, seed=0)
-    s1 = team.analyse(1)  # robot 2 looks first ...
-    team.claims[0] = s1.claim_slots[0]  # ... then robot 1 claims robot 2's nearest sub-scene
-    team.states[1] = s1  # robot 2 decides on what it saw
-    team.step(1, T.CLAIM_0)
-    assert team.claims[1] is not None and team.claims[1] != team.claims[0]

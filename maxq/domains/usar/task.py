@@ -746,17 +746,12 @@ class UsarTeam:
                 # (the operator drives at most TaskConfig.operator_steps cells per request).
                 self.served[robot] = not driven
         elif action in CLAIM_ACTIONS:
-            reward += rw.step
-            if self.num_robots > 1:  # the claim is a radio message to the teammates
-                self._spend(robot, self.config.claim_s)
-                if any(self.claims[k] in s.claim_slots for k in range(self.num_robots)
-                       if k != robot and self.claims[k] is not None):
-                    # A teammate claimed one of the slots since this robot looked (e.g. while
-                    # both sent their claims): the slots are ranked again without it.
-                    s = self.analyse(robot)
             t = s.claim_slots[action - CLAIM_0]
             if t is None:
                 t = s.claim_slots[0]  # an absent second slot falls back to the nearest
+            reward += rw.step
+            if self.num_robots > 1:  # the claim is a radio message to the teammates
+                self._spend(robot, self.config.claim_s)
             if t is not None and t != s.claim:
                 if s.claim is not None:
                     reward += rw.subscene_left_unexplored
