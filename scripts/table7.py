@@ -19,19 +19,18 @@ folder ``DIR/<world>_<config>/`` (``metrics.json``, ``timeseries.csv``, ``explor
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
 Measured (2026-12-14, the shipped policy, ``python scripts/table7.py --jobs 2 --out out/table7``,
-10 minutes; the World 3 / World 4 three-robot rows re-run after the last team rule): seed 0,
-one robot reaches the thesis's coverage in 461 s on World 3 (100 % explored in the end) and
-630 s on World 4 (100 %), autonomous and semi-autonomous alike, every victim found, no false
-tag, against the teleoperated 920 s and 1226 s; three robots take 288 s on World 3 (0.62 of
-one robot's time) and 262 s on World 4 (0.42). Seed 1 (``--seed 1``): one robot 468 s / 804 s,
-three robots 220 s (0.47) / 362 s (0.45). All victims, no false tags in every run. The World 3
-team time swings with the seed (187 s at seed 0 one commit earlier, 320 s at seed 1): three
-P3ATs meet in its 0.57 m doors and yield to each other (up to 12 yields a robot). On World 1
-and World 2 one robot is slower than the teleoperator (100 % in 503 s and 961 s against 432 s
-and 526 s: open floor that a person crosses at a glance, swept cell by cell by the robot); three
-robots take 215 s and 428 s. Real-time factor 10.0-11.5 for one robot with two missions running
-at once, 3.4-4.0 for three. Before the claim and recovery rules of this date (reclaim margin 8):
-World 3 581 / 279 s, World 4 731 / 456 s.
+10 minutes): seed 0, one robot reaches the thesis's coverage in 461 s on World 3 (100 % explored
+in the end) and 630 s on World 4 (100 %), autonomous and semi-autonomous alike, every victim
+found, no false tag, against the teleoperated 920 s and 1226 s; three robots take 187 s on World
+3 (0.41 of one robot's time) and 262 s on World 4 (0.42). Seed 1 (``--seed 1``): one robot 468 s
+/ 804 s, three robots 320 s (0.68) / 362 s (0.45). All victims, no false tags in every run. The
+World 3 team time swings with the seed: three P3ATs meet in its 0.57 m doors and corridors and
+yield to each other (up to 12 yields a robot). On World 1 and World 2 one robot is slower than
+the teleoperator (100 % in 503 s and 961 s against 432 s and 526 s: open floor that a person
+crosses at a glance, swept cell by cell by the robot); three robots take 215 s and 428 s.
+Real-time factor 10.0-11.5 for one robot with two missions running at once, 3.4-4.0 for three.
+Before the claim and recovery rules of this date (reclaim margin 8): World 3 581 / 279 s, World
+4 731 / 456 s.
 """
 
 import argparse
