@@ -53,14 +53,14 @@ with their numbers, are printed.
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
 Measured (2026-12-14, ``python scripts/experiments.py --out out/experiments --jobs 2``, seed 0;
-about 20 minutes): the team claims hold in all three pairs (time to the single robot's final
-coverage: structured 322 s vs 732 s, unstructured autonomous 298 s vs 794 s, semi-autonomous 394
+about 12 minutes): the team claims hold in all three pairs (time to the single robot's final
+coverage: structured 322 s vs 732 s, unstructured autonomous 298 s vs 794 s, semi-autonomous 365
 s vs 792 s). The semi-autonomous claim does not: semi-autonomous explores as much (100 % in all
-four rows) but with as many incapacitations or more (one robot 2 vs 2; the team 1 vs 0). Both
-one-robot incapacitations are on World 3, in either mode: at 524 s the P3AT sat on the rubble
-at (7, 1) and neither its own moves nor the operator's (who came 30 s after the request and
-backed it up, then drove it west) got it well inside another cell within the 60 s the monitor
-allows; the second is a stuck run (autonomous) or a flip (semi-autonomous) near the end.
+four rows) but not with fewer incapacitations (one robot 2 vs 1; the team 0 vs 0). On World 3,
+in either mode, at 524 s the P3AT sits on the rubble at (7, 1): its own moves and the
+operator's (who comes 30 s after the request, backs it up, then drives it west) end STUCK, and
+it is not well inside another cell within the 60 s the monitor allows; the semi-autonomous run
+also flips near its end.
 """
 
 from __future__ import annotations
