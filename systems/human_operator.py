@@ -38,7 +38,7 @@ import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from maxq.domains.usar.interface import HEADING_STEPS, rotate_to
+from maxq.domains.usar.interface import rotate_to
 from maxq.domains.usar.operator import ScriptedOperator
 from systems.command_arbiter import (
     OPERATOR,
@@ -218,8 +218,7 @@ class HumanOperator(LeafSystem):
         order = [(heading + q) % 4 for q in (2, 1, 3, 0)]
         for drivable in ({Terrain.OPEN}, PASSABLE):
             for h in order:
-                dr, dc = HEADING_STEPS[h]
-                q = (r + dr, c + dc)
+                q = spec.neighbour(r, c, h)
                 if not spec.in_bounds(*q) or spec.wall_between(r, c, h) or q in others or \
                         spec.terrain(*q) not in drivable:
                     continue

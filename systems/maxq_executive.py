@@ -668,7 +668,7 @@ class MaxqExecutive(LeafSystem):
         key = f"{run.primitive.name}:{outcome.name}"
         run.outcomes[key] = run.outcomes.get(key, 0) + 1
         fallen = view.fallen or outcome == Outcome.FELL
-        stuck = view.stuck or (self._config.control_mode == "semi-autonomous" and
+        stuck = view.stuck or (cfg.control_mode == "semi-autonomous" and
                                0 < cfg.stuck_help_reports <= run.stuck_reports)
         rec = PrimitiveRecord(
             primitive=TaskPrimitive(run.task_primitive), outcome=outcome, pose=task_pose,
@@ -697,22 +697,23 @@ class MaxqExecutive(LeafSystem):
         of the cell robot k's move from task pose ``before`` goes to, or within
         ``teammate_contact_distance`` of robot k."""
         cfg = self._config
-        cx, cy = self._centre(self._move_target(before, primitive)[1])
-        here = self._pose(context, k)
-        return any(math.hypot(p[0] - cx, p[1] - cy) <= cfg.teammate_yield_distance or
-                   math.hypot(p[0] - here[0], p[1] - here[1]) <= cfg.teammate_contact_distance
-                   for j in range(len(self._robots)) if j != k
-                   for p in (self._pose(context, j),))
+        target = self._centre(self._move_target(before, primitive)[1])
+        return self._teammate_within(context, k, target, cfg.teammate_yield_distance) or \
+            self._teammate_within(context, k, self._pose(context, k)[:2],
+                                  cfg.teammate_contact_distance)
 
     def _pinned_by_teammate(self, context, k, before, primitive: Primitive) -> bool:
         """A move's way is blocked by a teammate (:meth:`_teammate_blocking`), or a teammate
         is within ``rotation_clearance`` of a robot turning or sweeping."""
         if primitive in (Primitive.FORWARD, Primitive.BACKWARD):
             return self._teammate_blocking(context, k, before, primitive)
-        here = self._pose(context, k)
-        return any(math.hypot(p[0] - here[0], p[1] - here[1]) <= self._config.rotation_clearance
-                   for j in range(len(self._robots)) if j != k
-                   for p in (self._pose(context, j),))
+        return self._teammate_within(context, k, self._pose(context, k)[:2],
+                                     self._config.rotation_clearance)
+
+    def _teammate_within(self, context, k, xy, distance: float) -> bool:
+        """A teammate of robot k (by its INS position) is within ``distance`` (m) of ``xy``."""
+        return any(math.hypot(*(self._pose(context, j)[:2] - np.asarray(xy))) <= distance
+                   for j in range(len(self._robots)) if j != k)
 
     def _centre(self, cell) -> np.ndarray:
         """World (x, y) of the centre of ``cell`` = (row, col) (in metres)."""

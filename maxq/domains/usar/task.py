@@ -402,7 +402,7 @@ class UsarTeam:
         # Keyed by the sweep's end time, so a step replayed over recorded primitives (the 3D
         # adapter re-runs step() from the top) counts each sweep once.
         self.swept[robot].setdefault((r, c), set()).add(float(iface.clock(robot)))
-        before = int((self.map.merged.cls != UNKNOWN).sum())
+        before = self.map.known_cells()
         here = self.map.view(robot).class_at(r, c)
         self.map.record_visit(robot, r, c, here if here in TRAVERSABLE else int(Terrain.OPEN))
         obs = iface.observe_neighbours(robot)
@@ -413,7 +413,7 @@ class UsarTeam:
                 dr, dc = HEADING_STEPS[h]
                 self.map.record_class(robot, r + dr, c + dc, obs.classes[h])
         self._apply_detections(robot, r, c, iface.detect_victims(robot))
-        return int((self.map.merged.cls != UNKNOWN).sum()) - before
+        return self.map.known_cells() - before
 
     def _apply_detections(self, robot: int, r: int, c: int, detections) -> None:
         grid = self.map.view(robot)
@@ -503,7 +503,7 @@ class UsarTeam:
             # again (as blacklisted frontiers are retried) and the robot looks once more. (Three
             # robots jostling in World 4's start office closed it for two of them, who stood by
             # for 500 s.) A real wall stops the next move again, or a sweep maps it.
-            known = int((self.map.merged.cls != UNKNOWN).sum())
+            known = self.map.known_cells()
             if known != self.forgiven_known:
                 self.forgiven_known = known
                 for edge in self.bump_walls:
@@ -626,7 +626,7 @@ class UsarTeam:
         kept = {cell: v for cell, v in frontier.items() if cell not in self.blacklist[robot]}
         if kept or not frontier:
             return kept
-        known = int((self.map.merged.cls != UNKNOWN).sum())
+        known = self.map.known_cells()
         if known == self.retry_known[robot]:
             return kept
         self.retry_known[robot] = known
@@ -696,7 +696,7 @@ class UsarTeam:
         self.standing_by[robot] = False
         reward = 0.0
         claim_before = s.claim
-        known_before = int((self.map.merged.cls != UNKNOWN).sum())
+        known_before = self.map.known_cells()
         pose_before = iface.pose(robot)[:2]
         nav_dir = -1
         self.moved[robot] = False
@@ -761,7 +761,7 @@ class UsarTeam:
             raise ValueError(f"unknown action {action!r}; expected 0..{N_ACTIONS - 1} "
                              f"({', '.join(ACTION_NAMES)})")
         self.steps[robot] += 1
-        known_after = int((self.map.merged.cls != UNKNOWN).sum())
+        known_after = self.map.known_cells()
         pose_after = iface.pose(robot)[:2]
         # (A 3D robot pushed by a teammate may end a step in a cell that is no neighbour.)
         step = (pose_after[0] - pose_before[0], pose_after[1] - pose_before[1])

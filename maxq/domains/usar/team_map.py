@@ -392,6 +392,10 @@ class TeamMap:
         self.robots[robot].set_wall(row, col, heading)
         self.merged.set_wall(row, col, heading)
 
+    def known_cells(self) -> int:
+        """Cells of the merged map whose class is known."""
+        return int((self.merged.cls != UNKNOWN).sum())
+
     def forget_wall(self, row: int, col: int, heading: int) -> None:
         """Opens an edge in every robot's grid and the merged one (a wall that only a blocked
         move put there: see ``UsarTeam.bump_walls``)."""
