@@ -13,10 +13,13 @@ per cell a rotation if needed, FORWARD, and a SCAN, as the robot's own moves are
 scans. Then it hands the robot back (``operator_status`` = [serial, 0]). With nothing left to
 see (an unnecessary request) it hands back right after the delay. A FORWARD that ends in the
 same cell (a bump) ends the drive. A robot that asked because it is stuck (reason
-:attr:`~systems.command_arbiter.HelpReason.STUCK`) is first driven free: backed out into the
-cell behind it, or turned and driven into another neighbour (the first one of behind, left,
-right, ahead that the ground truth says is open, then climbable, with no wall between and no
-teammate in it), the way a teleoperator rocks a robot off what it is caught on; the drive
+:attr:`~systems.command_arbiter.HelpReason.STUCK`) is first driven free, the way a
+teleoperator rocks a robot off what it is caught on: backed out into the cell behind it, else
+driven on into the cell ahead, else turned and driven into the cell to its left or right (the
+neighbours the ground truth says are open, then those that are climbable, with no wall between
+and no teammate in it; straight drives first, as a P3AT caught on rubble seldom turns: World
+3's robot on the rubble at (7, 1) stalled its turns and its backward drive, and came off the way
+it had come). Each way is tried until one ends with the robot in another cell; the drive
 towards unseen cells is then planned from where it got to.
 
 Ports (``<name>`` per robot, in the order given):
@@ -90,6 +93,8 @@ class OperatorRun:
     start_cell: tuple = ()
     cells_driven: int = 0
     replan: bool = False  # a freeing drive runs: plan the drive to unseen cells after it
+    free_ways: list = dataclasses.field(default_factory=list)  # freeing drives not tried yet
+    stuck_cell: tuple = ()  # the cell a stuck robot is driven out of
 
 
 class _TeamView:
@@ -176,8 +181,12 @@ class HumanOperator(LeafSystem):
                     run.served, run.active = serial, True
                     reason = int(round(self._inputs[k]["request"].Eval(context)[1]))
                     run.replan = reason == HelpReason.STUCK
-                    run.plan = self._free_plan(context, k) if run.replan else \
-                        self._plan(context, k)
+                    if run.replan:
+                        run.free_ways = self._free_plans(context, k)
+                        run.stuck_cell = self._cell(context, k)[:2]
+                        run.plan = run.free_ways.pop(0) if run.free_ways else []
+                    else:
+                        run.free_ways, run.plan = [], self._plan(context, k)
                     run.busy, run.cells_driven = False, 0
                 continue
             if run.busy and not self._finished(context, k, run, t):
@@ -200,6 +209,17 @@ class HumanOperator(LeafSystem):
                                                                             Status.STUCK)
         if not done and t - run.started < self._config.primitive_timeout:
             return False
+        if run.free_ways or (run.replan and not run.plan):
+            # A freeing drive: when its move left the robot in the cell it was stuck in, the
+            # next way is tried; once one got it out, the others are dropped.
+            if run.code in (Primitive.FORWARD, Primitive.BACKWARD):
+                if self._cell(context, k)[:2] != run.stuck_cell:
+                    run.free_ways = []
+                elif run.free_ways:
+                    run.plan = run.free_ways.pop(0)
+            elif int(state) == Status.STUCK and run.free_ways:
+                run.plan = run.free_ways.pop(0)  # the turn of this way stalled: the next one
+            return True
         if run.code == Primitive.FORWARD:
             if self._cell(context, k)[:2] == run.start_cell or not done:
                 run.plan, run.replan = [], False  # a bump (or a timeout): the drive ends here
@@ -207,26 +227,28 @@ class HumanOperator(LeafSystem):
                 run.cells_driven += 1
         return True
 
-    def _free_plan(self, context, k) -> list[Primitive]:
-        """The drive that frees a stuck robot: into the first neighbour of behind, left, right,
-        ahead that is open (else climbable) by the ground truth, with no wall between and no
-        teammate in it; backward into the cell behind, else turn and forward. Empty if
-        there is none."""
+    def _free_plans(self, context, k) -> list[list[Primitive]]:
+        """The drives that may free a stuck robot, in the order they are tried: into the
+        neighbour behind (BACKWARD), ahead (FORWARD), left, right (a turn and FORWARD), first
+        those the ground truth says are open, then the climbable ones, each with no wall
+        between and no teammate in it. Empty if there is none."""
         spec = self._spec
         r, c, heading = self._cell(context, k)
         others = {self._cell(context, j)[:2] for j in range(len(self._robots)) if j != k}
-        order = [(heading + q) % 4 for q in (2, 1, 3, 0)]
-        for drivable in ({Terrain.OPEN}, PASSABLE):
+        order = [(heading + q) % 4 for q in (2, 0, 1, 3)]
+        ways = []
+        for drivable in ({Terrain.OPEN}, PASSABLE - {Terrain.OPEN}):
             for h in order:
                 q = spec.neighbour(r, c, h)
                 if not spec.in_bounds(*q) or spec.wall_between(r, c, h) or q in others or \
                         spec.terrain(*q) not in drivable:
                     continue
                 if h == (heading + 2) % 4:
-                    return [Primitive.BACKWARD]
-                turn = [] if h == heading else [primitive_by_name(rotate_to(h).name)]
-                return turn + [Primitive.FORWARD]
-        return []
+                    ways.append([Primitive.BACKWARD])
+                else:
+                    turn = [] if h == heading else [primitive_by_name(rotate_to(h).name)]
+                    ways.append(turn + [Primitive.FORWARD])
+        return ways
 
     def _plan(self, context, k) -> list[Primitive]:
         """Rotations, FORWARDs and SCANs of the drive towards unseen cells (may be empty)."""
