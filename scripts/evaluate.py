@@ -10,8 +10,10 @@ Methods: maxq (greedy, online updates within each mission, as the thesis runs it
 maxq-frozen (greedy, no updates), flat-q, frontier (explore_lite-style). Control modes:
 autonomous and semi-autonomous (scripted operator). Writes ``missions.csv`` (one row per
 mission), ``summary.json`` (means per method, control mode and team size, with the metric
-names of DESIGN.md) and coverage plots (explored fraction against mission time, and against
-team primitive steps).
+names of DESIGN.md; ``paired`` holds maxq minus frontier, mission by mission, for the time to 90 %
+and the explored fraction) and coverage plots (explored fraction against mission time, and
+against team primitive steps). ``--frontier-tag-llr`` sets the frontier baseline's evidence for
+a tag (default the hierarchy's high certainty, 3; see :mod:`maxq.domains.usar.baselines`).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from maxq.domains.usar import experiments as E
+from maxq.domains.usar.baselines import GreedyFrontier
 from maxq.domains.usar.domain import DomainConfig
 from maxq.domains.usar.task import CONTROL_MODES
 from worlds.spec import load_world_spec
@@ -72,6 +75,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--robots", nargs="+", type=int, default=[1])
     p.add_argument("--repeats", type=int, default=1, help="missions per world spec")
     p.add_argument("--stuck-probability", type=float, default=DomainConfig().stuck_probability)
+    p.add_argument("--frontier-tag-llr", type=float, default=GreedyFrontier().tag_llr,
+                   help="log-likelihood ratio from which the frontier baseline tags a candidate")
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--curves", nargs="*", type=Path, default=[],
                    help="training curves (<policy>.curve.csv) to plot side by side")
@@ -91,7 +96,11 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     rows, logs, summary = [], {}, {"format_version": 1, "scenes": len(scenes),
                                    "worlds": args.world or "held-out random maps",
-                                   "stuck_probability": args.stuck_probability, "results": {}}
+                                   "stuck_probability": args.stuck_probability,
+                                   "frontier_tag_llr": args.frontier_tag_llr, "results": {},
+                                   "paired": {}}
+    frontier = GreedyFrontier(tag_llr=args.frontier_tag_llr)
+    batches = {}
     for mode in args.control_modes:
         learners = {}
         for m in methods:
@@ -112,17 +121,28 @@ def main(argv: list[str] | None = None) -> int:
                 for k, spec in enumerate(tqdm(scenes, desc=key, unit="map", leave=False)):
                     metrics, cov = E.run_mission(m, spec, robots=robots, seed=args.seed * 7919 + k,
                                                  control_mode=mode, domain_config=dc,
-                                                 learner=L, trained_tables=tables)
+                                                 learner=L, trained_tables=tables,
+                                                 frontier=frontier)
                     row = {"method": m, "robots": robots, "map": k, "world": spec.name, **metrics}
                     rows.append(row)
                     batch.append(metrics)
                     logs.setdefault(key, []).append(cov)
                 s = E.summarize(batch)
                 summary["results"][key] = s
+                batches[key] = batch
                 print(f"{key:32s} explored {s['explored_fraction']:.3f} victims "
                       f"{s['victims_identified']:.3f} collisions {s['collisions']:.2f} "
                       f"t90 {s['time_to_90_s']:.0f} s ({s['missions_reaching_90']}/{s['missions']}) "
                       f"sim {s['sim_time_s']:.0f} s human {s['human_requests']:.2f}")
+            a, b = batches.get(f"maxq/{mode}/{robots}"), batches.get(f"frontier/{mode}/{robots}")
+            if a and b:
+                pair = {k: E.paired_difference(a, b, k) for k in ("time_to_90_s",
+                                                                  "explored_fraction")}
+                summary["paired"][f"maxq-frontier/{mode}/{robots}"] = pair
+                t = pair["time_to_90_s"]
+                print(f"maxq - frontier, {mode}, {robots} robot(s): time to 90 % "
+                      f"{t['mean']:+.1f} +- {t['standard_error']:.1f} s (standard error, "
+                      f"{t['missions']} missions both reach 90 %)")
     E._write_csv(args.out / "missions.csv", rows)
     E.write_json(args.out / "summary.json", summary)
     # Coverage plots: per control mode and team size, all methods.

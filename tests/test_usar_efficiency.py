@@ -195,6 +195,10 @@ def test_victim_identification_never_acts_against_its_evidence():
     assert tag_supported(state(0.3, 3)) and not dismiss_supported(state(0.3, 3))
     assert dismiss_supported(state(-0.3, 3)) and not tag_supported(state(-0.3, 3))
     assert not tag_supported(SimpleNamespace(vi=-1, candidate_llr=0.0))
+    # The frontier baseline tags from the same evidence: not on one false alarm either.
+    from maxq.domains.usar.baselines import GreedyFrontier
+    assert GreedyFrontier().tag_llr == T.HIGH_CERTAINTY_LLR == 3.0
+    assert single_high < GreedyFrontier().tag_llr <= 3.5
     names = {n.name: n for n in build_hierarchy("autonomous").nodes}
     assert names["VictimIdentification"].children == ("TagCandidate", "Scan",
                                                       "DismissCandidate")

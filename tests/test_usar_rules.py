@@ -4,6 +4,7 @@ open floor, a blacklisted frontier is retried before a mission ends, open victim
 keep it open, a semi-autonomous mission ends when the operator hands straight back, and a
 robot with nothing left in its map stands by while a teammate explores."""
 
+import math
 from types import SimpleNamespace
 
 import pytest
@@ -131,6 +132,28 @@ def test_greedy_frontier_drives_to_an_open_candidate_when_nothing_else_is_left()
     team.map.record_victim_evidence(0, 0, 2, 1.0)
     team.states[0] = team.analyse(0)
     assert GreedyFrontier().act(team, 0) == T.nav_action(0, T.NAV_FORWARD)  # facing east
+
+
+@pytest.mark.parametrize("llr,action", [(2.75, T.SCAN), (3.2, T.TAG), (-2.5, T.DISMISS)],
+                         ids=["one-false-alarm-scans", "high-certainty-tags", "dismisses"])
+def test_greedy_frontier_tags_only_on_the_hierarchys_high_certainty(llr, action):
+    team = closed_corridor()
+    team.map.record_victim_evidence(0, 0, 1, llr)
+    team.states[0] = team.analyse(0)
+    assert team.states[0].candidate == (0, 1)
+    assert GreedyFrontier().act(team, 0) == action
+
+
+def test_paired_difference_counts_only_missions_both_finished():
+    from maxq.domains.usar.experiments import paired_difference
+
+    a = [{"t": 10.0}, {"t": 20.0}, {"t": math.inf}, {"t": 7.0}]
+    b = [{"t": 12.0}, {"t": 16.0}, {"t": 5.0}, {"t": math.inf}]
+    d = paired_difference(a, b, "t")
+    assert d["missions"] == 2 and d["mean"] == pytest.approx(1.0)
+    assert d["standard_error"] == pytest.approx(3.0)  # std(-2, 4) = 4.24 / sqrt(2)
+    with pytest.raises(ValueError, match="missions"):
+        paired_difference(a, b[:3], "t")
 
 
 class StubOperator:

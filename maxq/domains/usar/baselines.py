@@ -7,7 +7,11 @@
   reach (no path, or no new cell within ``progress_timeout`` primitives); with no frontier
   left it drives next to the nearest open victim candidate. Victim candidates in
   range are scanned until the evidence decides (tag if the log-likelihood ratio passes
-  ``tag_llr``, dismiss below ``dismiss_llr``, at most ``max_scans``).
+  ``tag_llr``, dismiss below ``dismiss_llr``, at most ``max_scans``). ``tag_llr`` is the
+  hierarchy's evidence standard for a tag (``T.HIGH_CERTAINTY_LLR``, 3: the TagCandidate
+  subtask is available from there): one decoy false alarm at high certainty gives 2.75, so the
+  2 used before tagged on a single false alarm (0.14 false tags per held-out mission against
+  MAXQ's 0.02, for a time to 90 % 13 s shorter, 513 against 526 s).
 * Flat Q-learning on the same state features: :class:`FlatUsarMDP` exposes the task with one
   integer state (Navigate features x victim-identification features) and the primitive actions
   only; claims and aims are made by the nearest-frontier rule, as a flat learner has no subtasks
@@ -34,12 +38,15 @@ class GreedyFrontier:
     Args:
         potential_scale / gain_scale: explore_lite's cost weights (its defaults 3 and 1).
         progress_timeout: primitives without a new known cell before the goal is blacklisted.
+        tag_llr / dismiss_llr: tag a candidate whose victim : decoy log-likelihood ratio is
+            at least ``tag_llr``, dismiss it at most ``dismiss_llr``; scan it again in between,
+            at most ``max_scans`` times (then the sign decides).
     """
 
     potential_scale: float = 3.0
     gain_scale: float = 1.0
     progress_timeout: int = 30
-    tag_llr: float = 2.0
+    tag_llr: float = T.HIGH_CERTAINTY_LLR
     dismiss_llr: float = -2.0
     max_scans: int = 3
 

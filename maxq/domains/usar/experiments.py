@@ -287,21 +287,24 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
 # ---- evaluation ------------------------------------------------------------------------------
 def run_mission(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0,
                 control_mode: str = "autonomous", domain_config: DomainConfig | None = None,
-                learner=None, trained_tables=None) -> tuple[dict, list]:
+                learner=None, trained_tables=None,
+                frontier: GreedyFrontier | None = None) -> tuple[dict, list]:
     """One mission of ``method`` on ``spec``; returns (metrics, coverage log)."""
     start = time.perf_counter()
     team = mission_team(method, spec, robots=robots, seed=seed, control_mode=control_mode,
                         domain_config=domain_config, learner=learner,
-                        trained_tables=trained_tables)
+                        trained_tables=trained_tables, frontier=frontier)
     m = team.metrics(wall_time_s=time.perf_counter() - start)
     return m, team.log.coverage
 
 
 def mission_team(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0,
                  control_mode: str = "autonomous", domain_config: DomainConfig | None = None,
-                 learner=None, trained_tables=None) -> T.UsarTeam:
+                 learner=None, trained_tables=None,
+                 frontier: GreedyFrontier | None = None) -> T.UsarTeam:
     """Runs one mission of ``method`` on ``spec`` (as :func:`run_mission`) and returns the team
-    at its end (map, interface, log), for diagnosis."""
+    at its end (map, interface, log), for diagnosis. ``frontier``: the settings of the
+    ``frontier`` method's robots (each robot gets a copy; default ``GreedyFrontier()``)."""
     cfg = T.TaskConfig(control_mode=control_mode)
     if method in ("maxq", "maxq-frozen"):
         if trained_tables is not None:
@@ -324,7 +327,8 @@ def mission_team(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0
         stream.integer(1)  # same draw as the MDPs' scene choice, so the domain seed matches
         team = T.UsarTeam(spec, num_robots=robots, config=cfg, domain_config=domain_config,
                           seed=stream.seed_for_child())
-        policies = [GreedyFrontier().act for _ in range(robots)]
+        template = frontier if frontier is not None else GreedyFrontier()
+        policies = [dataclasses.replace(template).act for _ in range(robots)]
         run_policy_mission(team, policies)
     else:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
@@ -344,6 +348,18 @@ def summarize(rows: list[dict]) -> dict:
     out["missions_reaching_90"] = sum(1 for r in rows if math.isfinite(r["time_to_90_s"]))
     out["control_mode"] = rows[0]["control_mode"] if rows else ""
     return out
+
+
+def paired_difference(rows_a: list[dict], rows_b: list[dict], key: str = "time_to_90_s") -> dict:
+    """``key`` of method A minus method B over the missions both finished (finite values),
+    paired by position (the same scene and seed): mean, standard error and count."""
+    if len(rows_a) != len(rows_b):
+        raise ValueError(f"paired_difference: {len(rows_a)} missions against {len(rows_b)}")
+    d = np.array([a[key] - b[key] for a, b in zip(rows_a, rows_b)
+                  if math.isfinite(a[key]) and math.isfinite(b[key])], dtype=float)
+    se = float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else float("nan")
+    return {"key": key, "mean": float(d.mean()) if len(d) else float("nan"),
+            "standard_error": se, "missions": int(len(d))}
 
 
 def write_json(path: Path, data: dict) -> None:
