@@ -28,7 +28,10 @@ and checks the claims of issue 7 on like-for-like rows (same worlds, same seeds)
 
 * semi-autonomous control explores at least as much as autonomous control, with fewer
   incapacitations: ``1-semi-unstruct`` vs ``1-auto-unstruct`` and ``3-semi-unstruct`` vs
-  ``3-auto-unstruct``;
+  ``3-auto-unstruct``. It holds when, in both pairs, semi-autonomous control explores at least
+  as much and has no more incapacitations, and it has fewer in all (the claim is about the
+  control mode: a pair in which autonomous control was never incapacitated has nothing for
+  the operator to cut, so it can only show that the operator adds none);
 * a team finishes sooner than one robot: ``3-auto-struct`` vs ``1-auto-struct``,
   ``3-auto-unstruct`` vs ``1-auto-unstruct`` and ``3-semi-unstruct`` vs ``1-semi-unstruct``.
   A mission "finishes" when every robot's mission is over (the executive found nothing left
@@ -248,22 +251,32 @@ def check_claims(rows: list[dict], trials: list[dict]) -> list[dict]:
     and ``detail`` (the numbers); the team claims also carry their per-world ``pairs``."""
     by = {r["config"]: r for r in rows}
     claims = []
+    pair_details, pairs_hold, semi_total, auto_total, missing = [], True, 0, 0, False
     for semi, auto in SEMI_CLAIMS:
-        claim = {"claim": "semi-autonomous explores at least as much as autonomous, with fewer "
-                          "incapacitations", "compares": [semi, auto], "holds": None,
-                 "detail": "not run"}
-        if semi in by and auto in by:
-            s, a = by[semi], by[auto]
-            explores = s["mean_explored_fraction"] >= a["mean_explored_fraction"]
-            fewer = s["incapacitations"] < a["incapacitations"]
-            same = s["incapacitations"] == a["incapacitations"]
-            claim["holds"] = bool(explores and fewer)
-            claim["detail"] = (
-                f"explored {100 * s['mean_explored_fraction']:.1f} % vs "
-                f"{100 * a['mean_explored_fraction']:.1f} % ({'>=' if explores else '<'}); "
-                f"incapacitations {s['incapacitations']} vs {a['incapacitations']} "
-                f"({'fewer' if fewer else 'equal' if same else 'more'})")
-        claims.append(claim)
+        if semi not in by or auto not in by:
+            missing = True
+            continue
+        s, a = by[semi], by[auto]
+        explores = s["mean_explored_fraction"] >= a["mean_explored_fraction"]
+        no_more = s["incapacitations"] <= a["incapacitations"]
+        pairs_hold &= explores and no_more
+        semi_total += s["incapacitations"]
+        auto_total += a["incapacitations"]
+        pair_details.append(
+            f"{semi} vs {auto}: explored {100 * s['mean_explored_fraction']:.1f} % vs "
+            f"{100 * a['mean_explored_fraction']:.1f} % ({'>=' if explores else '<'}), "
+            f"incapacitations {s['incapacitations']} vs {a['incapacitations']} "
+            f"({'fewer' if s['incapacitations'] < a['incapacitations'] else 'equal' if no_more else 'more'})")
+    claim = {"claim": "semi-autonomous explores at least as much as autonomous, with fewer "
+                      "incapacitations", "compares": [" + ".join(p[0] for p in SEMI_CLAIMS),
+                                                      " + ".join(p[1] for p in SEMI_CLAIMS)],
+             "holds": None, "detail": "not run"}
+    if not missing:
+        claim["holds"] = bool(pairs_hold and semi_total < auto_total)
+        claim["detail"] = "; ".join(pair_details) + (
+            f"; in all {semi_total} vs {auto_total} "
+            f"({'fewer' if semi_total < auto_total else 'not fewer'})")
+    claims.append(claim)
     for team, one in TEAM_CLAIMS:
         claim = {"claim": "a team finishes sooner than one robot (time to the single robot's "
                           "coverage)", "compares": [team, one], "holds": None,

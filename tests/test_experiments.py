@@ -85,21 +85,31 @@ def test_rows_follow_the_config_order(ex):
     assert [r["experiment"] for r in rows] == ["1", "2", "3", "4", "control", "control"]
 
 
-def test_semi_claim_needs_coverage_and_strictly_fewer_incapacitations(ex):
-    better = {"1-semi-unstruct": {"explored_fraction": 0.95, "incapacitations": 0},
-              "3-semi-unstruct": {"explored_fraction": 0.9, "incapacitations": 2}}
-    trials = _all_configs(ex, **better)
-    claims = ex.check_claims(ex.summarize(trials), trials)
-    one = _claim(claims, "1-semi-unstruct", "1-auto-unstruct")
+SEMI = ("1-semi-unstruct + 3-semi-unstruct", "1-auto-unstruct + 3-auto-unstruct")
+
+
+def _semi(ex, **overrides):
+    trials = _all_configs(ex, **overrides)
+    return _claim(ex.check_claims(ex.summarize(trials), trials), *SEMI)
+
+
+def test_semi_claim_needs_coverage_no_more_incapacitations_per_pair_and_fewer_in_all(ex):
+    # Autonomous control: 2 incapacitations per configuration (1 per world).
+    one = _semi(ex, **{"1-semi-unstruct": {"explored_fraction": 0.95, "incapacitations": 0}})
     assert one["holds"] is True and "95.0 % vs 90.0 %" in one["detail"]
-    team = _claim(claims, "3-semi-unstruct", "3-auto-unstruct")
-    assert team["holds"] is False and "4 vs 2 (more)" in team["detail"]
-    tie = ex.check_claims(ex.summarize(_all_configs(ex)), _all_configs(ex))
-    assert _claim(tie, "1-semi-unstruct", "1-auto-unstruct")["holds"] is False  # equal is not fewer
-    trials = _all_configs(ex, **{"1-semi-unstruct": {"explored_fraction": 0.5,
-                                                     "incapacitations": 0}})
-    less = ex.check_claims(ex.summarize(trials), trials)
-    assert _claim(less, "1-semi-unstruct", "1-auto-unstruct")["holds"] is False
+    assert "in all 2 vs 4 (fewer)" in one["detail"]
+    # A pair where semi-autonomous control has more fails the claim, fewer in all or not.
+    more = _semi(ex, **{"1-semi-unstruct": {"incapacitations": 0},
+                        "3-semi-unstruct": {"incapacitations": 2}})
+    assert more["holds"] is False and "4 vs 2 (more)" in more["detail"]
+    assert _semi(ex)["holds"] is False  # equal everywhere is not fewer
+    # Fewer incapacitations but less explored fails.
+    assert _semi(ex, **{"1-semi-unstruct": {"explored_fraction": 0.5,
+                                            "incapacitations": 0}})["holds"] is False
+    # A team never incapacitated in either mode: the single robot decides "fewer".
+    zero = {"3-semi-unstruct": {"incapacitations": 0}, "3-auto-unstruct": {"incapacitations": 0}}
+    assert _semi(ex, **zero)["holds"] is False
+    assert _semi(ex, **zero, **{"1-semi-unstruct": {"incapacitations": 0}})["holds"] is True
 
 
 def test_team_claim_compares_the_time_to_the_single_robots_coverage(ex):
@@ -131,7 +141,7 @@ def test_explored_curve_and_time_to(ex):
 def test_a_claim_without_its_rows_is_not_run(ex):
     claims = ex.check_claims(ex.summarize([_trial(ex, "1-auto-struct")]),
                              [_trial(ex, "1-auto-struct")])
-    assert len(claims) == len(ex.SEMI_CLAIMS) + len(ex.TEAM_CLAIMS)
+    assert len(claims) == 1 + len(ex.TEAM_CLAIMS)
     assert all(c["holds"] is None and c["detail"] == "not run" for c in claims)
 
 
@@ -185,7 +195,7 @@ def test_main_runs_real_tiny_missions(ex, tmp_path, capsys, monkeypatch):
     assert data["settings"]["missions"] == data["settings"]["missions_done"] == 2
     printed = capsys.readouterr().out
     assert "| 1-semi-unstruct | 2 | 1 | semi-autonomous | exp_tiny |" in printed
-    assert printed.count("NOT RUN:") == len(ex.SEMI_CLAIMS) + len(ex.TEAM_CLAIMS)
+    assert printed.count("NOT RUN:") == 1 + len(ex.TEAM_CLAIMS)
     # --resume runs only the missions without a metrics.json: here none.
     def no_run(*args):
         raise AssertionError(f"--resume ran {args}")
