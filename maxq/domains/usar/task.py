@@ -260,8 +260,6 @@ class RobotState:
             closer; a re-scan from afar would say little).
         claim: the robot's claimed sub-scene (tile) or None.
         claim_slots: tiles behind CLAIM_0 / CLAIM_1 (None if absent).
-        slots_shared: every sub-scene with a frontier was claimed by teammates when the slots
-            were ranked, so the slots are claimed ones (robots then share the nearest).
         cones: per heading, the nearest reachable frontier distance in the claimed sub-scene
             within that cone (inf if none).
         mission_done: no reachable frontier and no reachable open victim candidate left for
@@ -301,7 +299,6 @@ class RobotState:
     nav_target: tuple = (None, None, None, None)
     candidate_llr: float = 0.0
     ahead: int = BLOCKED
-    slots_shared: bool = False
 
     __hash__ = object.__hash__
     __eq__ = object.__eq__
@@ -525,8 +522,7 @@ class UsarTeam:
         self.claims[robot] = claim
         taken = {self.claims[k] for k in range(self.num_robots) if k != robot}
         ranked = sorted((min(x[0] for x in v), t) for t, v in tiles.items() if t not in taken)
-        shared = not ranked
-        if shared:  # every tile claimed by teammates: share the nearest ones
+        if not ranked:  # every tile claimed by teammates: share the nearest ones
             ranked = sorted((min(x[0] for x in v), t) for t, v in tiles.items())
         slots = tuple(t for _, t in ranked[:2]) + (None,) * (2 - min(2, len(ranked)))
         margin = cfg.reclaim_margin
@@ -613,7 +609,7 @@ class UsarTeam:
             nav=tuple(nav), nav_rotation=tuple(rot), desired_heading=tuple(desired),
             front_blocked=tuple(front_blocked), behind=tuple(behind), ntu=ntu,
             root=root, ss=ss, vi=vi, candidate=candidate, claim=claim,
-            claim_slots=slots, slots_shared=shared, cones=tuple(cones),
+            claim_slots=slots, cones=tuple(cones),
             mission_done=not frontier and candidate is None, served=self.served[robot],
             frontier_cells=len(frontier), moved=self.moved[robot],
             nav_target=tuple(ct[0] if ct is not None and nav[h] >= 0 else None
