@@ -25,25 +25,33 @@ semi-autonomous --out policies/usar_maxq.npz``: 87,785 primitive steps in 50 s (
 flat-q (``--method flat-q``): about 80 s.
 
 Held-out maps (``python scripts/evaluate.py --policy policies/usar_maxq.npz --flat-policy
-policies/usar_flat_q.npz --maps 100 --seed 0 --out out/usar_eval``), semi-autonomous /
-autonomous: maxq explored 0.999 / 0.910, victims identified 0.995 / 0.935, false tags per
+policies/usar_flat_q.npz --maps 100 --seed 0 --out out/usar_eval``, 2026-12-16), semi-autonomous
+/ autonomous: maxq explored 0.999 / 0.910, victims identified 0.995 / 0.935, false tags per
 mission 0.02 / 0.01, collisions 0.23 / 0.23, time to 90 % 522 / 498 s (100 / 81 missions reach
-90 %), mission 705 / 582 s; frontier 0.999 / 0.932, 1.000 / 0.935, 0.14 / 0.13, 0.16 / 0.16,
-513 / 487 s (99 / 83), 711 / 593 s; flat-q 0.921 / 0.897, 0.455 / 0.445, false tags 0.43 /
+90 %), mission 705 / 582 s; frontier 0.996 / 0.906, 0.995 / 0.920, 0.07 / 0.06, 0.23 / 0.22,
+526 / 488 s (98 / 75), 716 / 578 s; flat-q 0.921 / 0.897, 0.455 / 0.445, false tags 0.43 /
 0.39, collisions 0.51 / 0.50, time to 90 % 660 / 651 s (86 / 80); maxq-frozen 1.000 / 0.920,
-0.995 / 0.945, collisions 0.21 / 0.20, 525 / 500 s. Training seeds 1 and 2 (same command,
-``--seed``, before the ramp cost): semi-autonomous time to 90 % 546 and 525 s.
+0.995 / 0.945, collisions 0.21 / 0.20, 525 / 500 s. Paired, mission by mission (``paired`` in
+``summary.json``), maxq minus frontier to 90 %: -4.9 +- 9.8 s semi-autonomously (98 maps both
+reach 90 %), +2.3 +- 7.9 s autonomously (65 maps): a tie within one standard error either way.
+Training seeds 1 and 2 (same command, ``--seed``, before the ramp cost): semi-autonomous time
+to 90 % 546 and 525 s.
 
-Where MAXQ loses: to 90 % it is 1.8 % slower than greedy frontier semi-autonomously (522
-against 513 s; on the 99 maps both reach 90 %, 521 against 513 s, a paired difference of 8 +-
-10 s, standard error), and autonomously it explores less (0.910 against 0.932). Per mission
-up to 90 % (``python scripts/usar_misses.py --policy policies/usar_maxq.npz --maps 100 --mode
-semi-autonomous --out DIR``, before the ramp cost): MAXQ drives as far as frontier (84 moves,
-205 s, 34 revisits against 33), turns less (110 against 114 s) and sweeps as often (55 map
-SCANs), but waits longer for the operator (22 against 15 s: it climbs more rubble, 6 of its
-requests before 90 % were for a stuck robot against 2) and re-scans candidates 2.3 times
-against 0.5 (7 against 2 s): Table 6 pays +2 for a tag at high certainty and -2 at low, so
-it scans a candidate of middling evidence once more before tagging, which also gives it
+The frontier baseline tags from the hierarchy's evidence standard (``GreedyFrontier.tag_llr``
+= 3, since 2026-12-16). With the 2 it had before, which tags on a single decoy false alarm
+(``--frontier-tag-llr 2``), frontier reached 90 % in 513 s (99 maps; a paired 8 +- 10 s ahead
+of MAXQ) with 0.14 false tags per mission, 0.16 collisions, 0.932 explored autonomously: it
+bought its 9 s with seven times MAXQ's false tags.
+
+Where MAXQ loses: nowhere on the must-show metrics at an equal evidence standard, but its
+lead is within the noise. Per mission up to 90 % (``python scripts/usar_misses.py --policy
+policies/usar_maxq.npz --maps 100 --mode semi-autonomous --out DIR``, 2026-12-16, frontier at
+tag_llr 2): MAXQ drives as far as frontier (84 moves, 206 s, 34 revisits against 34), turns
+as much (115 s) and sweeps as often (55 map SCANs) and waits as long for the operator (18
+against 17 s); it re-scans candidates 2.6 times against 0.5 (8 against 1 s). Its learned
+victim identification scans once more even at llr >= 5 with no scan of its own yet (83 of its
+rescans): two map-sweep false alarms of a decoy at high certainty also reach 5.5, so the tag
+there is worth 10.6 to it against 11.9 for one more look. That gives it
 fewer false tags (0.02 against 0.14). The reclaim rule closed most of the gap: with a claim
 kept until it is more than 8 moves farther than a free sub-scene, MAXQ was 8 % slower (549
 against 510 s), the extra driving being the order the claimed 3 x 3 sub-scenes impose; with 0
