@@ -55,15 +55,19 @@ with their numbers, are printed.
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
-Measured (2026-12-14, ``python scripts/experiments.py --out out/experiments --jobs 2``, seed 0;
-about 12 minutes): the team claims hold in all three pairs (time to the single robot's final
-coverage: structured 322 s vs 732 s, unstructured autonomous 298 s vs 794 s, semi-autonomous 365
-s vs 792 s). The semi-autonomous claim does not: semi-autonomous explores as much (100 % in all
-four rows) but not with fewer incapacitations (one robot 2 vs 1; the team 0 vs 0). On World 3,
-in either mode, at 524 s the P3AT sits on the rubble at (7, 1): its own moves and the
-operator's (who comes 30 s after the request, backs it up, then drives it west) end STUCK, and
-it is not well inside another cell within the 60 s the monitor allows; the semi-autonomous run
-also flips near its end.
+Measured (2026-12-16, ``python scripts/experiments.py --out out/experiments --jobs 2 --seeds
+2``, 26 minutes): the team claims hold in all three pairs (time to the single robot's final
+coverage, mean of Worlds 1-2 or 3-4 at seeds 0 and 1: structured 328 s vs 732 s, unstructured
+autonomous 372 s vs 776 s, semi-autonomous 396 s vs 803 s). The semi-autonomous claim does not:
+both modes explore 100 % everywhere, and the single robot has fewer incapacitations
+semi-autonomously (0 vs 1: World 3 seed 0, the P3AT wedged on the rubble at (7, 1) at 524 s;
+the operator now tries each way out in turn, and the way it came in, straight ahead, frees it),
+but the team has more (3 vs 1). The team's three, all at seed 1: on World 4 a robot backed onto
+the ramp at (5, 8), where it is pressed against the east boundary wall, and neither its turns
+nor the operator's drives north or west move it; a robot shoved by a teammate while driving
+west at (10, 8) fell into the hole at (9, 8); on World 3 a robot stuck at 412 s was not freed
+within the monitor's 60 s. The autonomous team's one: World 4 seed 1, at 130 s. With seed 0
+alone (the default) the claim holds, 0 vs 1 in all.
 """
 
 from __future__ import annotations
