@@ -40,9 +40,9 @@ obstacles, and the map they grow may open frontier again) and looks again every
 start a rotation or a SCAN while a teammate within ``rotation_clearance`` is turning or scanning
 (two P3ATs turning side by side in 0.6 m cells push each other out of their cells).
 A robot that cannot turn where it stands (a rotation finished STUCK twice in a row: a P3AT
-skid-steering on a ramp or on rubble) drives out of its cell, backward or forward into a cell the
-map holds traversable (``recovery_moves``, a navigation stack's recovery behaviour), and the task
-hears of the rotation from there. Semi-autonomously, a robot whose primitives finished STUCK
+skid-steering on a ramp or on rubble) drives out of its cell, backward and then forward into a
+cell the map holds traversable (``recovery_moves``, a navigation stack's recovery behaviour), and
+the task hears of the rotation from there. Semi-autonomously, a robot whose primitives finished STUCK
 ``stuck_help_reports`` times in a row (the move controller's stuck detection; the MissionMonitor's
 stuck run begins at two; a STUCK with a teammate in the way or within ``rotation_clearance`` of a
 turn does not count: the yield and clearance rules wait for it) tells the task it is stuck: the
@@ -180,10 +180,13 @@ class MaxqExecutiveConfig:
     stuck_help_reports: int = 3
     # A rotation that finished STUCK twice in a row (the robot cannot turn where it stands: a
     # P3AT skid-steering on a ramp or on rubble) is followed by a recovery drive, as a
-    # navigation stack's recovery behaviours do: BACKWARD into the cell behind, else FORWARD
-    # into the cell ahead, whichever the map holds traversable with no teammate in it; the task
-    # hears of the rotation from where that left the robot. At most this many in a row.
-    recovery_moves: int = 1
+    # navigation stack's recovery behaviours do: BACKWARD into the cell behind and FORWARD into
+    # the cell ahead in turn (rocking), each if the map holds it traversable with no teammate
+    # in it; the task hears of the rotation from where that left the robot. At most this many
+    # in a row (until a primitive finishes DONE). With 1, World 3's robot 3 of three (seed 3)
+    # sat on the rubble at (6, 7) from 107 s to the end: its one backward drive stalled, and
+    # 57 turns after it did nothing.
+    recovery_moves: int = 2
     # Decisions without a primitive one robot may take in one update before it must wait.
     max_instant_decisions: int = 50
 
@@ -619,7 +622,7 @@ class MaxqExecutive(LeafSystem):
         recovering, run.recovering = run.recovering, False
         if run.primitive in _ROTATIONS and finished and run.stuck_reports >= 2 and \
                 run.recoveries < cfg.recovery_moves:
-            move = self._recovery_move(s, k, view.pose)
+            move = self._recovery_move(s, k, view.pose, run.recoveries)
             if move is not None:
                 run.spent(run.primitive.name, t - run.started)
                 run.recoveries += 1
@@ -720,18 +723,19 @@ class MaxqExecutive(LeafSystem):
         return np.array([(cell[1] + 0.5) * self._cell_size,
                          (self._num_rows - cell[0] - 0.5) * self._cell_size])
 
-    def _recovery_move(self, s, k, pose) -> TaskPrimitive | None:
-        """BACKWARD if the cell behind task pose ``pose`` is traversable in the robot's map
-        (no known wall between, no teammate in it), else FORWARD if the cell ahead is, else
-        None."""
+    def _recovery_move(self, s, k, pose, attempt: int = 0) -> TaskPrimitive | None:
+        """The ``attempt``-th recovery drive from task pose ``pose``: BACKWARD and FORWARD in
+        turn (rocking), each only into a cell the robot's map holds traversable with no known
+        wall between and no teammate in it; None if neither is."""
         grid = s.team.map.view(k)
         mates = {s.team.iface.pose(j)[:2] for j in range(len(self._robots)) if j != k}
+        ways = []
         for primitive in (Primitive.BACKWARD, Primitive.FORWARD):
             move_h, cell = self._move_target(pose, primitive)
             if not grid.wall_at(pose[0], pose[1], move_h) and cell not in mates and \
                     grid.class_at(*cell) in TRAVERSABLE:
-                return TaskPrimitive[primitive.name]
-        return None
+                ways.append(TaskPrimitive[primitive.name])
+        return ways[attempt % len(ways)] if ways else None
 
     def _ahead_traversable(self, s, k, before, primitive: Primitive) -> bool:
         move_h, ahead = self._move_target(before, primitive)

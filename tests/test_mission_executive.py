@@ -189,3 +189,31 @@ def test_the_html_replay_renders_in_headless_chromium(short_run):
             browser.close()
     assert not errors, errors
     assert "robot1" in tree or "drake" in tree.lower()
+
+
+def test_a_robot_that_cannot_turn_rocks_backward_and_forward_into_known_floor():
+    from types import SimpleNamespace
+
+    from maxq.domains.usar.interface import Primitive as TaskPrimitive
+    from maxq.domains.usar.team_map import TeamMap
+    from systems.maxq_executive import MaxqExecutive
+
+    def recovery(poses, known, attempt):
+        team_map = TeamMap(len(poses), [p[:2] for p in poses])
+        for cell in known:
+            team_map.record_class(0, *cell, 0)
+        team = SimpleNamespace(map=team_map, iface=SimpleNamespace(pose=lambda j: poses[j]))
+        executive = SimpleNamespace(_robots=[f"robot{j + 1}" for j in range(len(poses))],
+                                    _move_target=MaxqExecutive._move_target)
+        return MaxqExecutive._recovery_move(executive, SimpleNamespace(team=team), 0, poses[0],
+                                            attempt)
+
+    corridor = [(0, 0), (0, 1), (0, 2)]
+    east = (0, 1, 0)  # robot 0 in the middle of the corridor, facing east
+    assert [recovery([east], corridor, a) for a in range(3)] == [
+        TaskPrimitive.BACKWARD, TaskPrimitive.FORWARD, TaskPrimitive.BACKWARD]
+    # A teammate ahead leaves only the backward drive; unknown cells are not driven into.
+    assert [recovery([east, (0, 2, 2)], corridor, a) for a in range(2)] == [
+        TaskPrimitive.BACKWARD] * 2
+    assert recovery([east], [(0, 1), (0, 2)], 0) == TaskPrimitive.FORWARD
+    assert recovery([east], [(0, 1)], 0) is None
