@@ -58,16 +58,16 @@ Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machin
 Measured (2026-12-16, ``python scripts/experiments.py --out out/experiments --jobs 2 --seeds
 2``, 26 minutes): the team claims hold in all three pairs (time to the single robot's final
 coverage, mean of Worlds 1-2 or 3-4 at seeds 0 and 1: structured 328 s vs 732 s, unstructured
-autonomous 372 s vs 776 s, semi-autonomous 396 s vs 803 s). The semi-autonomous claim does not:
-both modes explore 100 % everywhere, and the single robot has fewer incapacitations
-semi-autonomously (0 vs 1: World 3 seed 0, the P3AT wedged on the rubble at (7, 1) at 524 s;
-the operator now tries each way out in turn, and the way it came in, straight ahead, frees it),
-but the team has more (3 vs 1). The team's three, all at seed 1: on World 4 a robot backed onto
-the ramp at (5, 8), where it is pressed against the east boundary wall, and neither its turns
-nor the operator's drives north or west move it; a robot shoved by a teammate while driving
-west at (10, 8) fell into the hole at (9, 8); on World 3 a robot stuck at 412 s was not freed
-within the monitor's 60 s. The autonomous team's one: World 4 seed 1, at 130 s. With seed 0
-alone (the default) the claim holds, 0 vs 1 in all.
+autonomous 372 s vs 769 s, semi-autonomous 396 s vs 803 s). The semi-autonomous claim does not:
+both modes explore 100 % everywhere, but the incapacitations are 0 vs 0 for one robot and 3 vs
+1 for the team. (The single robot's World 3 wedge on the rubble at (7, 1) at 524 s, seed 0, is
+now undone in either mode: the operator tries each way out in turn, and the executive rocks
+backward and forward before asking.) The team's three, all at seed 1: on World 4 a robot backed
+onto the ramp at (5, 8) to look at a cell beyond the east boundary wall (whose edge only the
+ramp shows), where it is pressed against the wall, and neither its turns nor the operator's
+drives north or west move it; a robot shoved by a teammate while driving west at (10, 8) fell
+into the hole at (9, 8); on World 3 a robot stuck at 412 s was not freed within the monitor's
+60 s. The autonomous team's one: World 4 seed 1, at 130 s.
 """
 
 from __future__ import annotations
