@@ -18,19 +18,29 @@ folder ``DIR/<world>_<config>/`` (``metrics.json``, ``timeseries.csv``, ``explor
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
-Measured (2026-12-14, the shipped policy, ``python scripts/table7.py --jobs 2 --out out/table7``,
-10 minutes): seed 0, one robot reaches the thesis's coverage in 461 s on World 3 (100 % explored
-in the end) and 630 s on World 4 (100 %), autonomous and semi-autonomous alike, every victim
-found, no false tag, against the teleoperated 920 s and 1226 s; three robots take 187 s on World
-3 (0.41 of one robot's time) and 262 s on World 4 (0.42). Seed 1 (``--seed 1``): one robot 468 s
-/ 804 s, three robots 320 s (0.68) / 362 s (0.45). All victims, no false tags in every run. The
-World 3 team time swings with the seed: three P3ATs meet in its 0.57 m doors and corridors and
-yield to each other (up to 12 yields a robot). On World 1 and World 2 one robot is slower than
-the teleoperator (100 % in 503 s and 961 s against 432 s and 526 s: open floor that a person
-crosses at a glance, swept cell by cell by the robot); three robots take 215 s and 428 s.
-Real-time factor 10.0-11.5 for one robot with two missions running at once, 3.4-4.0 for three.
-Before the claim and recovery rules of this date (reclaim margin 8): World 3 581 / 279 s, World
-4 731 / 456 s.
+Measured (2026-12-16, the shipped policy, ``python scripts/table7.py --worlds world3 world4
+--configs 1-auto 3-auto --jobs 2 --seed S --out DIR``, about 5 minutes a seed; the time to the
+thesis's coverage, 93.8 % on World 3 and 92.5 % on World 4; teleoperated 920 s and 1226 s):
+
+======  ==================  ==================  =====  ==================  ==================  =====
+seed    World 3, one robot  World 3, three      ratio  World 4, one robot  World 4, three      ratio
+======  ==================  ==================  =====  ==================  ==================  =====
+0       461 s               187 s               0.41   630 s               262 s               0.42
+1       468 s               320 s               0.68   804 s               362 s               0.45
+2       461 s               212 s               0.46   760 s               328 s               0.43
+3       467 s               229 s               0.49   743 s               265 s               0.36
+======  ==================  ==================  =====  ==================  ==================  =====
+
+Every victim found and no false tag in all sixteen runs; one robot explores 100 % in the end
+(World 3 at seed 3: 98.8 % with three robots). The semi-autonomous single-robot runs (``--configs
+1-semi``) give the same times. The World 3 team time swings with the seed: three P3ATs meet in
+its 0.57 m doors and corridors and yield to each other (seed 1: two robots of three claimed the
+start office at once, and the team left it only after 70 s). On World 1 and World 2 (seed 0) one
+robot is slower than the teleoperator (100 % in 503 s and 961 s against 432 s and 526 s: open
+floor that a person crosses at a glance, swept cell by cell by the robot); three robots take
+215 s and 428 s. Real-time factor 9-11 for one robot with two missions running at once, 3.0-3.6
+for three. Before the claim and recovery rules of 2026-12-14 (reclaim margin 8): World 3 581 /
+279 s, World 4 731 / 456 s.
 """
 
 import argparse
