@@ -134,7 +134,8 @@ def main(argv: list[str] | None = None) -> int:
                       f"{s['victims_identified']:.3f} collisions {s['collisions']:.2f} "
                       f"t90 {s['time_to_90_s']:.0f} s ({s['missions_reaching_90']}/{s['missions']}) "
                       f"sim {s['sim_time_s']:.0f} s human {s['human_requests']:.2f}")
-            a, b = batches.get(f"maxq/{mode}/{robots}"), batches.get(f"frontier/{mode}/{robots}")
+            a = batches.get(f"maxq/{mode}/{robots}")
+            b = batches.get(f"frontier/{mode}/{robots}")
             if a and b:
                 pair = {k: E.paired_difference(a, b, k) for k in ("time_to_90_s",
                                                                   "explored_fraction")}

@@ -262,6 +262,7 @@ def check_claims(rows: list[dict], trials: list[dict]) -> list[dict]:
             continue
         s, a = by[semi], by[auto]
         explores = s["mean_explored_fraction"] >= a["mean_explored_fraction"]
+        fewer = s["incapacitations"] < a["incapacitations"]
         no_more = s["incapacitations"] <= a["incapacitations"]
         pairs_hold &= explores and no_more
         semi_total += s["incapacitations"]
@@ -270,7 +271,7 @@ def check_claims(rows: list[dict], trials: list[dict]) -> list[dict]:
             f"{semi} vs {auto}: explored {100 * s['mean_explored_fraction']:.1f} % vs "
             f"{100 * a['mean_explored_fraction']:.1f} % ({'>=' if explores else '<'}), "
             f"incapacitations {s['incapacitations']} vs {a['incapacitations']} "
-            f"({'fewer' if s['incapacitations'] < a['incapacitations'] else 'equal' if no_more else 'more'})")
+            f"({'fewer' if fewer else 'equal' if no_more else 'more'})")
     claim = {"claim": "semi-autonomous explores at least as much as autonomous, with fewer "
                       "incapacitations", "compares": [" + ".join(p[0] for p in SEMI_CLAIMS),
                                                       " + ".join(p[1] for p in SEMI_CLAIMS)],

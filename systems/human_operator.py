@@ -209,9 +209,10 @@ class HumanOperator(LeafSystem):
                                                                             Status.STUCK)
         if not done and t - run.started < self._config.primitive_timeout:
             return False
-        if run.free_ways or (run.replan and not run.plan):
-            # A freeing drive: when its move left the robot in the cell it was stuck in, the
-            # next way is tried; once one got it out, the others are dropped.
+        if run.replan:
+            # A freeing drive (replan holds until the drive to unseen cells is planned): when
+            # its move left the robot in the cell it was stuck in, the next way is tried; once
+            # one got it out, the others are dropped.
             if run.code in (Primitive.FORWARD, Primitive.BACKWARD):
                 if self._cell(context, k)[:2] != run.stuck_cell:
                     run.free_ways = []

@@ -42,8 +42,9 @@ start a rotation or a SCAN while a teammate within ``rotation_clearance`` is tur
 A robot that cannot turn where it stands (a rotation finished STUCK twice in a row: a P3AT
 skid-steering on a ramp or on rubble) drives out of its cell, backward and then forward into a
 cell the map holds traversable (``recovery_moves``, a navigation stack's recovery behaviour), and
-the task hears of the rotation from there. Semi-autonomously, a robot whose primitives finished STUCK
-``stuck_help_reports`` times in a row (the move controller's stuck detection; the MissionMonitor's
+the task hears of the rotation from there. Semi-autonomously, a robot whose primitives finished
+STUCK ``stuck_help_reports`` times in a row (the move controller's stuck detection; the
+MissionMonitor's
 stuck run begins at two; a STUCK with a teammate in the way or within ``rotation_clearance`` of a
 turn does not count: the yield and clearance rules wait for it) tells the task it is stuck: the
 hierarchy's Human Control asks for the operator (reason STUCK), who frees it; autonomously it
