@@ -15,6 +15,9 @@ kept in this system's Context and updated from the 3D robots' sensors:
     blocked fallback (NON_CLIMBABLE with too few points to fit). Only when the neighbour holds
     at least ``min_points_beyond_edge`` points (furniture flush with the edge, seen over it) is
     its plane-fit class recorded as well;
+  - ``far_wall`` (across an unblocked edge, a tall surface on the neighbour's far edge with
+    nothing seen beyond it) is a wall on the neighbour's far side, as the cell-level domain's
+    ``Observation.far_walls``;
   - otherwise a known class (not -1) is recorded for the neighbour cell
     (:meth:`TeamMap.record_class`: the robot's latest reading wins in its own grid, the team
     merge is by precedence).
@@ -303,6 +306,8 @@ class FrontierMap(LeafSystem):
                 team.record_wall(k, row, col, heading)
                 if cell["n_points"] < self._config.min_points_beyond_edge:
                     continue
+            elif cell["far_wall"]:
+                team.record_wall(k, cell["row"], cell["col"], heading)
             if cell["terrain"] != UNKNOWN:
                 team.record_class(k, cell["row"], cell["col"], cell["terrain"])
         s.scan_serials[k] = serial

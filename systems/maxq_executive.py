@@ -33,12 +33,19 @@ target cell or touching the robot was blocked by the teammate: the robot yields 
 ``teammate_wait_s``) and tries again, ``teammate_retries`` times, before the task hears of a
 collision, and then the task hears that a robot blocked it (the map learns no obstacle; the
 same way blocked by a robot again within ``robot_block_memory`` is an ordinary block); one
-blocked short of a cell the map holds traversable is re-commanded ``move_retries`` times. A robot whose map
+blocked short of a cell the map holds traversable is re-commanded ``move_retries`` times, and
+then (``back_off``) backs off into the cell on its other side and is told from there, again
+with no obstacle mapped (a robot pushed off its cell's centre line presses a corner against a
+door post whatever it retries; once per way within ``robot_block_memory``). A move commanded
+while the INS yaw has left the task's heading by more than 45 deg (the move controller drives
+along the grid heading nearest the yaw) is preceded by a rotation back to the task's heading;
+a robot that cannot turn back is told its move was blocked, again with no obstacle mapped. A robot whose map
 has nothing reachable left while a teammate still explores stands by (teammates are passing
 obstacles, and the map they grow may open frontier again) and looks again every
 ``standby_poll_s``; its mission is over when no teammate explores any more. A robot does not
 start a rotation or a SCAN while a teammate within ``rotation_clearance`` is turning or scanning
-(two P3ATs turning side by side in 0.6 m cells push each other out of their cells).
+(two P3ATs turning side by side in 0.6 m cells push each other out of their cells), or has been
+waiting for clearance longer (first come, first served).
 A robot that cannot turn where it stands (a rotation finished STUCK twice in a row: a P3AT
 skid-steering on a ramp or on rubble) drives out of its cell, backward and then forward into a
 cell the map holds traversable (``recovery_moves``, a navigation stack's recovery behaviour), and
@@ -188,6 +195,14 @@ class MaxqExecutiveConfig:
     # sat on the rubble at (6, 7) from 107 s to the end: its one backward drive stalled, and
     # 57 turns after it did nothing.
     recovery_moves: int = 2
+    # A move still blocked after its ``move_retries`` into a cell the map holds traversable
+    # (a P3AT pushed off its cell's centre line or yawed by a teammate or rubble presses a
+    # corner against a door post, and the same command fails the same way) first backs off
+    # into the cell on the other side, if the map holds it traversable and free, and the task
+    # hears of the block from there without an obstacle mapped (the move controller steers
+    # from that cell's centre line next time). Once per target cell within
+    # ``robot_block_memory``.
+    back_off: bool = True
     # Decisions without a primitive one robot may take in one update before it must wait.
     max_instant_decisions: int = 50
 
@@ -239,6 +254,9 @@ class RobotRun:
     stuck_reports: int = 0  # primitives in a row that finished STUCK
     recoveries: int = 0  # recovery drives since the robot last finished a primitive DONE
     recovering: bool = False  # the primitive running is a recovery drive after a rotation
+    backing_off: bool = False  # the primitive running backs off from a blocked move
+    aligning: bool = False  # the rotation running turns to the task's heading before a move
+    align_for: int = -1  # that move (the task's Primitive)
     yields: int = 0  # re-commands of the current move after a teammate blocked it
     clearance_retry: bool = False  # the rotation waiting for clearance is a re-command
     robot_blocks: dict = dataclasses.field(default_factory=dict)  # cell -> last robot block (s)
@@ -480,7 +498,7 @@ class MaxqExecutive(LeafSystem):
                     continue
                 run.waiting = ""
             elif run.waiting == "clearance":
-                if self._rotation_blocked(context, s, k) and \
+                if self._rotation_blocked(context, s, k, t) and \
                         t - run.started < self._config.rotation_wait_max:
                     continue
                 s.own()
@@ -560,15 +578,17 @@ class MaxqExecutive(LeafSystem):
     def observation_of(self, obs_vector) -> Observation:
         """The task's :class:`Observation` of a categorizer ``observations`` vector: a blocked
         edge is a wall (the cell behind stays unknown unless enough points were seen over it,
-        as the FrontierMap reads it); otherwise the neighbour's class (-1 unknown)."""
+        as the FrontierMap reads it); otherwise the neighbour's class (-1 unknown), and a wall
+        on the neighbour's far edge where the categorizer saw one across it."""
         _, _, cells = decode_observations(obs_vector)
-        classes, walls = [], []
+        classes, walls, far = [], [], []
         for cell in cells:
             blocked = bool(cell["blocked"])
             beyond = cell["n_points"] >= self._config.min_points_beyond_edge
             walls.append(blocked and not beyond)
+            far.append(cell["far_wall"] and not blocked)
             classes.append(int(cell["terrain"]) if (not blocked or beyond) else -1)
-        return Observation(classes=tuple(classes), walls=tuple(walls))
+        return Observation(classes=tuple(classes), walls=tuple(walls), far_walls=tuple(far))
 
     def _detections(self, run: RobotRun) -> tuple[Detection, ...]:
         """The sweep's victim reports: a cell reported in at least ``repeat_fraction`` of the
@@ -620,7 +640,20 @@ class MaxqExecutive(LeafSystem):
                 # (A robot jammed against a teammate is not stuck: the yield and clearance
                 # rules wait for the teammate to move.)
                 run.stuck_reports += 1
+        aligning, run.aligning = run.aligning, False
+        unaligned = False
+        if aligning:
+            run.spent(run.primitive.name, t - run.started)
+            if self._snapped(pose)[2] == view.pose[2]:
+                self._command_primitive(context, s, run, k, TaskPrimitive(run.align_for), t,
+                                        retry=True, align=False)
+                return None
+            # It could not turn to the task's heading: the move is told blocked from here.
+            run.primitive = primitive_by_name(TaskPrimitive(run.align_for).name)
+            run.task_primitive, unaligned = run.align_for, True
+            run.started = t
         recovering, run.recovering = run.recovering, False
+        backing, run.backing_off = run.backing_off, False
         if run.primitive in _ROTATIONS and finished and run.stuck_reports >= 2 and \
                 run.recoveries < cfg.recovery_moves:
             move = self._recovery_move(s, k, view.pose, run.recoveries)
@@ -647,7 +680,14 @@ class MaxqExecutive(LeafSystem):
         outcome = self.outcome_of(run.primitive, run.start_pose, pose, run.max_tilt, moved)
         if recovering and outcome != Outcome.FELL:
             outcome = Outcome.ROTATED  # the task's rotation, told from where the drive ended
-        by_robot = outcome == Outcome.BLOCKED and \
+        transient = False
+        if unaligned and outcome != Outcome.FELL:
+            backing, transient, outcome = True, True, Outcome.BLOCKED
+        elif backing and outcome != Outcome.FELL:
+            # The task's move was blocked; told from where the back-off ended, and when it got
+            # there, with nothing for the map to learn.
+            transient, outcome = outcome in (Outcome.MOVED, Outcome.CLIMBED), Outcome.BLOCKED
+        by_robot = outcome == Outcome.BLOCKED and not backing and \
             self._teammate_blocking(context, k, view.pose, run.primitive)
         if by_robot and run.yields < cfg.teammate_retries:
             run.yields += 1
@@ -655,7 +695,7 @@ class MaxqExecutive(LeafSystem):
             run.outcomes[key] = run.outcomes.get(key, 0) + 1
             run.waiting, run.started, run.until = "yield", t, t + cfg.teammate_wait_s
             return None
-        if outcome == Outcome.BLOCKED and run.retries < cfg.move_retries and \
+        if outcome == Outcome.BLOCKED and not backing and run.retries < cfg.move_retries and \
                 self._ahead_traversable(s, k, view.pose, run.primitive):
             # The scans say the cell is open or climbable: a P3AT (0.49 m wide) that scraped a
             # door post or a rubble chunk in a 0.6 m cell tries once more before the task hears
@@ -666,9 +706,22 @@ class MaxqExecutive(LeafSystem):
             self._command_primitive(context, s, run, k, TaskPrimitive(run.task_primitive), t,
                                     retry=True)
             return None
+        if outcome == Outcome.BLOCKED and not (backing or by_robot) and cfg.back_off and \
+                self._ahead_traversable(s, k, view.pose, run.primitive):
+            way = self._back_off(s, k, view.pose, run.primitive)
+            if way is not None and self._first_block(
+                    run, self._move_target(view.pose, run.primitive)[1], t):
+                run.spent(run.primitive.name, t - run.started)
+                key = f"{run.primitive.name}:BACKED_OFF"
+                run.outcomes[key] = run.outcomes.get(key, 0) + 1
+                move = run.task_primitive
+                self._command_primitive(context, s, run, k, way, t, retry=True)
+                run.task_primitive, run.backing_off = move, True
+                return None
         if by_robot:
-            by_robot = self._first_robot_block(run, self._move_target(view.pose,
+            by_robot = self._first_block(run, self._move_target(view.pose,
                                                                       run.primitive)[1], t)
+        by_robot = by_robot or transient
         key = f"{run.primitive.name}:{outcome.name}"
         run.outcomes[key] = run.outcomes.get(key, 0) + 1
         fallen = view.fallen or outcome == Outcome.FELL
@@ -688,10 +741,11 @@ class MaxqExecutive(LeafSystem):
         move_h = before[2] if primitive == Primitive.FORWARD else (before[2] + 2) % 4
         return move_h, neighbour(before[0], before[1], move_h)
 
-    def _first_robot_block(self, run: RobotRun, target, t: float) -> bool:
-        """Records that a teammate blocked the way into ``target`` at ``t``; False if one did
-        within ``robot_block_memory`` before (then the block is told as an ordinary one, so the
-        planner goes around instead of two robots retrying each other's way for ever)."""
+    def _first_block(self, run: RobotRun, target, t: float) -> bool:
+        """Records that a teammate (or a post the robot backed off from) blocked the way into
+        ``target`` at ``t``; False if one did within ``robot_block_memory`` before (then the
+        block is told as an ordinary one, so the planner goes around instead of two robots
+        retrying each other's way, or one robot the same door, for ever)."""
         last = run.robot_blocks.get(tuple(target), -math.inf)
         run.robot_blocks[tuple(target)] = t
         return t - last >= self._config.robot_block_memory
@@ -728,15 +782,28 @@ class MaxqExecutive(LeafSystem):
         """The ``attempt``-th recovery drive from task pose ``pose``: BACKWARD and FORWARD in
         turn (rocking), each only into a cell the robot's map holds traversable with no known
         wall between and no teammate in it; None if neither is."""
+        ways = self._free_drives(s, k, pose, (Primitive.BACKWARD, Primitive.FORWARD))
+        return ways[attempt % len(ways)] if ways else None
+
+    def _free_drives(self, s, k, pose, primitives) -> list[TaskPrimitive]:
+        """Those of the drives ``primitives`` from task pose ``pose`` that go into a cell the
+        robot's map holds traversable, with no known wall between and no teammate in it."""
         grid = s.team.map.view(k)
         mates = {s.team.iface.pose(j)[:2] for j in range(len(self._robots)) if j != k}
         ways = []
-        for primitive in (Primitive.BACKWARD, Primitive.FORWARD):
+        for primitive in primitives:
             move_h, cell = self._move_target(pose, primitive)
             if not grid.wall_at(pose[0], pose[1], move_h) and cell not in mates and \
                     grid.class_at(*cell) in TRAVERSABLE:
                 ways.append(TaskPrimitive[primitive.name])
-        return ways[attempt % len(ways)] if ways else None
+        return ways
+
+    def _back_off(self, s, k, pose, primitive: Primitive) -> TaskPrimitive | None:
+        """The drive away from a blocked ``primitive`` (FORWARD <-> BACKWARD) from task pose
+        ``pose`` (:meth:`_free_drives`); None if there is none."""
+        away = Primitive.BACKWARD if primitive == Primitive.FORWARD else Primitive.FORWARD
+        ways = self._free_drives(s, k, pose, (away,))
+        return ways[0] if ways else None
 
     def _ahead_traversable(self, s, k, before, primitive: Primitive) -> bool:
         move_h, ahead = self._move_target(before, primitive)
@@ -874,20 +941,33 @@ class MaxqExecutive(LeafSystem):
             return True
         return False
 
-    def _rotation_blocked(self, context, s: ExecutiveState, k: int) -> bool:
+    def _rotation_blocked(self, context, s: ExecutiveState, k: int, t: float) -> bool:
         """A teammate within ``rotation_clearance`` of robot k (INS positions) is turning or
-        scanning."""
+        scanning, or has waited for clearance longer than robot k (first come, first served:
+        the middle one of three robots side by side would otherwise wait for ever while its
+        two neighbours take turns)."""
         here = self._pose(context, k)
-        return any(run.waiting == "primitive" and run.primitive in _TURNING and
+        mine = (s.runs[k].started if s.runs[k].waiting == "clearance" else t, k)
+        return any((run.waiting == "primitive" and run.primitive in _TURNING or
+                    run.waiting == "clearance" and (run.started, j) < mine) and
                    math.hypot(*(self._pose(context, j)[:2] - here[:2])) <
                    self._config.rotation_clearance
-                   for j, run in enumerate(s.runs) if j != k)
+                   for j, run in enumerate(s.runs) if j != k and not run.done)
 
     def _command_primitive(self, context, s: ExecutiveState, run: RobotRun, k, primitive, t, *,
-                           retry: bool = False) -> None:
+                           retry: bool = False, align: bool = True) -> None:
         run.primitive = primitive_by_name(TaskPrimitive(primitive).name)
         run.task_primitive = int(primitive)
-        if run.primitive in _TURNING and self._rotation_blocked(context, s, k):
+        heading = s.team.iface.view(k).pose[2]
+        if align and run.primitive in (Primitive.FORWARD, Primitive.BACKWARD) and \
+                self._snapped(self._pose(context, k))[2] != heading:
+            # The controller drives along the grid heading nearest the INS yaw: a robot yawed
+            # past 45 deg from the task's heading (a shove, a slide on rubble) would drive into
+            # another cell than the task chose (a hole next to it, say). It turns back first.
+            run.aligning, run.align_for = True, int(primitive)
+            run.primitive = _ROTATIONS[heading]
+            run.task_primitive = int(TaskPrimitive[run.primitive.name])
+        if run.primitive in _TURNING and self._rotation_blocked(context, s, k, t):
             if run.waiting != "clearance":
                 run.waiting, run.started, run.clearance_retry = "clearance", t, retry
             if t - run.started < self._config.rotation_wait_max:

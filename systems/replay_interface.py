@@ -69,7 +69,8 @@ class PrimitiveRecord:
         observation / detections: the categorizer's reading and the victim reports of a SCAN.
         stuck / fallen: the robot's flags after it.
         blocked_by_robot: a BLOCKED move was stopped by a teammate (the executive judges it from
-            the teammates' INS poses), not by the terrain.
+            the teammates' INS poses), or the robot backed off from it (a post caught a corner
+            of a robot off its cell's centre line), not by the terrain: the map learns nothing.
         scans: for a hand-over, the SCAN records the operator's driving produced, in order.
     """
 

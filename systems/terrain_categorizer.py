@@ -53,6 +53,15 @@ From a complete rotating scan (:class:`~systems.scan_assembler.DepthScan`) the c
    otherwise                 CLIMBABLE: low and uneven (small rubble)
    ========================  =====================================================================
 
+6. flags a *far wall* (``far_wall``) of an open, climbable, downhill or drop neighbour across
+   an unblocked edge: at least 3 points higher than ``blocked_height`` on the neighbour's far
+   edge (the band of ``edge_margin`` around it, corners left out, as the shared
+   edge's ``blocked``) and fewer than ``min_points`` points in the cell beyond it (a 1 m wall
+   hides that cell from scanners 0.3 m above the floor; a low object does not). The map then
+   knows that edge from here, so the cell beyond is no frontier across the neighbour, and a robot
+   need not stand in every cell along a wall to learn it is one (the boundary of a building
+   above all: cells beyond it are never real).
+
 Why a voxel grid, and why the plane is solved in the points' principal axes:
 
 * The thesis extracted "the heights of the points in the voxel grid" before fitting. A sum over
@@ -434,6 +443,9 @@ class CellFeatures:
     n_floor_rays: int  # downward rays whose floor intersection is in the cell
     drop_fraction: float  # fraction of those with drop evidence
     blocked: bool  # a tall surface stands on the shared edge (a wall between the two cells)
+    # a tall surface stands on the cell's far edge and nothing is seen in the cell beyond it (a
+    # wall there: the cell beyond is not a frontier reached across this one)
+    far_wall: bool = False
     terrain: int = UNKNOWN  # the class (Terrain value or UNKNOWN)
     n_voxels: int = 0  # occupied voxels the plane was fitted to
 
@@ -470,14 +482,16 @@ def neighbour_features(pts: ScanPoints, robot_cell: tuple[int, int], heading: in
     with np.errstate(invalid="ignore"):
         deep = finite & (P[:, 2] < pts.floor_z - thresholds.drop_depth)
     drop_fraction = float((floor_rays & (no_return | deep)).sum() / n_floor) if n_floor else 0.0
-    # The shared edge: a band of +-margin around it, tall points there mean a wall.
-    ex = (x0 + x1) / 2 - dc * cs / 2
-    ey = (y0 + y1) / 2 + dr * cs / 2
-    if dc != 0:
-        band = finite & (np.abs(P[:, 0] - ex) <= m) & (P[:, 1] > y0 + m) & (P[:, 1] < y1 - m)
-    else:
-        band = finite & (np.abs(P[:, 1] - ey) <= m) & (P[:, 0] > x0 + m) & (P[:, 0] < x1 - m)
-    blocked = bool(((P[band, 2] - floor) > thresholds.blocked_height).sum() >= 3)
+    # The shared edge: a band of +-margin around it, tall points there mean a wall. The far
+    # edge likewise, when nothing is seen in the cell beyond it (a 1 m wall hides that cell).
+    blocked = _tall_on_edge(P, finite, (x0, x1, y0, y1), -1, dr, dc, cs, m,
+                            floor + thresholds.blocked_height)
+    bx0, bx1, by0, by1 = cell_bounds(row + dr, col + dc, cs, config.num_rows)
+    beyond = finite & (P[:, 0] > bx0 + m) & (P[:, 0] < bx1 - m) & (P[:, 1] > by0 + m) \
+        & (P[:, 1] < by1 - m)
+    far_wall = _tall_on_edge(P, finite, (x0, x1, y0, y1), 1, dr, dc, cs, m,
+                             floor + thresholds.blocked_height) and \
+        int(beyond.sum()) < thresholds.min_points
     Q = P[inside]
     n = len(Q)
     heights = Q[:, 2] - floor if n else np.zeros(0)
@@ -498,7 +512,22 @@ def neighbour_features(pts: ScanPoints, robot_cell: tuple[int, int], heading: in
         mean_residual=fit.mean_residual,
         height_top=float(np.percentile(heights, 95)) if n else float("nan"),
         height_median=float(np.median(heights)) if n else float("nan"),
-        n_floor_rays=n_floor, drop_fraction=drop_fraction, blocked=blocked)
+        n_floor_rays=n_floor, drop_fraction=drop_fraction, blocked=blocked, far_wall=far_wall)
+
+
+def _tall_on_edge(P, finite, bounds, side: int, dr: int, dc: int, cs: float, m: float,
+                  height: float) -> bool:
+    """At least 3 finite points higher than ``height`` (m) within ``m`` of an edge of the cell
+    ``bounds`` (x0, x1, y0, y1) crossing the viewing direction (dr, dc): the near edge (``side``
+    -1, shared with the robot's cell) or the far one (+1), away from the cell's corners."""
+    x0, x1, y0, y1 = bounds
+    if dc != 0:
+        ex = (x0 + x1) / 2 + side * dc * cs / 2
+        band = finite & (np.abs(P[:, 0] - ex) <= m) & (P[:, 1] > y0 + m) & (P[:, 1] < y1 - m)
+    else:
+        ey = (y0 + y1) / 2 - side * dr * cs / 2
+        band = finite & (np.abs(P[:, 1] - ey) <= m) & (P[:, 0] > x0 + m) & (P[:, 0] < x1 - m)
+    return bool((P[band, 2] > height).sum() >= 3)
 
 
 def classify(f: CellFeatures, t: TerrainThresholds) -> int:
@@ -547,6 +576,10 @@ def drop_teammate_rays(pts: ScanPoints, teammates: np.ndarray,
                                floor_hits=np.where(on[:, None], np.nan, pts.floor_hits))
 
 
+_SEE_ACROSS = (int(Terrain.OPEN), int(Terrain.CLIMBABLE), int(Terrain.DOWNHILL),
+               int(Terrain.DROP))
+
+
 def categorize_scan(scan: DepthScan, mounts: np.ndarray, config: CategorizerConfig,
                     thresholds: TerrainThresholds, *,
                     scanner: RangeScannerConfig | None = None
@@ -565,6 +598,9 @@ def categorize_scan(scan: DepthScan, mounts: np.ndarray, config: CategorizerConf
     for heading in range(4):
         f = neighbour_features(pts, robot_cell, heading, config, thresholds)
         f.terrain = classify(f, thresholds)
+        # Only across a cell the rays cross low: tall rubble or furniture filling the
+        # neighbour up to its far edge is no wall there.
+        f.far_wall = f.far_wall and not f.blocked and f.terrain in _SEE_ACROSS
         out.append(f)
     return robot_cell, out
 
@@ -572,7 +608,8 @@ def categorize_scan(scan: DepthScan, mounts: np.ndarray, config: CategorizerConf
 # ---- the observation vector -------------------------------------------------------------------
 
 OBS_FIELDS = ("row", "col", "terrain", "slope_B", "tilt", "roughness", "mean_residual",
-              "n_points", "drop_fraction", "height_top", "height_median", "blocked")
+              "n_points", "drop_fraction", "height_top", "height_median", "blocked",
+              "far_wall")
 OBS_HEADER = ("serial", "robot_row", "robot_col")
 OBS_SIZE = len(OBS_HEADER) + 4 * len(OBS_FIELDS)
 
@@ -598,6 +635,7 @@ def decode_observations(v) -> tuple[int, tuple[int, int], list[dict]]:
         for key in ("row", "col", "terrain", "n_points"):
             d[key] = int(d[key])
         d["blocked"] = bool(d["blocked"])
+        d["far_wall"] = bool(d["far_wall"])
         cells.append(d)
     return int(v[0]), (int(v[1]), int(v[2])), cells
 
@@ -622,7 +660,7 @@ class TerrainCategorizer(LeafSystem):
     ``observations``: [serial, robot row, robot col] then, for the neighbours E, N, W, S,
     :data:`OBS_FIELDS` (row, col, terrain class (:class:`Terrain` value, -1 unknown), slope B,
     tilt (rad), roughness R (m), mean residual (m), points, drop fraction, top and median height
-    above the floor (m), blocked flag); serial 0 = no scan categorized yet. Decode it with
+    above the floor (m), blocked flag, far-wall flag); serial 0 = no scan categorized yet. Decode it with
     :func:`decode_observations`. ``thresholds`` (output): the current thresholds.
 
     State (discrete): the observation vector and the threshold vector. A periodic update every

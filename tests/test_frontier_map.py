@@ -25,7 +25,8 @@ ROWS = 5
 OPEN, CLIMB, NONC = int(Terrain.OPEN), int(Terrain.CLIMBABLE), int(Terrain.NON_CLIMBABLE)
 
 
-def _features(robot_cell, classes, *, blocked=(False,) * 4, points=(200,) * 4):
+def _features(robot_cell, classes, *, blocked=(False,) * 4, points=(200,) * 4,
+              far=(False,) * 4):
     out = []
     for h in range(4):
         dr, dc = NEIGHBOUR_STEPS[h]
@@ -33,7 +34,7 @@ def _features(robot_cell, classes, *, blocked=(False,) * 4, points=(200,) * 4):
             row=robot_cell[0] + dr, col=robot_cell[1] + dc, heading=h, n_points=points[h],
             slope_B=0.0, slope_A=0.0, tilt=0.0, roughness=0.0, mean_residual=0.0,
             height_top=0.0, height_median=0.0, n_floor_rays=50, drop_fraction=0.0,
-            blocked=blocked[h], terrain=classes[h]))
+            blocked=blocked[h], far_wall=far[h], terrain=classes[h]))
     return out
 
 
@@ -117,6 +118,21 @@ def test_blocked_edge_is_a_wall_not_the_cells_class():
     frontier_cells = {c for f in frontier_clusters(m) for c in f.cells}
     assert (2, 3) not in frontier_cells
     assert (3, 2) in frontier_cells  # south is unknown and open to the robot's cell
+
+
+def test_far_wall_is_a_wall_on_the_neighbours_far_side():
+    # East: open, with a wall seen on its far edge; north: open, nothing beyond seen; west:
+    # blocked (the far flag of a blocked edge means nothing).
+    rig = Rig()
+    rig.set("robot1", obs=_obs(1, (2, 2), (OPEN, OPEN, NONC, OPEN),
+                               blocked=(False, False, True, False), points=(200, 200, 3, 200),
+                               far=(True, False, True, False)))
+    m = rig.step().team.merged
+    assert m.wall_at(2, 3, 0) and m.wall_at(2, 4, 2) and m.class_at(2, 3) == OPEN
+    assert not m.wall_at(1, 2, 1)
+    assert m.wall_at(2, 2, 2) and not m.wall_at(2, 1, 2)
+    frontier_cells = {c for f in frontier_clusters(m) for c in f.cells}
+    assert (2, 4) not in frontier_cells and (0, 2) in frontier_cells
 
 
 def test_min_points_beyond_edge_is_configurable():

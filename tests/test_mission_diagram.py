@@ -103,13 +103,24 @@ def test_scans_put_the_categorized_cells_in_the_team_map(one_robot):
     assert known == {(0, 0), (0, 1), (1, 0), (0, 2), (1, 1)}
     for cell in known:
         assert merged.class_at(*cell) == int(spec.terrain(*cell)), cell
-    # The blocked edges became walls, exactly the world's walls around the scanned cells.
+    # The blocked edges became walls, exactly the world's walls around the scanned cells, and
+    # so did the walls on the far side of the open and rubble neighbours (the large rubble at
+    # (1, 1) hides its far edge).
     expected = set()
+    steps = ((0, 1), (-1, 0), (0, -1), (1, 0))
+
+    def wall(r, c, h):
+        dr, dc = steps[h]
+        return {(r, c, h), (r + dr, c + dc, (h + 2) % 4)}
+
     for r, c in ((0, 0), (0, 1)):
         for h in range(4):
+            dr, dc = steps[h]
             if spec.wall_between(r, c, h):
-                dr, dc = ((0, 1), (-1, 0), (0, -1), (1, 0))[h]
-                expected |= {(r, c, h), (r + dr, c + dc, (h + 2) % 4)}
+                expected |= wall(r, c, h)
+            elif (r + dr, c + dc) in {(1, 0), (0, 2)} and spec.wall_between(r + dr, c + dc, h):
+                expected |= wall(r + dr, c + dc, h)
+    assert (1, 0, 3) in expected  # the boundary south of (1, 0), seen from the start
     assert _walls(merged) == expected
 
 

@@ -198,15 +198,18 @@ def test_a_robot_that_cannot_turn_rocks_backward_and_forward_into_known_floor():
     from maxq.domains.usar.team_map import TeamMap
     from systems.maxq_executive import MaxqExecutive
 
-    def recovery(poses, known, attempt):
+    def drive(method, poses, known, *args):
         team_map = TeamMap(len(poses), [p[:2] for p in poses])
         for cell in known:
             team_map.record_class(0, *cell, 0)
         team = SimpleNamespace(map=team_map, iface=SimpleNamespace(pose=lambda j: poses[j]))
         executive = SimpleNamespace(_robots=[f"robot{j + 1}" for j in range(len(poses))],
                                     _move_target=MaxqExecutive._move_target)
-        return MaxqExecutive._recovery_move(executive, SimpleNamespace(team=team), 0, poses[0],
-                                            attempt)
+        executive._free_drives = lambda *a: MaxqExecutive._free_drives(executive, *a)
+        return method(executive, SimpleNamespace(team=team), 0, poses[0], *args)
+
+    def recovery(poses, known, attempt):
+        return drive(MaxqExecutive._recovery_move, poses, known, attempt)
 
     corridor = [(0, 0), (0, 1), (0, 2)]
     east = (0, 1, 0)  # robot 0 in the middle of the corridor, facing east
@@ -217,3 +220,13 @@ def test_a_robot_that_cannot_turn_rocks_backward_and_forward_into_known_floor():
         TaskPrimitive.BACKWARD] * 2
     assert recovery([east], [(0, 1), (0, 2)], 0) == TaskPrimitive.FORWARD
     assert recovery([east], [(0, 1)], 0) is None
+    # A blocked FORWARD backs off BACKWARD and vice versa, only into known floor, free.
+    from systems.primitives import Primitive
+
+    def back_off(poses, known, blocked):
+        return drive(MaxqExecutive._back_off, poses, known, blocked)
+
+    assert back_off([east], corridor, Primitive.FORWARD) == TaskPrimitive.BACKWARD
+    assert back_off([east], corridor, Primitive.BACKWARD) == TaskPrimitive.FORWARD
+    assert back_off([east, (0, 0, 0)], corridor, Primitive.FORWARD) is None
+    assert back_off([east], [(0, 1), (0, 2)], Primitive.FORWARD) is None

@@ -112,6 +112,15 @@ def test_blocked_edges_become_walls_unless_the_cell_behind_was_seen(executive):
     obs = executive.observation_of(_obs_vector(cells))
     assert obs.walls == (False, True, False, False)
     assert obs.classes == (0, -1, 2, -1)
+    assert obs.far_walls == (False,) * 4
+
+
+def test_far_walls_are_read_across_unblocked_edges_only(executive):
+    cells = [dict(row=0, col=1, terrain=0, far_wall=1),
+             dict(row=-1, col=0, terrain=2, blocked=1, n_points=3, far_wall=1),
+             dict(row=0, col=-1, terrain=0), dict(row=1, col=0, terrain=0, far_wall=1)]
+    obs = executive.observation_of(_obs_vector(cells))
+    assert obs.far_walls == (True, False, False, True)
 
 
 def test_outcomes_from_the_ins(executive):
@@ -239,21 +248,29 @@ def test_a_rotation_waits_while_a_teammate_next_to_it_turns(pair):
     exe.input("robot1", "ins_pose").FixValue(context, _centre(0, 0))
     exe.input("robot2", "ins_pose").FixValue(context, _centre(0, 1))
     s = NS(runs=[RobotRun(), RobotRun(waiting="primitive", primitive=Primitive.ROTATE_LEFT)])
-    assert exe._rotation_blocked(context, s, 0)
+    assert exe._rotation_blocked(context, s, 0, 5.0)
     s.runs[1].primitive = Primitive.FORWARD  # a teammate driving by is no reason to wait
-    assert not exe._rotation_blocked(context, s, 0)
-    s.runs[1].primitive = Primitive.ROTATE_BACK
+    assert not exe._rotation_blocked(context, s, 0, 5.0)
+    # First come, first served: a teammate waiting for clearance since before robot 1 looked
+    # turns first; one that began waiting later waits for robot 1.
+    s.runs[1] = RobotRun(waiting="clearance", started=3.0, primitive=Primitive.ROTATE_LEFT)
+    assert exe._rotation_blocked(context, s, 0, 5.0)
+    s.runs[0] = RobotRun(waiting="clearance", started=2.0, primitive=Primitive.SCAN)
+    assert not exe._rotation_blocked(context, s, 0, 5.0)
+    assert exe._rotation_blocked(context, s, 1, 5.0)
+    s.runs[0], s.runs[1] = RobotRun(), RobotRun(waiting="primitive",
+                                                primitive=Primitive.ROTATE_BACK)
     exe.input("robot2", "ins_pose").FixValue(context, _centre(1, 1))  # diagonal: 0.85 m
-    assert not exe._rotation_blocked(context, s, 0)
+    assert not exe._rotation_blocked(context, s, 0, 5.0)
 
 
 def test_the_same_way_blocked_by_a_teammate_twice_is_an_ordinary_block(pair):
     exe, _ = pair
     run = RobotRun()
-    assert exe._first_robot_block(run, (0, 1), 10.0)
-    assert not exe._first_robot_block(run, (0, 1), 30.0)  # again within 60 s: go around
-    assert exe._first_robot_block(run, (1, 0), 31.0)  # another way
-    assert exe._first_robot_block(run, (0, 1), 100.0)  # long after
+    assert exe._first_block(run, (0, 1), 10.0)
+    assert not exe._first_block(run, (0, 1), 30.0)  # again within 60 s: go around
+    assert exe._first_block(run, (1, 0), 31.0)  # another way
+    assert exe._first_block(run, (0, 1), 100.0)  # long after
 
 
 def _single(mode="autonomous"):
@@ -317,6 +334,64 @@ def test_a_robot_that_cannot_turn_drives_out_of_its_cell():
     exe, context, s = _single()
     _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 1, pose)
     assert _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 2, pose) is not None
+
+
+def test_a_move_blocked_twice_backs_off_and_maps_nothing_once_per_way():
+    from maxq.domains.usar.interface import Primitive as TaskPrimitive
+    from systems.primitives import Status
+
+    exe, context, s = _single()
+    for cell in ((0, 0), (0, 1), (0, 2)):
+        s.team.map.record_class(0, *cell, 0)
+    s.team.iface._views[0].pose = (0, 1, 0)  # the task has robot 1 in (0, 1), facing east
+    pose = np.array([0.9, 0.78, 0.11, 0.0, 0.0, -0.4])  # off the centre line, yawed
+    assert _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, 1, pose) is None  # retry
+    assert _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, 2, pose) is None
+    run = s.runs[0]
+    assert run.primitive == Primitive.BACKWARD and run.backing_off
+    assert run.task_primitive == int(TaskPrimitive.FORWARD)
+    # It backs off into (0, 0): the task hears its FORWARD blocked, from there, no obstacle.
+    exe.input("robot1", "ins_pose").FixValue(context, np.array([0.3, 0.9, 0.11, 0, 0, 0.0]))
+    exe.input("robot1", "status").FixValue(context, [float(Status.DONE), float(run.seq), 2.5])
+    rec = exe._poll_primitive(context, s, 0, 8.0)
+    assert rec.primitive == TaskPrimitive.FORWARD and rec.outcome == Outcome.BLOCKED
+    assert rec.pose[:2] == (0, 0) and rec.blocked_by_robot and not run.backing_off
+    # The same way blocked again soon after: an ordinary block (the map will learn it).
+    s.team.iface._views[0].pose = (0, 1, 0)
+    run.retries = 0  # (a new command)
+    assert _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, 4, pose, 20.0) is None
+    rec = _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, 5, pose, 24.0)
+    assert rec.outcome == Outcome.BLOCKED and rec.pose[:2] == (0, 1)
+    assert not rec.blocked_by_robot
+
+
+def test_a_move_of_a_robot_yawed_off_the_task_heading_turns_back_first():
+    from maxq.domains.usar.interface import Primitive as TaskPrimitive
+    from systems.primitives import Status
+
+    exe, context, s = _single()
+    run = s.runs[0]
+    yawed = np.array([0.3, 0.9, 0.11, 0.0, 0.0, -1.0])  # the task has it facing east
+    exe.input("robot1", "ins_pose").FixValue(context, yawed)
+    exe._command_primitive(context, s, run, 0, TaskPrimitive.FORWARD, 1.0)
+    assert run.primitive == Primitive.ROTATE_FRONT and run.aligning
+    # Turned back: the FORWARD follows.
+    exe.input("robot1", "ins_pose").FixValue(context, np.array([0.3, 0.9, 0.11, 0, 0, 0.02]))
+    exe.input("robot1", "status").FixValue(context, [float(Status.DONE), float(run.seq), 3.0])
+    assert exe._poll_primitive(context, s, 0, 4.0) is None
+    assert run.primitive == Primitive.FORWARD and not run.aligning
+    # A robot that cannot turn back hears its move was blocked, with nothing mapped.
+    exe.input("robot1", "ins_pose").FixValue(context, yawed)
+    exe._command_primitive(context, s, run, 0, TaskPrimitive.FORWARD, 6.0)
+    assert run.primitive == Primitive.ROTATE_FRONT
+    exe.input("robot1", "status").FixValue(context, [float(Status.STUCK), float(run.seq), 3.0])
+    rec = exe._poll_primitive(context, s, 0, 9.0)
+    assert rec.primitive == TaskPrimitive.FORWARD and rec.outcome == Outcome.BLOCKED
+    assert rec.blocked_by_robot and rec.pose[:2] == (0, 0)
+    # Aligned already: no rotation first.
+    exe.input("robot1", "ins_pose").FixValue(context, np.array([0.3, 0.9, 0.11, 0, 0, 0.5]))
+    exe._command_primitive(context, s, run, 0, TaskPrimitive.FORWARD, 10.0)
+    assert run.primitive == Primitive.FORWARD and not run.aligning
 
 
 def test_a_stall_against_a_teammate_is_not_counted_as_stuck():

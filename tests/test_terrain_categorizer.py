@@ -207,6 +207,31 @@ floor: |
     assert east.terrain == Terrain.NON_CLIMBABLE
 
 
+def test_far_wall_is_seen_across_a_neighbour():
+    # Robot at (1, 2): the north and south neighbours' far edges are the boundary, an inner
+    # wall stands beyond the west neighbour, and east the row goes on.
+    spec = parse_world_spec("""name: far
+cell_size: 0.6
+wall_height: 1.0
+floor: |
+  ###########
+  #. . . . .#
+  #         #
+  #.#. 1 . .#
+  #         #
+  #. . . . .#
+  ###########
+""")
+    rig = KinematicScanRig(spec)
+    _, features = categorize_scan(rig.scan((1, 2), 0.0), rig.mounts, _config(spec),
+                                  TerrainThresholds())
+    assert [f.far_wall for f in features] == [False, True, True, True]
+    assert not any(f.blocked for f in features)
+    assert all(f.terrain == Terrain.OPEN for f in features)
+    serial, _, cells = decode_observations(encode_observations(3, (1, 2), features))
+    assert [c["far_wall"] for c in cells] == [False, True, True, True]
+
+
 def _features(**kw):
     base = dict(row=0, col=0, heading=0, n_points=200, slope_B=0.0, slope_A=0.0, tilt=0.0,
                 roughness=0.04, mean_residual=0.0002, height_top=0.001, height_median=0.0,

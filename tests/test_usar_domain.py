@@ -96,6 +96,37 @@ def test_sensing_walls_and_confusion():
     assert d2.observe_neighbours(0).classes[EAST] == Terrain.CLIMBABLE
 
 
+def test_far_walls_are_seen_across_a_neighbour_and_close_the_frontier_beyond():
+    # Robot 1 at (1, 2): north and south the neighbours' far edges are the boundary, west an
+    # inner wall stands between (1, 1) and (1, 0), east the row goes on.
+    world = spec("""
+###########
+#. . . . .#
+#         #
+#.#. 1 . .#
+#         #
+#. . . . .#
+###########
+""")
+    d = UsarDomain(world, config=PERFECT, seed=0)
+    d.execute(0, Primitive.SCAN)
+    obs = d.observe_neighbours(0)
+    assert obs.walls == (False, False, False, False)
+    assert obs.far_walls == (False, True, True, True)
+    # Behind a non-climbable neighbour the far edge is hidden.
+    hidden = UsarDomain(ROW, config=PERFECT, seed=0)
+    hidden.execute(0, Primitive.SCAN)
+    assert hidden.observe_neighbours(0).far_walls == (False,) * 4
+    # The task writes them into the map (its first scan, at the start): no frontier north of
+    # row 0, south of row 2 or west of (1, 1) is left; east of (1, 3) the row is a frontier.
+    team = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    grid = team.map.view(0)
+    assert grid.wall_at(1, 1, 2) and grid.wall_at(0, 2, NORTH) and grid.wall_at(2, 2, SOUTH)
+    frontier = {cell for cluster in frontier_clusters(grid) for cell in cluster.cells}
+    assert (1, 4) in frontier
+    assert not frontier & {(-1, 2), (3, 2), (1, 0)}
+
+
 def test_victim_detection_rates_follow_distance_model():
     world = spec("""
 #######

@@ -284,3 +284,32 @@ def test_bump_edges_are_opened_again_when_nothing_else_is_reachable():
                          seed=0)
     scanned.map.record_wall(0, 0, 0, 0)
     assert scanned.analyse(0).mission_done
+
+
+def test_a_new_bump_edge_is_forgiven_though_the_map_has_not_grown():
+    world = spec("""
+###########
+#1 . . . .#
+#         #
+#. . . . .#
+###########
+""")
+    team = T.UsarTeam(world, config=T.TaskConfig(bump_marks="edge"), domain_config=PERFECT,
+                      seed=0)
+
+    def bump(*edges):
+        for edge in edges:
+            team.map.record_wall(0, *edge)
+            team.bump_walls.add(edge)
+        return team.analyse(0), team.map.view(0)
+
+    east, south, elsewhere = (0, 0, 0), (0, 0, 3), (0, 1, 3)
+    s, grid = bump(east, south)  # both ways out closed by blocked moves: opened again
+    assert not s.mission_done and not grid.wall_at(*east) and not grid.wall_at(*south)
+    s, grid = bump(east, south)  # again, at the same map size: not forgiven twice
+    assert s.mission_done and grid.wall_at(*east) and grid.wall_at(*south)
+    # A blocked move on another edge since (a door post) is forgiven, and the others with it.
+    s, grid = bump(elsewhere)
+    assert not s.mission_done and not grid.wall_at(*east) and not grid.wall_at(*elsewhere)
+    s, grid = bump(east, south, elsewhere)
+    assert s.mission_done

@@ -349,16 +349,19 @@ class UsarDomain:
         u = self.rng.random(4)
         classes = []
         walls = []
+        far = []
         for h in range(4):
             if self._walls[r, c, h]:
                 classes.append(int(Terrain.NON_CLIMBABLE))
                 walls.append(True)
+                far.append(False)
                 continue
             dr, dc = HEADING_STEPS[h]
             true = self._terrain[r + dr, c + dc]
             classes.append(int(np.searchsorted(self._cum_confusion[true], u[h], side="right")))
             walls.append(False)
-        return Observation(tuple(classes), tuple(walls))
+            far.append(bool(self._walls[r + dr, c + dc, h]) and true not in _BLOCKING)
+        return Observation(tuple(classes), tuple(walls), tuple(far))
 
     def _sense_victims(self, robot: int) -> list[Detection]:
         cfg = self.config

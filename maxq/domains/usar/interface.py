@@ -81,10 +81,13 @@ class Observation:
             heading (index = heading id); a wall reads as NON_CLIMBABLE.
         walls: True where the scanner saw a wall on the cell edge (the obstacle is at half a cell,
             not in the neighbour cell); the neighbour cell behind a wall stays unknown.
+        far_walls: True where the scanner saw, across the neighbour cell in that heading, a
+            wall on the neighbour's far edge (one and a half cells away).
     """
 
     classes: tuple[int, int, int, int]
     walls: tuple[bool, bool, bool, bool]
+    far_walls: tuple[bool, bool, bool, bool] = (False, False, False, False)
 
 
 @dataclasses.dataclass(frozen=True)

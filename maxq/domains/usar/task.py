@@ -358,12 +358,15 @@ class UsarTeam:
         self.candidate_scans: dict[tuple[int, int], int] = {}
         self.served = [False] * num_robots
         self.moved = [False] * num_robots
-        self.claim_end = [""] * num_robots  # why the last claim ended: explored / given_up
+        # Why the last claim ended: explored / given_up / yielded (to an earlier claim).
+        self.claim_end = [""] * num_robots
+        self.claim_time = [0.0] * num_robots  # the robot's clock when its claim was made
         self.standing_by = [False] * num_robots  # (stand_by)
         # Edges marked impassable by a blocked move (bump_marks = "edge"), and the team map's
         # known cells when they were last forgiven (see analyse).
         self.bump_walls: set[tuple[int, int, int]] = set()
         self.forgiven_known = -1
+        self.forgiven_bumps: set[tuple[int, int, int]] = set()  # at forgiven_known
         self.log = MissionLog()
         self.total_cells = spec.num_cells
         self._real = np.zeros((spec.height, spec.width), dtype=bool)
@@ -413,6 +416,8 @@ class UsarTeam:
             else:
                 dr, dc = HEADING_STEPS[h]
                 self.map.record_class(robot, r + dr, c + dc, obs.classes[h])
+                if obs.far_walls[h]:
+                    self.map.record_wall(robot, r + dr, c + dc, h)
         self._apply_detections(robot, r, c, iface.detect_victims(robot))
         return self.map.known_cells() - before
 
@@ -503,12 +508,17 @@ class UsarTeam:
             # when the map has grown since they were last forgiven, the bump edges are opened
             # again (as blacklisted frontiers are retried) and the robot looks once more. (Three
             # robots jostling in World 4's start office closed it for two of them, who stood by
-            # for 500 s.) A real wall stops the next move again, or a sweep maps it.
+            # for 500 s.) A real wall stops the next move again, or a sweep maps it. Each edge
+            # is forgiven once while the map stays the same size (a bump on another edge since,
+            # say a door post, is forgiven too), so the retries end.
             known = self.map.known_cells()
             if known != self.forgiven_known:
                 self.forgiven_known = known
+                self.forgiven_bumps = set()
+            if not self.bump_walls <= self.forgiven_bumps:
                 for edge in self.bump_walls:
                     self.map.forget_wall(*edge)
+                self.forgiven_bumps |= self.bump_walls
                 self.bump_walls.clear()
                 return self.analyse(robot)
         # Tiles: claims of teammates, candidate slots.
@@ -519,6 +529,13 @@ class UsarTeam:
         if claim is not None and claim not in tiles:
             claim = None  # explored (as far as reachable): the exit of SearchSubscene
             self.claim_end[robot] = "explored"
+        if claim is not None and self._claimed_before(robot, claim) and \
+                any(t != claim and t not in self.claims for t in tiles):
+            # Two claims of one sub-scene crossed on the radio (each robot looked before the
+            # other's message came): the earlier one holds, the later one chooses again among
+            # the free ones (when there are any left to choose).
+            claim = None
+            self.claim_end[robot] = "yielded"
         self.claims[robot] = claim
         taken = {self.claims[k] for k in range(self.num_robots) if k != robot}
         ranked = sorted((min(x[0] for x in v), t) for t, v in tiles.items() if t not in taken)
@@ -615,6 +632,13 @@ class UsarTeam:
             nav_target=tuple(ct[0] if ct is not None and nav[h] >= 0 else None
                              for h, ct in enumerate(cone_target)),
             candidate_llr=cand_llr, ahead=self._cell_code(grid, r, c, heading, others))
+
+    def _claimed_before(self, robot: int, tile) -> bool:
+        """A teammate claimed ``tile`` before the robot did (by their clocks; the lower number
+        first on a tie)."""
+        mine = (self.claim_time[robot], robot)
+        return any(k != robot and self.claims[k] == tile and (self.claim_time[k], k) < mine
+                   for k in range(self.num_robots))
 
     def _unblacklisted(self, robot: int, frontier: dict) -> dict:
         """The reachable frontier without the robot's blacklisted cells (sub-scenes given up,
@@ -757,6 +781,7 @@ class UsarTeam:
                 if s.claim is not None:
                     reward += rw.subscene_left_unexplored
                 self.claims[robot] = t
+                self.claim_time[robot] = float(iface.clock(robot))
                 self.stalled[robot].clear()
         else:
             raise ValueError(f"unknown action {action!r}; expected 0..{N_ACTIONS - 1} "
@@ -788,7 +813,7 @@ class UsarTeam:
         if claim_before is not None and new.claim is None and action not in CLAIM_ACTIONS:
             if self.claim_end[robot] == "explored":
                 reward += rw.subscene_explored + rw.unvisited_regions_explored
-            else:  # given up with accessible unknown cells left
+            elif self.claim_end[robot] == "given_up":  # with accessible unknown cells left
                 reward += rw.subscene_left_unexplored
         terminated = mission_over(new, self.config.control_mode)
         if new.mission_done and not s.mission_done:
