@@ -133,23 +133,41 @@ class MaxqLearner:
 
     def __deepcopy__(self, memo):
         """A copy with its own tables and counts that shares the (immutable) compiled hierarchy.
-        Fast (list slices of floats), because a Drake Context holding a learner is cloned at
-        every update of the system that owns it."""
+        Fast, because a Drake Context holding a learner is cloned at every update of the system
+        that owns it: the per-node tables are shared copy-on-write (:meth:`_own_node` copies a
+        node's tables before its first write; afterwards neither the copy nor the original owns
+        any), so a copy costs a few list slices and a step copies only the nodes it updates."""
         new = copy.copy(self)
         memo[id(self)] = new
         for key, value in self.__dict__.items():
-            if key in self._STRUCTURE:
+            if key in self._STRUCTURE or key in self._TABLES:
                 continue
-            if key in ("_V", "_C", "_Ci"):
+            if key in ("_count", "_eps", "_alpha"):  # lists of numbers
+                setattr(new, key, value[:])
                 continue
             setattr(new, key, copy.deepcopy(value, memo))
-        new._V = [None if t is None else t[:] for t in self._V]
-        new._C = [None if t is None else [row[:] for row in t] for t in self._C]
-        new._Ci = (new._C if self._Ci is self._C else
-                   [None if t is None else (new._C[i] if t is self._C[i] else
-                                            [row[:] for row in t])
-                    for i, t in enumerate(self._Ci)])
+        new._V = self._V[:]
+        new._C = self._C[:]
+        new._Ci = new._C if self._Ci is self._C else self._Ci[:]
+        new._own = [False] * self._n
+        self._own = [False] * self._n
         return new
+
+    # The per-node tables, and which of them this learner owns (may write without copying).
+    _TABLES = frozenset({"_V", "_C", "_Ci", "_own"})
+
+    def _own_node(self, i: int) -> None:
+        """Gives this learner its own copy of node i's tables (before writing them)."""
+        if self._V[i] is not None:
+            self._V[i] = self._V[i][:]
+        C = self._C[i]
+        if C is not None:
+            Ci = self._Ci[i]
+            new_C = [row[:] for row in C]
+            new_Ci = new_C if Ci is C else [row[:] for row in Ci]
+            self._C[i] = new_C
+            self._Ci[i] = new_Ci
+        self._own[i] = True
 
     # ---- tables --------------------------------------------------------------------------
     def reset_tables(self) -> None:
@@ -167,6 +185,7 @@ class MaxqLearner:
                 self._C[i] = [[0.0] * k for _ in range(size)]
                 self._Ci[i] = ([[0.0] * k for _ in range(size)] if self.variant == "maxq_q"
                                else self._C[i])
+        self._own = [True] * self._n
         self._count = [0] * self._n
         self._refresh_all()
         self.total_steps = 0
@@ -215,6 +234,7 @@ class MaxqLearner:
                 self._C[i] = arrays[f"C/{n.name}"].astype(float).tolist()
                 self._Ci[i] = (arrays[f"C_inner/{n.name}"].astype(float).tolist()
                                if self.variant == "maxq_q" else self._C[i])
+        self._own = [True] * self._n
         self._count = [int(c) for c in arrays["cooling_counts"]]
         self._refresh_all()
 
@@ -348,6 +368,8 @@ class MaxqLearner:
         alpha = self._alpha[i]
         gamma = self.gamma
         ab = self._abs[i]
+        if not self._own[i]:
+            self._own_node(i)
         C = self._C[i]
         if self.variant == "maxq_0":
             g = gamma ** len(seq)
@@ -386,6 +408,8 @@ class MaxqLearner:
         """
         if learn:
             x = 0 if self._single[j] else self._abs[j](s)
+            if not self._own[j]:
+                self._own_node(j)
             Vj = self._V[j]
             Vj[x] += self._alpha[j] * (r - Vj[x])
             if self._varies[j]:

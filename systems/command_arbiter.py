@@ -133,7 +133,12 @@ class CommandArbiter(LeafSystem):
         self._operator_input = self.DeclareVectorInputPort("operator_command", COMMAND_SIZE)
         self._status_input = self.DeclareVectorInputPort("operator_status",
                                                          OPERATOR_STATUS_SIZE)
-        self.DeclareVectorOutputPort("command", BasicVector(COMMAND_SIZE), self._calc_command)
+        # A function of the inputs only: recomputed when one of them changes, not at every step.
+        self.DeclareVectorOutputPort("command", BasicVector(COMMAND_SIZE), self._calc_command,
+                                     prerequisites_of_calc={
+                                         self._autonomy_input.ticket(),
+                                         self._operator_input.ticket(),
+                                         self._status_input.ticket()})
         self.DeclareVectorOutputPort("source", BasicVector(1), self._calc_source,
                                      prerequisites_of_calc={
                                          self._status_input.ticket()})

@@ -138,11 +138,22 @@ class MapState:
     operator_tag_serials: list[int] = dataclasses.field(default_factory=list)
 
     def __deepcopy__(self, memo):
-        # Drake clones abstract state at every update; the grids are numpy arrays, the rest small.
-        return MapState(team=copy.deepcopy(self.team, memo), scan_serials=list(self.scan_serials),
-                        tag_serials=list(self.tag_serials), tags=list(self.tags),
-                        scans_merged=self.scans_merged,
-                        operator_tag_serials=list(self.operator_tag_serials))
+        # Drake clones abstract state at every update (twice), and the team map changes only
+        # when a scan, a visit or a tag is merged: a copy shares it copy-on-write (the update
+        # calls own_team before changing it, so the shared map is never written); the rest is
+        # small and always copied.
+        new = MapState(team=self.team, scan_serials=list(self.scan_serials),
+                       tag_serials=list(self.tag_serials), tags=list(self.tags),
+                       scans_merged=self.scans_merged,
+                       operator_tag_serials=list(self.operator_tag_serials))
+        new._team_shared = self._team_shared = True
+        return new
+
+    def own_team(self) -> None:
+        """Makes the team map this state's own (before changing it)."""
+        if getattr(self, "_team_shared", False):
+            self.team = copy.deepcopy(self.team)
+            self._team_shared = False
 
 
 def summary(state: MapState) -> np.ndarray:
@@ -294,6 +305,7 @@ class FrontierMap(LeafSystem):
         if int(obs[0]) <= s.scan_serials[k]:
             return
         serial, (row, col), cells = decode_observations(obs)
+        s.own_team()
         team = s.team
         self._mark_visit(s, k, (row, col))
         for heading, cell in enumerate(cells):
@@ -324,6 +336,7 @@ class FrontierMap(LeafSystem):
             return
         here = s.team.view(k).class_at(*cell)
         felt = here if here in TRAVERSABLE or here == int(Terrain.DROP) else int(Terrain.OPEN)
+        s.own_team()
         s.team.record_visit(k, cell[0], cell[1], felt)
 
     def _merge_tag(self, context, s: MapState, k: int, tag: np.ndarray,
@@ -334,6 +347,7 @@ class FrontierMap(LeafSystem):
         if serial <= serials[k]:
             return
         row, col = int(round(tag[1])), int(round(tag[2]))
+        s.own_team()
         s.team.record_victim_state(k, row, col, VICTIM_TAGGED)
         s.team.record_class(k, row, col, int(Terrain.VICTIM))
         s.tags.append(VictimTag(time=float(context.get_time()), robot=self._robots[k], row=row,

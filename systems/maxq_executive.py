@@ -264,6 +264,35 @@ class RobotRun:
         entry[0] += 1
         entry[1] += float(seconds)
 
+    def __deepcopy__(self, memo):
+        # Drake clones the executive's state, runs included, at every update: copy the lists
+        # and dicts, share their immutable items (numbers, strings, tuples, frozen records).
+        new = RobotRun.__new__(RobotRun)
+        memo[id(self)] = new
+        new.__dict__.update({k: v if type(v) in _VALUE_TYPES else _copy_value(v, memo)
+                             for k, v in self.__dict__.items()})
+        return new
+
+
+# Immutable: shared by a copied RobotRun.
+_VALUE_TYPES = frozenset({int, float, bool, str, type(None), np.float64, Primitive,
+                          PrimitiveRecord})
+
+
+def _copy_value(value, memo):
+    """copy.deepcopy(value) for RobotRun's fields, fast for containers of immutable items."""
+    kind = type(value)
+    if kind in _VALUE_TYPES:
+        return value
+    if kind is tuple and all(type(v) in _VALUE_TYPES for v in value):
+        return value
+    if kind is list:
+        return [v if type(v) in _VALUE_TYPES else _copy_value(v, memo) for v in value]
+    if kind is dict:
+        return {k: v if type(v) in _VALUE_TYPES else _copy_value(v, memo)
+                for k, v in value.items()}
+    return copy.deepcopy(value, memo)
+
 
 class ExecutiveState:
     """The executive's abstract state: the task, the learner, the stacks (the "decision" part)

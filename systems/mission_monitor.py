@@ -127,10 +127,15 @@ def explored_fraction(grid: OccupancyGrid, spec: WorldSpec, real: np.ndarray | N
     """Real cells of ``spec`` whose class is known in ``grid`` / all real cells. ``real``: the
     (height, width) mask of real cells, if already computed (``spec.terrain_grid() != -1``)."""
     real = spec.terrain_grid() != -1 if real is None else real
-    rows, cols = np.nonzero(grid.cls != UNKNOWN)
-    rows, cols = rows + grid.row0, cols + grid.col0
-    inside = (rows >= 0) & (rows < spec.height) & (cols >= 0) & (cols < spec.width)
-    return float(real[rows[inside], cols[inside]].sum()) / float(real.sum())
+    # The grid's window inside the world (the grid may extend beyond it, or lie partly outside).
+    n, m = grid.cls.shape
+    r0, c0 = max(grid.row0, 0), max(grid.col0, 0)
+    r1, c1 = min(grid.row0 + n, spec.height), min(grid.col0 + m, spec.width)
+    known = 0.0
+    if r0 < r1 and c0 < c1:
+        window = grid.cls[r0 - grid.row0:r1 - grid.row0, c0 - grid.col0:c1 - grid.col0]
+        known = float(real[r0:r1, c0:c1][window != UNKNOWN].sum())
+    return known / float(real.sum())
 
 
 def score_tags(tags, victims) -> tuple[int, int]:
@@ -195,13 +200,12 @@ class MonitorState:
 
     def __deepcopy__(self, memo):
         # Drake clones abstract state at every update: copy the containers, share their
-        # immutable items (tuples, strings, numbers), so a long series costs little.
-        return dataclasses.replace(
-            self, contacts=dict(self.contacts), collisions=list(self.collisions),
-            incapacitations=list(self.incapacitations),
-            incapacitated=dict(self.incapacitated), stuck_run=dict(self.stuck_run),
-            stuck_since=dict(self.stuck_since), stuck_recoveries=list(self.stuck_recoveries),
-            last_seq=dict(self.last_seq), series=list(self.series))
+        # immutable items (tuples, strings, numbers), so a long series costs little. (Every
+        # field is a number or one of these dicts and lists.)
+        new = MonitorState.__new__(MonitorState)
+        new.__dict__.update({k: v.copy() if type(v) in (dict, list) else v
+                             for k, v in self.__dict__.items()})
+        return new
 
 
 class MissionMonitor(LeafSystem):
@@ -294,9 +298,9 @@ class MissionMonitor(LeafSystem):
     def _current_contacts(self, context) -> frozenset:
         results: ContactResults = self._contact_input.Eval(context)
         pairs = set()
-        ids = [(results.point_pair_contact_info(i).point_pair().id_A,
-                results.point_pair_contact_info(i).point_pair().id_B)
-               for i in range(results.num_point_pair_contacts())]
+        pairs_ab = [results.point_pair_contact_info(i).point_pair()
+                    for i in range(results.num_point_pair_contacts())]
+        ids = [(pair.id_A, pair.id_B) for pair in pairs_ab]
         for i in range(results.num_hydroelastic_contacts()):
             surface = results.hydroelastic_contact_info(i).contact_surface()
             ids.append((surface.id_M(), surface.id_N()))

@@ -23,6 +23,8 @@ robot's mission ends without another decision, ``end(team, robot)``.
 
 from __future__ import annotations
 
+import copy
+
 from maxq.execution import highest_terminated
 from maxq.random_stream import RandomStream
 
@@ -53,6 +55,25 @@ class StackExecutor:
         h = learner.hierarchy
         self._term = [(lambda s: True) if n.is_primitive else learner._term[i]
                       for i, n in enumerate(h.nodes)]
+
+    def __deepcopy__(self, memo):
+        """A copy with its own stack, stream and (through ``memo``) learner. The states on the
+        stack are shared: a state (a :class:`~maxq.domains.usar.task.RobotState`) is made fresh
+        after every step and never changed, and the level lists holding them are copied. (A
+        Drake Context holding the executor is cloned whenever the executive's decisions change,
+        and the root level's list grows with every step of the mission.)"""
+        new = copy.copy(self)
+        memo[id(self)] = new
+        for key, value in self.__dict__.items():
+            if key == "_seq":
+                new._seq = [seq[:] for seq in value]
+            elif key not in self._SHARED:
+                setattr(new, key, copy.deepcopy(value, memo))
+        return new
+
+    # Shared by copies: the compiled termination predicates (never changed) and the pending
+    # step (a tuple of a state and numbers).
+    _SHARED = frozenset({"_term", "_pending"})
 
     # ---- protocol ---------------------------------------------------------------------------
     def __call__(self, team, robot: int) -> int:

@@ -31,6 +31,7 @@ grouped into 8-connected clusters.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import numpy as np
@@ -69,6 +70,15 @@ class OccupancyGrid:
         self.victim_llr = np.zeros((n, m), dtype=np.float64)
         self.victim_state = np.zeros((n, m), dtype=np.int8)
         self.version = 0  # incremented by every change, for caches
+
+    def __deepcopy__(self, memo):
+        # Drake clones the team map (in the FrontierMap's and the executive's state) at every
+        # update: copy the layers directly instead of through the generic object protocol.
+        new = type(self).__new__(type(self))
+        memo[id(self)] = new
+        new.__dict__.update({k: v.copy() if type(v) is np.ndarray and not v.dtype.hasobject
+                             else copy.deepcopy(v, memo) for k, v in self.__dict__.items()})
+        return new
 
     @classmethod
     def around(cls, row: int, col: int, half: int = 4) -> "OccupancyGrid":
@@ -354,6 +364,12 @@ class TeamMap:
         r1 = max(r for r, _ in starts) + half + 1
         c1 = max(c for _, c in starts) + half + 1
         self.merged = OccupancyGrid((r0, c0), (r1 - r0, c1 - c0))
+
+    def __deepcopy__(self, memo):
+        new = type(self).__new__(type(self))
+        memo[id(self)] = new
+        new.__dict__.update({k: copy.deepcopy(v, memo) for k, v in self.__dict__.items()})
+        return new
 
     @property
     def num_robots(self) -> int:
