@@ -692,7 +692,7 @@ class MaxqExecutive(LeafSystem):
                 key = f"{run.primitive.name}:RECOVERY"
                 run.outcomes[key] = run.outcomes.get(key, 0) + 1
                 rotation = run.task_primitive
-                self._command_primitive(context, s, run, k, move, t, retry=True)
+                self._command_primitive(context, s, run, k, move, t, retry=True, align=False)
                 run.task_primitive, run.recovering = rotation, True
                 return None
         observation = None
@@ -744,7 +744,7 @@ class MaxqExecutive(LeafSystem):
                 key = f"{run.primitive.name}:BACKED_OFF"
                 run.outcomes[key] = run.outcomes.get(key, 0) + 1
                 move = run.task_primitive
-                self._command_primitive(context, s, run, k, way, t, retry=True)
+                self._command_primitive(context, s, run, k, way, t, retry=True, align=False)
                 run.task_primitive, run.backing_off = move, True
                 return None
         if by_robot:
@@ -985,6 +985,10 @@ class MaxqExecutive(LeafSystem):
 
     def _command_primitive(self, context, s: ExecutiveState, run: RobotRun, k, primitive, t, *,
                            retry: bool = False, align: bool = True) -> None:
+        """Commands ``primitive`` (the task's) to robot k's move controller, or makes it wait
+        for turning clearance; ``align``: a move of the task's is preceded by a rotation back
+        to the task's heading when the INS yaw has left it (not for the recovery and back-off
+        drives, which the task does not see)."""
         run.primitive = primitive_by_name(TaskPrimitive(primitive).name)
         run.task_primitive = int(primitive)
         heading = s.team.iface.view(k).pose[2]

@@ -311,13 +311,16 @@ def test_a_robot_stuck_three_times_in_a_row_asks_for_help_only_semi_autonomously
     assert s.runs[0].stuck_reports == 3
 
 
-def test_a_robot_that_cannot_turn_drives_out_of_its_cell():
+@pytest.mark.parametrize("yaw", [0.3, 0.9])
+def test_a_robot_that_cannot_turn_drives_out_of_its_cell(yaw):
+    # (At 0.9 rad the turn stalled past 45 deg: the recovery drive is no move of the task's,
+    # so it is not preceded by a turn back to the task's heading.)
     from maxq.domains.usar.interface import Primitive as TaskPrimitive
     from systems.primitives import Status
 
     exe, context, s = _single()
     s.team.map.record_class(0, 0, 1, 0)  # the map holds the cell ahead, (0, 1), open
-    pose = np.array([0.3, 0.9, 0.11, 0.0, 0.0, 0.3])  # cell (0, 0), facing east
+    pose = np.array([0.3, 0.9, 0.11, 0.0, 0.0, yaw])  # cell (0, 0), the task: facing east
     assert _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 1, pose) is not None
     # Stuck turning twice in a row: a recovery drive forward (behind is the wall), no record.
     assert _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 2, pose) is None
@@ -325,7 +328,7 @@ def test_a_robot_that_cannot_turn_drives_out_of_its_cell():
     assert run.primitive == Primitive.FORWARD and run.recovering
     assert run.task_primitive == int(TaskPrimitive.ROTATE_LEFT)
     # The drive ends in (0, 1): the task hears of its rotation from there.
-    exe.input("robot1", "ins_pose").FixValue(context, np.array([0.9, 0.9, 0.11, 0, 0, 0.3]))
+    exe.input("robot1", "ins_pose").FixValue(context, np.array([0.9, 0.9, 0.11, 0, 0, yaw]))
     exe.input("robot1", "status").FixValue(context, [float(Status.DONE), float(run.seq), 2.5])
     rec = exe._poll_primitive(context, s, 0, 8.0)
     assert rec.primitive == TaskPrimitive.ROTATE_LEFT and rec.outcome == Outcome.ROTATED
