@@ -203,6 +203,11 @@ class MaxqExecutiveConfig:
     # from that cell's centre line next time). Once per target cell within
     # ``robot_block_memory``.
     back_off: bool = True
+    # A move commanded while the INS yaw is farther than 45 deg from the task's heading (the
+    # controller would drive along another grid heading) turns back to it first; a re-command
+    # of a blocked move (``move_retries``) already when it is farther than this (in rad: a
+    # robot slewed 20-40 deg in a door by rubble or a post catches the post again).
+    retry_align_yaw: float = math.radians(15.0)
     # Decisions without a primitive one robot may take in one update before it must wait.
     max_instant_decisions: int = 50
 
@@ -214,7 +219,7 @@ class MaxqExecutiveConfig:
                      "observation_timeout", "teammate_yield_distance", "teammate_wait_s",
                      "teammate_contact_distance", "robot_block_memory",
                      "relocalize_depth", "standby_poll_s", "rotation_clearance",
-                     "rotation_wait_max"):
+                     "rotation_wait_max", "retry_align_yaw"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"MaxqExecutiveConfig.{name} must be > 0, "
                                  f"got {getattr(self, name)!r}")
@@ -733,7 +738,7 @@ class MaxqExecutive(LeafSystem):
             key = f"{run.primitive.name}:RETRIED"
             run.outcomes[key] = run.outcomes.get(key, 0) + 1
             self._command_primitive(context, s, run, k, TaskPrimitive(run.task_primitive), t,
-                                    retry=True)
+                                    retry=True, align_within=cfg.retry_align_yaw)
             return None
         if outcome == Outcome.BLOCKED and not (backing or by_robot) and cfg.back_off and \
                 self._ahead_traversable(s, k, view.pose, run.primitive):
@@ -984,22 +989,27 @@ class MaxqExecutive(LeafSystem):
                    for j, run in enumerate(s.runs) if j != k and not run.done)
 
     def _command_primitive(self, context, s: ExecutiveState, run: RobotRun, k, primitive, t, *,
-                           retry: bool = False, align: bool = True) -> None:
+                           retry: bool = False, align: bool = True,
+                           align_within: float = math.pi / 4) -> None:
         """Commands ``primitive`` (the task's) to robot k's move controller, or makes it wait
         for turning clearance; ``align``: a move of the task's is preceded by a rotation back
-        to the task's heading when the INS yaw has left it (not for the recovery and back-off
-        drives, which the task does not see)."""
+        to the task's heading when the INS yaw is farther than ``align_within`` (rad) from it
+        (not for the recovery and back-off drives, which the task does not see)."""
         run.primitive = primitive_by_name(TaskPrimitive(primitive).name)
         run.task_primitive = int(primitive)
         heading = s.team.iface.view(k).pose[2]
+        yaw_off = abs(math.remainder(self._pose(context, k)[5] - heading * math.pi / 2,
+                                     2 * math.pi))
         if align and run.primitive in (Primitive.FORWARD, Primitive.BACKWARD) and \
-                self._snapped(self._pose(context, k))[2] != heading:
+                yaw_off > align_within:
             # The controller drives along the grid heading nearest the INS yaw: a robot yawed
             # past 45 deg from the task's heading (a shove, a slide on rubble) would drive into
             # another cell than the task chose (a hole next to it, say). It turns back first.
             run.aligning, run.align_for = True, int(primitive)
             run.primitive = _ROTATIONS[heading]
             run.task_primitive = int(TaskPrimitive[run.primitive.name])
+        elif run.primitive in (Primitive.FORWARD, Primitive.BACKWARD):
+            run.aligning = False
         if run.primitive in _TURNING and self._rotation_blocked(context, s, k, t):
             if run.waiting != "clearance":
                 run.waiting, run.started, run.clearance_retry = "clearance", t, retry

@@ -347,7 +347,7 @@ def test_a_move_blocked_twice_backs_off_and_maps_nothing_once_per_way():
     for cell in ((0, 0), (0, 1), (0, 2)):
         s.team.map.record_class(0, *cell, 0)
     s.team.iface._views[0].pose = (0, 1, 0)  # the task has robot 1 in (0, 1), facing east
-    pose = np.array([0.9, 0.78, 0.11, 0.0, 0.0, -0.4])  # off the centre line, yawed
+    pose = np.array([0.9, 0.78, 0.11, 0.0, 0.0, -0.2])  # off the centre line, yawed 11 deg
     assert _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, 1, pose) is None  # retry
     assert _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, 2, pose) is None
     run = s.runs[0]
@@ -391,6 +391,12 @@ def test_a_move_of_a_robot_yawed_off_the_task_heading_turns_back_first():
     rec = exe._poll_primitive(context, s, 0, 9.0)
     assert rec.primitive == TaskPrimitive.FORWARD and rec.outcome == Outcome.BLOCKED
     assert rec.blocked_by_robot and rec.pose[:2] == (0, 0)
+    # A blocked move's re-command turns back already from 25 deg off (a post caught it).
+    run.retries = 0
+    slewed = np.array([0.3, 0.9, 0.11, 0.0, 0.0, math.radians(25.0)])
+    s.team.map.record_class(0, 0, 1, 0)
+    assert _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, 20, slewed, 12.0) is None
+    assert run.primitive == Primitive.ROTATE_FRONT and run.aligning
     # Aligned already: no rotation first.
     exe.input("robot1", "ins_pose").FixValue(context, np.array([0.3, 0.9, 0.11, 0, 0, 0.5]))
     exe._command_primitive(context, s, run, 0, TaskPrimitive.FORWARD, 10.0)
