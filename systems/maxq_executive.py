@@ -692,13 +692,9 @@ class MaxqExecutive(LeafSystem):
                 run.recoveries < cfg.recovery_moves:
             move = self._recovery_move(s, k, view.pose, run.recoveries)
             if move is not None:
-                run.spent(run.primitive.name, t - run.started)
                 run.recoveries += 1
-                key = f"{run.primitive.name}:RECOVERY"
-                run.outcomes[key] = run.outcomes.get(key, 0) + 1
-                rotation = run.task_primitive
-                self._command_primitive(context, s, run, k, move, t, retry=True, align=False)
-                run.task_primitive, run.recovering = rotation, True
+                self._drive_instead(context, s, run, k, move, t, "RECOVERY")
+                run.recovering = True
                 return None
         observation = None
         if run.primitive == Primitive.SCAN:
@@ -745,12 +741,8 @@ class MaxqExecutive(LeafSystem):
             way = self._back_off(s, k, view.pose, run.primitive)
             if way is not None and self._first_block(
                     run, self._move_target(view.pose, run.primitive)[1], t):
-                run.spent(run.primitive.name, t - run.started)
-                key = f"{run.primitive.name}:BACKED_OFF"
-                run.outcomes[key] = run.outcomes.get(key, 0) + 1
-                move = run.task_primitive
-                self._command_primitive(context, s, run, k, way, t, retry=True, align=False)
-                run.task_primitive, run.backing_off = move, True
+                self._drive_instead(context, s, run, k, way, t, "BACKED_OFF")
+                run.backing_off = True
                 return None
         if by_robot:
             by_robot = self._first_block(run, self._move_target(view.pose,
@@ -768,6 +760,17 @@ class MaxqExecutive(LeafSystem):
             stuck=stuck, fallen=fallen, blocked_by_robot=by_robot)
         run.primitives += 1
         return rec
+
+    def _drive_instead(self, context, s, run: RobotRun, k, drive, t, label: str) -> None:
+        """Commands ``drive`` (a recovery or back-off drive, which the task does not see) after
+        the primitive that just finished, counted as ``<primitive>:<label>``; the record of the
+        drive will report the task's primitive."""
+        run.spent(run.primitive.name, t - run.started)
+        key = f"{run.primitive.name}:{label}"
+        run.outcomes[key] = run.outcomes.get(key, 0) + 1
+        task_primitive = run.task_primitive
+        self._command_primitive(context, s, run, k, drive, t, retry=True, align=False)
+        run.task_primitive = task_primitive
 
     @staticmethod
     def _move_target(before, primitive: Primitive) -> tuple[int, tuple[int, int]]:

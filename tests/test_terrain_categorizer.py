@@ -190,18 +190,22 @@ def test_ins_error_moves_the_points(rig):
     assert (f_bad[EAST].row, f_bad[EAST].col) != (f_ok[EAST].row, f_ok[EAST].col)
 
 
-def test_walled_neighbour_is_blocked():
-    spec = parse_world_spec("""name: walled
-cell_size: 0.6
-wall_height: 1.0
-floor: |
-  #####
-  #1#.#
-  #####
-""")
+def _scan_features(name: str, plan: str, cell):
+    """The categorized neighbours of ``cell`` in the world ``plan``, scanned facing east."""
+    body = "\n".join("  " + line for line in plan.strip("\n").split("\n"))
+    spec = parse_world_spec(f"name: {name}\ncell_size: 0.6\nwall_height: 1.0\nfloor: |\n"
+                            f"{body}\n")
     rig = KinematicScanRig(spec)
-    _, features = categorize_scan(rig.scan((0, 0), 0.0), rig.mounts, _config(spec),
-                                  TerrainThresholds())
+    return categorize_scan(rig.scan(cell, 0.0), rig.mounts, _config(spec),
+                           TerrainThresholds())[1]
+
+
+def test_walled_neighbour_is_blocked():
+    features = _scan_features("walled", """
+#####
+#1#.#
+#####
+""", (0, 0))
     east = features[EAST]
     assert east.blocked and east.n_points < TerrainThresholds().min_points
     assert east.terrain == Terrain.NON_CLIMBABLE
@@ -210,21 +214,15 @@ floor: |
 def test_far_wall_is_seen_across_a_neighbour():
     # Robot at (1, 2): the north and south neighbours' far edges are the boundary, an inner
     # wall stands beyond the west neighbour, and east the row goes on.
-    spec = parse_world_spec("""name: far
-cell_size: 0.6
-wall_height: 1.0
-floor: |
-  ###########
-  #. . . . .#
-  #         #
-  #.#. 1 . .#
-  #         #
-  #. . . . .#
-  ###########
-""")
-    rig = KinematicScanRig(spec)
-    _, features = categorize_scan(rig.scan((1, 2), 0.0), rig.mounts, _config(spec),
-                                  TerrainThresholds())
+    features = _scan_features("far", """
+###########
+#. . . . .#
+#         #
+#.#. 1 . .#
+#         #
+#. . . . .#
+###########
+""", (1, 2))
     assert [f.far_wall for f in features] == [False, True, True, True]
     assert not any(f.blocked for f in features)
     assert all(f.terrain == Terrain.OPEN for f in features)

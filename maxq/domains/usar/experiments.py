@@ -25,15 +25,21 @@ semi-autonomous --out policies/usar_maxq.npz``: 87,785 primitive steps in 50 s (
 flat-q (``--method flat-q``): about 80 s.
 
 Held-out maps (``python scripts/evaluate.py --policy policies/usar_maxq.npz --flat-policy
-policies/usar_flat_q.npz --maps 100 --seed 0 --out out/usar_eval``, 2026-12-16), semi-autonomous
-/ autonomous: maxq explored 0.999 / 0.910, victims identified 0.995 / 0.935, false tags per
-mission 0.02 / 0.01, collisions 0.23 / 0.23, time to 90 % 522 / 498 s (100 / 81 missions reach
-90 %), mission 705 / 582 s; frontier 0.996 / 0.906, 0.995 / 0.920, 0.07 / 0.06, 0.23 / 0.22,
-526 / 488 s (98 / 75), 716 / 578 s; flat-q 0.921 / 0.897, 0.455 / 0.445, false tags 0.43 /
-0.39, collisions 0.51 / 0.50, time to 90 % 660 / 651 s (86 / 80); maxq-frozen 1.000 / 0.920,
-0.995 / 0.945, collisions 0.21 / 0.20, 525 / 500 s. Paired, mission by mission (``paired`` in
-``summary.json``), maxq minus frontier to 90 %: -4.9 +- 9.8 s semi-autonomously (98 maps both
-reach 90 %), +2.3 +- 7.9 s autonomously (65 maps): a tie within one standard error either way.
+policies/usar_flat_q.npz --maps 100 --seed 0 --out out/usar_eval``, 2026-12-16, since the
+categorizer reports far walls (``Observation.far_walls``) and the policies were retrained with
+them, same commands), semi-autonomous / autonomous: maxq explored 1.000 / 0.918, victims
+identified 1.000 / 0.920, false tags per mission 0.04 / 0.04, collisions 0.13 / 0.11, time to
+90 % 472 / 452 s (100 / 83 missions reach 90 %), mission 624 / 504 s; frontier 0.999 / 0.918,
+1.000 / 0.930, 0.11 / 0.09, 0.16 / 0.14, 465 / 439 s (100 / 82), 628 / 498 s; maxq-frozen
+1.000 / 0.922, collisions 2.19 / 1.86 against the learning policy's 0.13 / 0.11 (not traced),
+473 / 451 s. Paired (``paired`` in ``summary.json``),
+maxq minus frontier to 90 %: +6.7 +- 9.9 s semi-autonomously (100 maps), +9.0 +- 5.1 s
+autonomously (72 maps): MAXQ is no longer ahead. flat-q collapsed: 0.198 / 0.195 explored,
+0.095 victims, no mission reaching 90 %; its greedy policy repeats ``dismiss`` (a no-op without
+a candidate, all flat actions are always available) in states its exploring training trials
+did not teach it, until the mission's step limit. Before the far walls (the 2026-12-16 policies
+of session 5): maxq 0.999 / 0.910 explored, 522 / 498 s to 90 %, frontier 526 / 488 s (paired
+-4.9 +- 9.8 and +2.3 +- 7.9 s), flat-q 0.921 / 0.897 explored, collisions 0.51 / 0.50.
 Training seeds 1 and 2 (same command, ``--seed``, before the ramp cost): semi-autonomous time
 to 90 % 546 and 525 s.
 
@@ -81,20 +87,15 @@ whose nearest target is nearer (:mod:`maxq.domains.usar.task`).
 
 Teams on Worlds 3 and 4 (``python scripts/evaluate.py --policy policies/usar_maxq.npz --world
 world3 world4 --methods maxq frontier --robots 1 2 3 --repeats 5 --control-modes autonomous
-semi-autonomous --out out/usar_teams``; coverage over time and over team steps in the PNGs
-there), autonomous, the time to 90 % of the five missions with 1 / 2 / 3 robots: World 3 maxq
-398, 462, 363, 371, 418 / 261, 373, 247, 267, 238 / 171, 145, 213, 154, 166 s (median 398 /
-261 / 166: two robots 0.66, three 0.42 of one robot's time); frontier 429-490 / 198-256 /
-157-210 s (one mission of three never reached 90 %). World 4 maxq never (stuck), 733, 660,
-571, 653 / 347, 397, 377, 349, 332 / 342, 232, 310, 302, 247 s (median 657 / 349 / 302: 0.53
-and 0.46); frontier 525-715 / 309-354 / 196-257 s. Semi-autonomously World 4 maxq 571-733 /
-332-414 / 246-306 s (median 660 / 377 / 264: 0.57 and 0.40). Every victim identified by the
-maxq teams (one robot alone missed one on World 4, stuck), false tags 0-0.2 per mission against
-frontier's 0.2-0.6. A robot with nothing left in its map stands by while a teammate explores
-(:meth:`maxq.domains.usar.task.UsarTeam.stand_by`): before that rule robots boxed in by their
-teammates at the start ended their missions at 10 s, and World 4 with three robots took 755 s
-to 90 % on its first mission. The teleoperated times of Table 7 (World 3 920 s at 93.8 %,
-World 4 1226 s at 92.5 %) are well beaten by one robot with these durations.
+semi-autonomous --out out/usar_teams``, 2026-12-16, with far walls; coverage over time and over
+team steps in the PNGs there), autonomous, mean time to 90 % with 1 / 2 / 3 robots (10 missions
+each, all reaching 90 %): maxq 419 / 254 / 190 s (two robots 0.61, three 0.45 of one robot's
+time), frontier 466 / 245 / 173 s; semi-autonomously maxq 419 / 263 / 209 s, frontier 466 /
+247 / 195 s. Victims identified 0.97-1.00 by both. A robot with nothing left in its map stands
+by while a teammate explores (:meth:`maxq.domains.usar.task.UsarTeam.stand_by`): before that
+rule robots boxed in by their teammates at the start ended their missions at 10 s. The
+teleoperated times of Table 7 (World 3 920 s at 93.8 %, World 4 1226 s at 92.5 %) are well
+beaten by one robot with these durations.
 """
 
 from __future__ import annotations
