@@ -55,19 +55,18 @@ with their numbers, are printed.
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
-Measured (2026-12-16, ``python scripts/experiments.py --out out/experiments --jobs 2 --seeds
-2``, 26 minutes): the team claims hold in all three pairs (time to the single robot's final
-coverage, mean of Worlds 1-2 or 3-4 at seeds 0 and 1: structured 328 s vs 732 s, unstructured
-autonomous 372 s vs 769 s, semi-autonomous 396 s vs 803 s). The semi-autonomous claim does not:
-both modes explore 100 % everywhere, but the incapacitations are 0 vs 0 for one robot and 3 vs
-1 for the team. (The single robot's World 3 wedge on the rubble at (7, 1) at 524 s, seed 0, is
-now undone in either mode: the operator tries each way out in turn, and the executive rocks
-backward and forward before asking.) The team's three, all at seed 1: on World 4 a robot backed
-onto the ramp at (5, 8) to look at a cell beyond the east boundary wall (whose edge only the
-ramp shows), where it is pressed against the wall, and neither its turns nor the operator's
-drives north or west move it; a robot shoved by a teammate while driving west at (10, 8) fell
-into the hole at (9, 8); on World 3 a robot stuck at 412 s was not freed within the monitor's
-60 s. The autonomous team's one: World 4 seed 1, at 130 s.
+Measured (2026-12-16, seeds 0 and 1: ``python scripts/experiments.py --out DIR --jobs 2 --seeds 2
+--configs 1-semi-unstruct 3-semi-unstruct 1-auto-struct 3-auto-struct`` with the two autonomous
+controls taken from ``scripts/table7.py`` runs of the same missions at the same commit, then
+``--summarize-only``), with far walls and the policy retrained with them: every claim holds.
+Semi-autonomous control explores as much (100 % everywhere) with fewer incapacitations: one
+robot 0 against 0, the team 2 against 3 (semi-autonomous: a flip on World 3 and a robot stuck
+on World 4, both at seed 1; autonomous: on World 3 a flip at seed 1 and a robot stuck at the end
+of the mission at both seeds). A team finishes sooner: time to the single robot's final coverage
+260 s against 584 s (structured), 255 s against 611 s (unstructured, autonomous), 261 s against
+611 s (semi-autonomous). Seed 0 alone (the default): incapacitations 0 against 1. Four trials
+per pair remain few for events this rare. Before the far walls (session 5, seeds 0 and 1) the
+team was incapacitated 3 times semi-autonomously against once autonomously.
 """
 
 from __future__ import annotations

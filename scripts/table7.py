@@ -19,28 +19,33 @@ folder ``DIR/<world>_<config>/`` (``metrics.json``, ``timeseries.csv``, ``explor
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
 Measured (2026-12-16, the shipped policy, ``python scripts/table7.py --worlds world3 world4
---configs 1-auto 3-auto --jobs 2 --seed S --out DIR``, about 5 minutes a seed; the time to the
-thesis's coverage, 93.8 % on World 3 and 92.5 % on World 4; teleoperated 920 s and 1226 s):
+--configs 1-auto 3-auto --jobs 2 --seed S --out DIR``, 3-5 minutes a seed; the time to the
+thesis's coverage, 93.8 % on World 3 and 92.5 % on World 4; teleoperated 920 s and 1226 s), with
+far walls (the categorizer reads the wall on a neighbour's far edge) and the policy retrained
+with them:
 
 ======  ==================  ==================  =====  ==================  ==================  =====
 seed    World 3, one robot  World 3, three      ratio  World 4, one robot  World 4, three      ratio
 ======  ==================  ==================  =====  ==================  ==================  =====
-0       461 s               187 s               0.41   630 s               262 s               0.42
-1       468 s               320 s               0.68   804 s               362 s               0.45
-2       461 s               212 s               0.46   760 s               328 s               0.43
-3       467 s               229 s               0.49   743 s               265 s               0.36
+0       372 s               197 s               0.53   670 s               282 s               0.42
+1       356 s               197 s               0.55   840 s               232 s               0.28
+2       356 s               197 s               0.55   582 s               376 s               0.65
+3       371 s               never (90.1 %)      -      645 s               234 s               0.36
 ======  ==================  ==================  =====  ==================  ==================  =====
 
-Every victim found and no false tag in all sixteen runs; one robot explores 100 % in the end
-(World 3 at seed 3: 98.8 % with three robots). The semi-autonomous single-robot runs (``--configs
-1-semi``) give the same times. The World 3 team time swings with the seed: three P3ATs meet in
-its 0.57 m doors and corridors and yield to each other (seed 1: two robots of three claimed the
-start office at once, and the team left it only after 70 s). On World 1 and World 2 (seed 0) one
-robot is slower than the teleoperator (100 % in 503 s and 961 s against 432 s and 526 s: open
-floor that a person crosses at a glance, swept cell by cell by the robot); three robots take
-215 s and 428 s. Real-time factor 9-11 for one robot with two missions running at once, 3.0-3.6
-for three. Before the claim and recovery rules of 2026-12-14 (reclaim margin 8): World 3 581 /
-279 s, World 4 731 / 456 s.
+One robot explores 100 % of both worlds at every seed, finds every victim, tags nothing false,
+and beats the teleoperated times by far. Three robots do not take half its time on World 3:
+the third robot loops from about 90 s to 200 s on the rubble at (6, 7), where it cannot turn
+(its turn fails, the executive drives it out south and the task drives it back north), so the
+team explores with two. At seed 3 a robot flipped at 114 s and another was stuck from 276 s;
+the third ended its mission with the north-west office (10 % of the cells, a victim) unreached.
+Before the far walls (session 5's policy, seeds 0-3): World 3 461-468 s for one robot, 187 /
+320 / 212 / 229 s for three (ratios 0.41 / 0.68 / 0.46 / 0.49); World 4 630 / 804 / 760 / 743
+s and 262 / 362 / 328 / 265 s (0.42 / 0.45 / 0.43 / 0.36). On World 1 and World 2 (seed 0) one
+robot is slower than the teleoperator (100 % in 511 s and 656 s against 432 s and 526 s: open
+floor that a person crosses at a glance, swept cell by cell by the robot; before the far walls
+503 s and 961 s); three robots take 246 s and 275 s (before: 215 s and 428 s). Real-time factor
+11-14 for one robot with two missions running at once, about 4 for three.
 """
 
 import argparse
