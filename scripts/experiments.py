@@ -55,18 +55,19 @@ with their numbers, are printed.
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
-Measured (2026-12-16, seeds 0 and 1: ``python scripts/experiments.py --out DIR --jobs 2 --seeds 2
---configs 1-semi-unstruct 3-semi-unstruct 1-auto-struct 3-auto-struct`` with the two autonomous
-controls taken from ``scripts/table7.py`` runs of the same missions at the same commit, then
-``--summarize-only``), with far walls and the policy retrained with them: every claim holds.
-Semi-autonomous control explores as much (100 % everywhere) with fewer incapacitations: one
-robot 0 against 0, the team 2 against 3 (semi-autonomous: a flip on World 3 and a robot stuck
-on World 4, both at seed 1; autonomous: on World 3 a flip at seed 1 and a robot stuck at the end
-of the mission at both seeds). A team finishes sooner: time to the single robot's final coverage
-260 s against 584 s (structured), 255 s against 611 s (unstructured, autonomous), 261 s against
-611 s (semi-autonomous). Seed 0 alone (the default): incapacitations 0 against 1. Four trials
-per pair remain few for events this rare. Before the far walls (session 5, seeds 0 and 1) the
-team was incapacitated 3 times semi-autonomously against once autonomously.
+Measured (2026-12-16, with far walls and the policy retrained with them; seeds 0-3: ``python
+scripts/experiments.py --out DIR --jobs 2 --seeds 4 --resume`` after copying in the autonomous
+unstructured missions of ``scripts/table7.py`` runs at the same commit, the same missions):
+semi-autonomous control explores as much (100 % against 100 % and 98.8 %) with fewer
+incapacitations, 3 against 9 (one robot 0 against 1; the team 3 against 8: flips, and robots
+stuck at the end of a mission). A team finishes sooner in the structured worlds (261 s against
+584 s to the single robot's coverage) and semi-autonomously (274 s against 579 s), but not in
+every autonomous unstructured pair: on World 3 at seed 3 the team never reached 100 % (90.1 %:
+a robot flipped at 114 s, another was stuck from 276 s, and the north-west office was left
+unreached), so that claim does not hold at four seeds; the other seven pairs: 226-401 s against
+373-934 s. At seeds 0 and 1 alone every claim holds (team incapacitations 2 against 3), at seed
+0 alone too (0 against 1). Before the far walls (session 5, seeds 0 and 1) the team was
+incapacitated 3 times semi-autonomously against once autonomously.
 """
 
 from __future__ import annotations
