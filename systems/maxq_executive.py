@@ -39,9 +39,9 @@ with no obstacle mapped (a robot pushed off its cell's centre line presses a cor
 door post whatever it retries; once per way within ``robot_block_memory``). A move commanded
 while the INS yaw has left the task's heading by more than 45 deg (the move controller drives
 along the grid heading nearest the yaw) is preceded by a rotation back to the task's heading;
-a robot that cannot turn back is told its move was blocked, again with no obstacle mapped. A robot whose map
-has nothing reachable left while a teammate still explores stands by (teammates are passing
-obstacles, and the map they grow may open frontier again) and looks again every
+a robot that cannot turn back is told its move was blocked, again with no obstacle mapped. A
+robot whose map has nothing reachable left while a teammate still explores stands by (teammates
+are passing obstacles, and the map they grow may open frontier again) and looks again every
 ``standby_poll_s``; its mission is over when no teammate explores any more. A robot does not
 start a rotation or a SCAN while a teammate within ``rotation_clearance`` is turning or scanning
 (two P3ATs turning side by side in 0.6 m cells push each other out of their cells), or has been
@@ -51,11 +51,10 @@ skid-steering on a ramp or on rubble) drives out of its cell, backward and then 
 cell the map holds traversable (``recovery_moves``, a navigation stack's recovery behaviour), and
 the task hears of the rotation from there. Semi-autonomously, a robot whose primitives finished
 STUCK ``stuck_help_reports`` times in a row (the move controller's stuck detection; the
-MissionMonitor's
-stuck run begins at two; a STUCK with a teammate in the way or within ``rotation_clearance`` of a
-turn does not count: the yield and clearance rules wait for it) tells the task it is stuck: the
-hierarchy's Human Control asks for the operator (reason STUCK), who frees it; autonomously it
-goes on trying by itself.
+MissionMonitor's stuck run begins at two; a STUCK with a teammate in the way or within
+``rotation_clearance`` of a turn does not count: the yield and clearance rules wait for it)
+tells the task it is stuck: the hierarchy's Human Control asks for the operator (reason STUCK),
+who frees it; autonomously it goes on trying by itself.
 
 Ports (``<name>`` = robot1, robot2, ...):
 
@@ -710,14 +709,15 @@ class MaxqExecutive(LeafSystem):
         outcome = self.outcome_of(run.primitive, run.start_pose, pose, run.max_tilt, moved)
         if recovering and outcome != Outcome.FELL:
             outcome = Outcome.ROTATED  # the task's rotation, told from where the drive ended
+        # A move that could not turn back first, or was backed off from, is told as it is (no
+        # yield, retry or back-off): blocked, with nothing for the map to learn if it did not
+        # turn, or if the back-off got where it went.
+        told = unaligned or backing
         transient = False
-        if unaligned and outcome != Outcome.FELL:
-            backing, transient, outcome = True, True, Outcome.BLOCKED
-        elif backing and outcome != Outcome.FELL:
-            # The task's move was blocked; told from where the back-off ended, and when it got
-            # there, with nothing for the map to learn.
-            transient, outcome = outcome in (Outcome.MOVED, Outcome.CLIMBED), Outcome.BLOCKED
-        by_robot = outcome == Outcome.BLOCKED and not backing and \
+        if told and outcome != Outcome.FELL:
+            transient = unaligned or outcome in (Outcome.MOVED, Outcome.CLIMBED)
+            outcome = Outcome.BLOCKED
+        by_robot = outcome == Outcome.BLOCKED and not told and \
             self._teammate_blocking(context, k, view.pose, run.primitive)
         if by_robot and run.yields < cfg.teammate_retries:
             run.yields += 1
@@ -725,7 +725,7 @@ class MaxqExecutive(LeafSystem):
             run.outcomes[key] = run.outcomes.get(key, 0) + 1
             run.waiting, run.started, run.until = "yield", t, t + cfg.teammate_wait_s
             return None
-        if outcome == Outcome.BLOCKED and not backing and run.retries < cfg.move_retries and \
+        if outcome == Outcome.BLOCKED and not told and run.retries < cfg.move_retries and \
                 self._ahead_traversable(s, k, view.pose, run.primitive):
             # The scans say the cell is open or climbable: a P3AT (0.49 m wide) that scraped a
             # door post or a rubble chunk in a 0.6 m cell tries once more before the task hears
@@ -736,7 +736,7 @@ class MaxqExecutive(LeafSystem):
             self._command_primitive(context, s, run, k, TaskPrimitive(run.task_primitive), t,
                                     retry=True, align_within=cfg.retry_align_yaw)
             return None
-        if outcome == Outcome.BLOCKED and not (backing or by_robot) and cfg.back_off and \
+        if outcome == Outcome.BLOCKED and not (told or by_robot) and cfg.back_off and \
                 self._ahead_traversable(s, k, view.pose, run.primitive):
             way = self._back_off(s, k, view.pose, run.primitive)
             if way is not None and self._first_block(
@@ -1000,19 +1000,19 @@ class MaxqExecutive(LeafSystem):
         (not for the recovery and back-off drives, which the task does not see)."""
         run.primitive = primitive_by_name(TaskPrimitive(primitive).name)
         run.task_primitive = int(primitive)
-        heading = s.team.iface.view(k).pose[2]
-        yaw_off = abs(math.remainder(self._pose(context, k)[5] - heading * math.pi / 2,
-                                     2 * math.pi))
-        if align and run.primitive in (Primitive.FORWARD, Primitive.BACKWARD) and \
-                yaw_off > align_within:
-            # The controller drives along the grid heading nearest the INS yaw: a robot yawed
-            # past 45 deg from the task's heading (a shove, a slide on rubble) would drive into
-            # another cell than the task chose (a hole next to it, say). It turns back first.
-            run.aligning, run.align_for = True, int(primitive)
-            run.primitive = _ROTATIONS[heading]
-            run.task_primitive = int(TaskPrimitive[run.primitive.name])
-        elif run.primitive in (Primitive.FORWARD, Primitive.BACKWARD):
-            run.aligning = False
+        if run.primitive in (Primitive.FORWARD, Primitive.BACKWARD):
+            heading = s.team.iface.view(k).pose[2]
+            yaw_off = abs(math.remainder(self._pose(context, k)[5] - heading * math.pi / 2,
+                                         2 * math.pi))
+            run.aligning = align and yaw_off > align_within
+            if run.aligning:
+                # The controller drives along the grid heading nearest the INS yaw: a robot
+                # yawed past 45 deg from the task's heading (a shove, a slide on rubble) would
+                # drive into another cell than the task chose (a hole next to it, say). It
+                # turns back first.
+                run.align_for = int(primitive)
+                run.primitive = _ROTATIONS[heading]
+                run.task_primitive = int(TaskPrimitive[run.primitive.name])
         if run.primitive in _TURNING and self._rotation_blocked(context, s, k, t):
             if run.waiting != "clearance":
                 run.waiting, run.started, run.clearance_retry = "clearance", t, retry

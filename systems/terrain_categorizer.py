@@ -486,12 +486,13 @@ def neighbour_features(pts: ScanPoints, robot_cell: tuple[int, int], heading: in
     # edge likewise, when nothing is seen in the cell beyond it (a 1 m wall hides that cell).
     blocked = _tall_on_edge(P, finite, (x0, x1, y0, y1), -1, dr, dc, cs, m,
                             floor + thresholds.blocked_height)
-    bx0, bx1, by0, by1 = cell_bounds(row + dr, col + dc, cs, config.num_rows)
-    beyond = finite & (P[:, 0] > bx0 + m) & (P[:, 0] < bx1 - m) & (P[:, 1] > by0 + m) \
-        & (P[:, 1] < by1 - m)
     far_wall = _tall_on_edge(P, finite, (x0, x1, y0, y1), 1, dr, dc, cs, m,
-                             floor + thresholds.blocked_height) and \
-        int(beyond.sum()) < thresholds.min_points
+                             floor + thresholds.blocked_height)
+    if far_wall:
+        bx0, bx1, by0, by1 = cell_bounds(row + dr, col + dc, cs, config.num_rows)
+        beyond = finite & (P[:, 0] > bx0 + m) & (P[:, 0] < bx1 - m) & (P[:, 1] > by0 + m) \
+            & (P[:, 1] < by1 - m)
+        far_wall = int(beyond.sum()) < thresholds.min_points
     Q = P[inside]
     n = len(Q)
     heights = Q[:, 2] - floor if n else np.zeros(0)
@@ -660,8 +661,8 @@ class TerrainCategorizer(LeafSystem):
     ``observations``: [serial, robot row, robot col] then, for the neighbours E, N, W, S,
     :data:`OBS_FIELDS` (row, col, terrain class (:class:`Terrain` value, -1 unknown), slope B,
     tilt (rad), roughness R (m), mean residual (m), points, drop fraction, top and median height
-    above the floor (m), blocked flag, far-wall flag); serial 0 = no scan categorized yet. Decode it with
-    :func:`decode_observations`. ``thresholds`` (output): the current thresholds.
+    above the floor (m), blocked flag, far-wall flag); serial 0 = no scan categorized yet.
+    Decode it with :func:`decode_observations`. ``thresholds`` (output): the current thresholds.
 
     State (discrete): the observation vector and the threshold vector. A periodic update every
     ``poll_period`` s categorizes a scan whose serial is new.
