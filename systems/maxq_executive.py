@@ -689,7 +689,10 @@ class MaxqExecutive(LeafSystem):
         backing, run.backing_off = run.backing_off, False
         if run.primitive in _ROTATIONS and finished and run.stuck_reports >= 2 and \
                 run.recoveries < cfg.recovery_moves:
-            move = self._recovery_move(s, k, view.pose, run.recoveries)
+            # (From the heading the robot faces now: the move controller drives along the
+            # grid heading nearest its yaw, and a stalled turn may have got past 45 deg.)
+            move = self._recovery_move(s, k, (*view.pose[:2], self._snapped(pose)[2]),
+                                       run.recoveries)
             if move is not None:
                 run.recoveries += 1
                 self._drive_instead(context, s, run, k, move, t, "RECOVERY")
@@ -757,7 +760,8 @@ class MaxqExecutive(LeafSystem):
             primitive=TaskPrimitive(run.task_primitive), outcome=outcome, pose=task_pose,
             clock=t, observation=observation,
             detections=self._detections(run) if run.primitive == Primitive.SCAN else (),
-            stuck=stuck, fallen=fallen, blocked_by_robot=by_robot)
+            stuck=stuck, fallen=fallen, blocked_by_robot=by_robot,
+            turn_failed=recovering and outcome == Outcome.ROTATED)
         run.primitives += 1
         return rec
 

@@ -71,6 +71,9 @@ class PrimitiveRecord:
         blocked_by_robot: a BLOCKED move was stopped by a teammate (the executive judges it from
             the teammates' INS poses), or the robot backed off from it (a post caught a corner
             of a robot off its cell's centre line), not by the terrain: the map learns nothing.
+        turn_failed: a rotation that could not be made where the robot stood: the executive
+            drove the robot off the cell instead (its rocking recovery), and ``pose`` is where
+            that drive ended.
         scans: for a hand-over, the SCAN records the operator's driving produced, in order.
     """
 
@@ -83,6 +86,7 @@ class PrimitiveRecord:
     stuck: bool = False
     fallen: bool = False
     blocked_by_robot: bool = False
+    turn_failed: bool = False
     scans: tuple = ()
 
 
@@ -93,6 +97,7 @@ class _RobotView:
     stuck: bool = False
     fallen: bool = False
     blocked_by_robot: bool = False
+    turn_failed: bool = False
     observation: Observation | None = None
     detections: tuple[Detection, ...] = ()
 
@@ -163,7 +168,7 @@ class ReplayRescue:
         self._cursor[robot] = k + 1
         v = self._views[robot]
         v.pose, v.clock, v.stuck, v.fallen = rec.pose, rec.clock, rec.stuck, rec.fallen
-        v.blocked_by_robot = rec.blocked_by_robot
+        v.blocked_by_robot, v.turn_failed = rec.blocked_by_robot, rec.turn_failed
         if rec.observation is not None:
             v.observation, v.detections = rec.observation, tuple(rec.detections)
         elif rec.primitive != Primitive.SCAN and rec.outcome != Outcome.ROTATED:
@@ -190,6 +195,9 @@ class ReplayRescue:
 
     def blocked_by_robot(self, robot: int) -> bool:
         return self._views[robot].blocked_by_robot
+
+    def turn_failed(self, robot: int) -> bool:
+        return self._views[robot].turn_failed
 
     def observe_neighbours(self, robot: int) -> Observation:
         obs = self._views[robot].observation

@@ -311,32 +311,39 @@ def test_a_robot_stuck_three_times_in_a_row_asks_for_help_only_semi_autonomously
     assert s.runs[0].stuck_reports == 3
 
 
-@pytest.mark.parametrize("yaw", [0.3, 0.9])
-def test_a_robot_that_cannot_turn_drives_out_of_its_cell(yaw):
-    # (At 0.9 rad the turn stalled past 45 deg: the recovery drive is no move of the task's,
-    # so it is not preceded by a turn back to the task's heading.)
+@pytest.mark.parametrize("yaw, drive, end", [
+    (0.3, Primitive.FORWARD, (0.9, 0.9)),  # still facing east: forward into (0, 1)
+    (0.9, Primitive.BACKWARD, (0.3, 0.3)),  # the turn stalled past 45 deg: backward into (1, 0)
+])
+def test_a_robot_that_cannot_turn_drives_out_of_its_cell(yaw, drive, end):
+    # The recovery drive is judged from the heading the robot faces now (the move controller
+    # drives along the grid heading nearest its yaw), and, no move of the task's, it is not
+    # preceded by a turn back to the task's heading.
     from maxq.domains.usar.interface import Primitive as TaskPrimitive
     from systems.primitives import Status
 
     exe, context, s = _single()
-    s.team.map.record_class(0, 0, 1, 0)  # the map holds the cell ahead, (0, 1), open
+    s.team.map.record_class(0, 0, 1, 0)  # the map holds (0, 1), east, and (1, 0), south, open
+    s.team.map.record_class(0, 1, 0, 0)
     pose = np.array([0.3, 0.9, 0.11, 0.0, 0.0, yaw])  # cell (0, 0), the task: facing east
     assert _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 1, pose) is not None
-    # Stuck turning twice in a row: a recovery drive forward (behind is the wall), no record.
+    # Stuck turning twice in a row: a recovery drive (the other way is off the map), no record.
     assert _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 2, pose) is None
     run = s.runs[0]
-    assert run.primitive == Primitive.FORWARD and run.recovering
+    assert run.primitive == drive and run.recovering
     assert run.task_primitive == int(TaskPrimitive.ROTATE_LEFT)
-    # The drive ends in (0, 1): the task hears of its rotation from there.
-    exe.input("robot1", "ins_pose").FixValue(context, np.array([0.9, 0.9, 0.11, 0, 0, yaw]))
+    # The drive ends in the next cell: the task hears of its rotation from there, failed.
+    exe.input("robot1", "ins_pose").FixValue(context, np.array([*end, 0.11, 0, 0, yaw]))
     exe.input("robot1", "status").FixValue(context, [float(Status.DONE), float(run.seq), 2.5])
     rec = exe._poll_primitive(context, s, 0, 8.0)
     assert rec.primitive == TaskPrimitive.ROTATE_LEFT and rec.outcome == Outcome.ROTATED
-    assert rec.pose[:2] == (0, 1) and not run.recovering
+    assert rec.pose == ((0, 1, 0) if yaw < 0.5 else (1, 0, 1))
+    assert rec.turn_failed and not run.recovering
     # Without a traversable cell behind or ahead there is no recovery drive.
     exe, context, s = _single()
     _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 1, pose)
-    assert _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 2, pose) is not None
+    rec = _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 2, pose)
+    assert rec is not None and not rec.turn_failed
 
 
 def test_a_move_blocked_twice_backs_off_and_maps_nothing_once_per_way():

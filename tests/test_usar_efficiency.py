@@ -140,6 +140,27 @@ def test_turn_aware_paths_keep_the_robot_on_its_axis_and_reverse_for_free():
     assert math.isinf(east.distance(9, 9))
 
 
+def test_a_route_through_a_hard_turn_cell_arrives_along_the_axis_it_leaves_on():
+    g = open_grid()
+    # Facing south in (0, 1), to (1, 3): the cheapest route turns east at (1, 1).
+    south = distance_map(g, (0, 1), climb_cost=8.0, turn_cost=2.0, heading=SOUTH)
+    assert south.path_to(1, 3) == [(1, 1), (1, 2), (1, 3)]
+    # A robot could not turn at (1, 1): the route turns in (0, 1) and at (0, 3) instead.
+    hard = distance_map(g, (0, 1), climb_cost=8.0, turn_cost=2.0, heading=SOUTH,
+                        hard_turns={(1, 1)}, hard_turn_cost=20.0)
+    assert hard.path_to(1, 3) == [(0, 2), (0, 3), (1, 3)]
+    assert hard.distance(1, 3) == pytest.approx(3 + 2 * 2.0)
+    # Through (1, 1) along one axis costs nothing more; only turning there does.
+    assert hard.distance(2, 1) == south.distance(2, 1) == pytest.approx(2.0)
+    # The cost is finite: a target behind the hard turn alone is still reachable.
+    corridor = OccupancyGrid()
+    for cell in ((0, 0), (1, 0), (1, 1)):
+        corridor.set_class(*cell, int(Terrain.OPEN))
+    only = distance_map(corridor, (0, 0), climb_cost=8.0, turn_cost=2.0, heading=SOUTH,
+                        hard_turns={(1, 0)}, hard_turn_cost=20.0)
+    assert only.distance(1, 1) == pytest.approx(2 + 2.0 + 20.0)
+
+
 def test_a_back_and_forth_cycle_stalls_the_direction():
     team = T.UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)
     team.step(0, T.CLAIM_0)

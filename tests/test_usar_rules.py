@@ -14,7 +14,7 @@ from maxq.domains.usar.baselines import GreedyFrontier, run_policy_mission
 from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig
 from maxq.domains.usar.hierarchy import backward_offered, build_hierarchy, forward_offered
 from maxq.random_stream import RandomStream
-from worlds.spec import parse_world_spec
+from worlds.spec import NORTH, Terrain, parse_world_spec
 
 PERFECT = DomainConfig(confusion=PERFECT_CONFUSION, stuck_probability=0.0)
 STRIDE = T.NAV_SIZE // 4
@@ -313,3 +313,40 @@ def test_a_new_bump_edge_is_forgiven_though_the_map_has_not_grown():
     assert not s.mission_done and not grid.wall_at(*east) and not grid.wall_at(*elsewhere)
     s, grid = bump(east, south, elsewhere)
     assert s.mission_done
+
+
+def test_a_failed_turn_makes_the_plan_avoid_turning_in_that_cell():
+    # A 3D robot that could not turn on rubble is driven off the cell by the executive, and
+    # the task hears the rotation failed (RescueInterface.turn_failed): from then on the plans
+    # of the whole team reach that cell along the axis they leave it on.
+    world = spec("""
+#########
+#. . . .#
+#       #
+#1 . . .#
+#       #
+#. . . .#
+#########
+""")
+    team = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    iface = team.iface
+    for r in range(3):
+        for c in range(4):
+            team.map.record_class(0, r, c, int(Terrain.OPEN))
+    failed = []
+    iface.turn_failed = lambda robot: bool(failed)
+    team.step(0, T.nav_action(0, 0))  # a quarter turn left, to north; the domain's succeed
+    assert team.hard_turns == set() and iface.pose(0) == (1, 0, NORTH)
+
+    def first_cell(target):
+        return team.distance_map(0, team.map.view(0), set()).path_to(*target)[0]
+
+    assert first_cell((1, 2)) == (1, 1)  # turn east where it stands
+    failed.append(True)
+    team.step(0, T.nav_action(0, 0))  # (the domain turns it west; the 3D robot could not)
+    assert team.hard_turns == {(1, 0)}
+    team.step(0, T.nav_action(0, 2))  # back to north, failed again: nothing new
+    assert team.hard_turns == {(1, 0)} and iface.pose(0) == (1, 0, NORTH)
+    assert first_cell((1, 2)) in ((0, 0), (2, 0))  # turn in the next cell instead
+    with pytest.raises(ValueError, match="hard_turn_cost"):
+        T.TaskConfig(hard_turn_cost=-1).validate()

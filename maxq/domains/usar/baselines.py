@@ -25,7 +25,6 @@ import math
 
 from maxq.domains.usar import task as T
 from maxq.domains.usar.interface import HEADING_STEPS
-from maxq.domains.usar.planning import distance_map
 from maxq.domains.usar.team_map import Frontier, frontier_clusters, observation_spots
 from maxq.mdp import MDPInfo
 from maxq.random_stream import RandomStream
@@ -97,8 +96,7 @@ class GreedyFrontier:
             self._goal[robot] = goal = None
             self._since[robot] = 0
         others = {team.iface.pose(k)[:2] for k in range(team.num_robots) if k != robot}
-        dm = distance_map(grid, (r, c), climb_cost=team.config.climb_cost, blocked=others,
-                          turn_cost=team.turn_cost, heading=team.iface.pose(robot)[2])
+        dm = team.distance_map(robot, grid, others)
         best = (math.inf, None, None)
         for fr in frontier_clusters(grid):
             cells = [x for x in fr.cells if x not in team.blacklist[robot]]

@@ -279,6 +279,9 @@ class UsarDomain:
     def blocked_by_robot(self, robot: int) -> bool:
         return bool(self._last_blocker[robot])
 
+    def turn_failed(self, robot: int) -> bool:
+        return False  # rotations on the grid always succeed
+
     def observe_neighbours(self, robot: int) -> Observation:
         scan = self._require_scan(robot)
         return scan[0]

@@ -129,6 +129,11 @@ class RescueInterface(Protocol):
         """True when the robot's last FORWARD/BACKWARD was BLOCKED by a teammate (the team shares
         its positions), not by the terrain: the map must not learn an obstacle from it."""
 
+    def turn_failed(self, robot: int) -> bool:
+        """True when the robot's last rotation could not be made where it stood (a 3D P3AT on
+        rubble: the executive drove it off the cell instead, and the rotation's pose is where
+        that drive ended); planners then avoid turning there."""
+
     def observe_neighbours(self, robot: int) -> Observation:
         """Terrain classes of the four neighbour cells, from the last SCAN at this pose."""
 

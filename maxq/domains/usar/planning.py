@@ -12,7 +12,9 @@ backward as fast as forward, so what costs time is changing the *axis* of travel
 turn, ``Durations.rotate_90_s``), not reversing along it. The search then runs over (cell, axis
 of the last move) states, the start state having the robot's axis, and a move perpendicular to
 the current axis costs ``turn_cost`` more; among equally long routes it picks the one with the
-fewest quarter turns.
+fewest quarter turns. A turn at a cell of ``hard_turns`` (a cell where a 3D robot's rotation
+failed: rubble that catches a wheel or the chassis) costs ``hard_turn_cost`` more, so a route
+through it arrives along the axis it leaves on.
 """
 
 from __future__ import annotations
@@ -98,14 +100,18 @@ class DistanceMap:
 
 def distance_map(grid: OccupancyGrid, start: tuple[int, int], *, climb_cost: float = 3.0,
                  blocked: frozenset[tuple[int, int]] | set = frozenset(),
-                 turn_cost: float = 0.0, heading: int | None = None) -> DistanceMap:
+                 turn_cost: float = 0.0, heading: int | None = None,
+                 hard_turns: frozenset[tuple[int, int]] | set = frozenset(),
+                 hard_turn_cost: float = 0.0) -> DistanceMap:
     """Dijkstra from world cell ``start`` over the known traversable cells of ``grid``.
 
     The start cell itself need not be traversable in the map (a robot may stand on a cell it
     misread). With ``turn_cost`` > 0 and the robot's ``heading`` (0..3), the search is
-    turn-aware (module docstring)."""
+    turn-aware, and a turn at a cell of ``hard_turns`` costs ``hard_turn_cost`` more (module
+    docstring)."""
     if turn_cost > 0 and heading is not None:
-        return _turn_aware(grid, start, climb_cost, blocked, float(turn_cost), int(heading) % 2)
+        return _turn_aware(grid, start, climb_cost, blocked, float(turn_cost), int(heading) % 2,
+                           hard_turns, float(hard_turn_cost))
     n, m = grid.shape
     dist = np.full((n, m), np.inf)
     parent = np.full((n, m), -1, dtype=np.int8)
@@ -144,7 +150,7 @@ def distance_map(grid: OccupancyGrid, start: tuple[int, int], *, climb_cost: flo
 
 
 def _turn_aware(grid: OccupancyGrid, start, climb_cost, blocked, turn_cost: float,
-                axis0: int) -> DistanceMap:
+                axis0: int, hard_turns=frozenset(), hard_turn_cost: float = 0.0) -> DistanceMap:
     """Dijkstra over (cell, axis) states; axis 0 = east-west, 1 = north-south."""
     n, m = grid.shape
     dist = np.full((n, m), np.inf)
@@ -159,6 +165,7 @@ def _turn_aware(grid: OccupancyGrid, start, climb_cost, blocked, turn_cost: floa
     cls = grid.cls.tolist()
     wall = grid.wall.tolist()
     blocked_idx = {(r - grid.row0, c - grid.col0) for r, c in blocked}
+    hard_idx = {(r - grid.row0, c - grid.col0) for r, c in hard_turns}
     inf = float("inf")
     d_l = [[[inf, inf] for _ in range(m)] for _ in range(n)]
     d_l[si][sj][axis0] = 0.0
@@ -168,6 +175,7 @@ def _turn_aware(grid: OccupancyGrid, start, climb_cost, blocked, turn_cost: floa
         if d > d_l[i][j][ax]:
             continue
         wij = wall[i][j]
+        turn = turn_cost + (hard_turn_cost if (i, j) in hard_idx else 0.0)
         for h in range(4):
             if wij[h]:
                 continue
@@ -179,7 +187,7 @@ def _turn_aware(grid: OccupancyGrid, start, climb_cost, blocked, turn_cost: floa
             if step is None or (a, b) in blocked_idx:
                 continue
             nax = h & 1
-            nd = d + step + (turn_cost if nax != ax else 0.0)
+            nd = d + step + (turn if nax != ax else 0.0)
             if nd < d_l[a][b][nax]:
                 d_l[a][b][nax] = nd
                 sp[a, b, nax] = h

@@ -71,7 +71,7 @@ import numpy as np
 from maxq.domains.usar.domain import DomainConfig, UsarDomain
 from maxq.domains.usar.interface import HEADING_STEPS, Outcome, Primitive, rotate_to
 from maxq.domains.usar.obstacle_avoidance import Pocket, concave_pocket
-from maxq.domains.usar.planning import distance_map
+from maxq.domains.usar.planning import DistanceMap, distance_map
 from maxq.domains.usar.team_map import (
     TRAVERSABLE,
     UNKNOWN,
@@ -185,6 +185,14 @@ class TaskConfig:
         turn_aware: plan paths that count quarter turns (``Durations.rotate_90_s`` over
             ``move_s`` flat moves each; reversing is free, the robot drives backward; see
             :mod:`maxq.domains.usar.planning`) instead of cells only.
+        hard_turn_cost: with ``turn_aware``, the extra planning cost (in flat moves) of a
+            quarter turn at a cell where a robot of the team could not turn (a 3D P3AT on
+            rubble, its rotation stalled and the executive drove it off the cell:
+            ``RescueInterface.turn_failed``); plans then reach such a cell along the axis
+            they leave it on. (World 3, three robots: a robot that backed onto the rubble at
+            (6, 7) failed to turn east there, was driven off south, and was sent back north
+            onto it every 14 s for 100 s: the teammates' sweeps kept resetting its Navigate
+            budget.) The cell-level domain's rotations never fail.
         rewards: the reward table.
     """
 
@@ -200,6 +208,7 @@ class TaskConfig:
     operator_steps: int = 6
     scan_after_move: str = "informative"
     turn_aware: bool = True
+    hard_turn_cost: float = 20.0
     reclaim_margin: float | None = 0.0
     standby_s: float = 5.0
     rewards: Rewards = dataclasses.field(default_factory=Rewards)
@@ -229,6 +238,9 @@ class TaskConfig:
                              f"{self.reclaim_margin!r}")
         if not self.standby_s > 0:
             raise ValueError(f"TaskConfig.standby_s must be > 0, got {self.standby_s!r}")
+        if self.hard_turn_cost < 0:
+            raise ValueError(f"TaskConfig.hard_turn_cost must be >= 0, got "
+                             f"{self.hard_turn_cost!r}")
         if self.climb_cost < 1:
             raise ValueError(f"TaskConfig.climb_cost must be >= 1, got {self.climb_cost!r}")
 
@@ -367,6 +379,8 @@ class UsarTeam:
         self.bump_walls: set[tuple[int, int, int]] = set()
         self.forgiven_known = -1
         self.forgiven_bumps: set[tuple[int, int, int]] = set()  # at forgiven_known
+        # Cells where a robot's rotation failed (TaskConfig.hard_turn_cost).
+        self.hard_turns: set[tuple[int, int]] = set()
         self.log = MissionLog()
         self.total_cells = spec.num_cells
         self._real = np.zeros((spec.height, spec.width), dtype=bool)
@@ -472,6 +486,16 @@ class UsarTeam:
         s = self.config.subscene_size
         return row // s, col // s
 
+    def distance_map(self, robot: int, grid, blocked) -> DistanceMap:
+        """Planning costs from ``robot``'s pose over ``grid`` with the ``blocked`` cells
+        impassable: climbs cost ``climb_cost``, and with ``turn_aware`` quarter turns cost
+        ``turn_cost`` (``hard_turn_cost`` more at the team's ``hard_turns``)."""
+        r, c, heading = self.iface.pose(robot)
+        return distance_map(grid, (r, c), climb_cost=self.config.climb_cost, blocked=blocked,
+                            turn_cost=self.turn_cost, heading=heading,
+                            hard_turns=self.hard_turns,
+                            hard_turn_cost=self.config.hard_turn_cost)
+
     def analyse(self, robot: int) -> RobotState:
         """Features of ``robot`` from the map (and updates of its claim)."""
         cfg = self.config
@@ -479,8 +503,7 @@ class UsarTeam:
         grid = self.map.view(robot)
         r, c, heading = iface.pose(robot)
         others = {iface.pose(k)[:2] for k in range(self.num_robots) if k != robot}
-        dm = distance_map(grid, (r, c), climb_cost=cfg.climb_cost, blocked=others,
-                          turn_cost=self.turn_cost, heading=heading)
+        dm = self.distance_map(robot, grid, others)
         # Targets: frontier cells, and open victim candidates (reported, neither tagged nor
         # dismissed) until they are resolved: a weak report from afar is identified only from
         # next to the cell, so the robot must go there before its mission may end.
@@ -730,6 +753,8 @@ class UsarTeam:
             self.moved[robot] = q >= NAV_FORWARD
             if q < NAV_FORWARD:
                 iface.execute(robot, rotate_to(iface.pose(robot)[2] + q + 1))
+                if iface.turn_failed(robot):
+                    self.hard_turns.add(pose_before)
                 reward += rw.step
             else:
                 reward += self._move(robot, s, nav_dir, q == NAV_FORWARD)
