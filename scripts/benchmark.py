@@ -29,6 +29,22 @@ def available_sections() -> list[str]:
     return sorted(m.name for m in pkgutil.iter_modules([str(HERE / "benchmarks")]))
 
 
+def python_reference_s(repeats: int = 3) -> float:
+    """Best of ``repeats`` timings of a fixed pure-Python loop (3 million additions), in
+    seconds: the machine's speed, printed beside every run so that real-time factors measured
+    on different machines can be related (the mission is mostly Python and single-threaded;
+    the machine of 2026-12-21 took 0.58-0.99 s here and ran the World 4 mission at 3.1; that
+    of 2026-12-16, not timed so, ran the same code at 8.9)."""
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        total = 0
+        for i in range(3_000_000):
+            total += i
+        best = min(best, time.perf_counter() - start)
+    return round(best, 3)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True, type=Path, help="output directory")
@@ -44,9 +60,12 @@ def main(argv: list[str] | None = None) -> int:
     results: dict = {
         "format_version": FORMAT_VERSION,
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
-                    "platform": platform.platform()},
+                    "platform": platform.platform(),
+                    "python_reference_s": python_reference_s()},
         "sections": {},
     }
+    print(f"machine: python_reference_s {results['machine']['python_reference_s']} "
+          "(a fixed pure-Python loop; lower is faster)")
     for name in chosen:
         module = importlib.import_module(f"benchmarks.{name}")
         print(f"== {name}")

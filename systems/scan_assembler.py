@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 from pydrake.common.value import Value
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from systems.primitives import SCAN_END
 from systems.range_scanner import SCANNER_DIRECTIONS
@@ -222,9 +222,12 @@ class ScanAssembler(LeafSystem):
                 x[m + _CAPTURING] = 0.0
                 x[m + _LAST_K] = -1.0
                 discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
-            return
+                return EventStatus.Succeeded()
+            return EventStatus.DidNothing()
         if k < 0 and current[lay["meta"].start + _LAST_K] < 0:
-            return  # idle, nothing changes (the update keeps the current state)
+            # Idle: nothing changes. (DidNothing lets the Simulator skip copying the state
+            # and invalidating what depends on it, when no other update is due then.)
+            return EventStatus.DidNothing()
         x = current.copy()
         meta = x[lay["meta"]]
         if k >= cfg.num_steps:
@@ -261,6 +264,7 @@ class ScanAssembler(LeafSystem):
         x[lay["captured"]] = captured
         x[lay["meta"]] = meta
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
+        return EventStatus.Succeeded()
 
     def _calc_scan(self, context, output):
         output.set_value(self.scan_from_state(
