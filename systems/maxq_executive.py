@@ -47,9 +47,11 @@ start a rotation or a SCAN while a teammate within ``rotation_clearance`` is tur
 (two P3ATs turning side by side in 0.6 m cells push each other out of their cells), or has been
 waiting for clearance longer (first come, first served).
 A robot that cannot turn where it stands (a rotation finished STUCK twice in a row: a P3AT
-skid-steering on a ramp or on rubble) drives out of its cell, backward and then forward into a
-cell the map holds traversable (``recovery_moves``, a navigation stack's recovery behaviour), and
-the task hears of the rotation from there. Semi-autonomously, a robot whose primitives finished
+skid-steering on a ramp or on rubble) drives out of its cell, backward and then forward (along
+the grid heading it faces now) into a cell the map holds traversable (``recovery_moves``, a
+navigation stack's recovery behaviour), and the task hears of the rotation from there, as failed
+(``PrimitiveRecord.turn_failed``: the team's plans then avoid turning in that cell,
+``TaskConfig.hard_turn_cost``). Semi-autonomously, a robot whose primitives finished
 STUCK ``stuck_help_reports`` times in a row (the move controller's stuck detection; the
 MissionMonitor's stuck run begins at two; a STUCK with a teammate in the way or within
 ``rotation_clearance`` of a turn does not count: the yield and clearance rules wait for it)
