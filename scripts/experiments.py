@@ -119,13 +119,14 @@ TEAM_CLAIMS = (("3-auto-struct", "1-auto-struct"), ("3-auto-unstruct", "1-auto-u
 
 TRIAL_COLUMNS = ("config", "world", "seed", "robots", "mode", "finished", "trial_time_s",
                  "explored_fraction", "victims_found", "victims_total", "false_tags",
-                 "collisions", "incapacitations", "human_requests_necessary",
+                 "collisions", "incapacitations", "stuck_at_end", "human_requests_necessary",
                  "human_requests_unnecessary", "time_to_90_s", "real_time_factor",
                  "explored_curve")
 COLUMNS = ("config", "experiment", "robots", "control_mode", "worlds", "trials", "finished",
            "mean_trial_time_s", "mean_time_to_90_s", "mean_explored_fraction",
            "mean_victims_found", "mean_victims_identified_fraction", "false_tags", "collisions",
-           "incapacitations", "human_requests_necessary", "human_requests_unnecessary")
+           "incapacitations", "stuck_at_end", "human_requests_necessary",
+           "human_requests_unnecessary")
 
 
 def trial_folder(out: Path, config: str, world: str, seed: int) -> Path:
@@ -192,6 +193,8 @@ def trial_row(c: Config, world: str, seed: int, m: dict, series: dict | None = N
             "victims_found": int(m["victims_found"]), "victims_total": int(m["victims_total"]),
             "false_tags": int(m["false_tags"]), "collisions": int(m["collisions"]),
             "incapacitations": int(m["incapacitations"]),
+            # (Metrics of format 2 counted a stuck run open at the end as an incapacitation.)
+            "stuck_at_end": int(m.get("stuck_at_end", 0)),
             "human_requests_necessary": int(m["human_requests_necessary"]),
             "human_requests_unnecessary": int(m["human_requests_unnecessary"]),
             "time_to_90_s": None if reach is None else round(float(reach), 1),
@@ -227,7 +230,8 @@ def summarize(trials: list[dict]) -> list[dict]:
             "mean_victims_identified_fraction": _mean(
                 [t["victims_found"] / t["victims_total"] for t in with_victims]),
             **{k: sum(t[k] for t in ts) for k in (
-                "false_tags", "collisions", "incapacitations", "human_requests_necessary",
+                "false_tags", "collisions", "incapacitations", "stuck_at_end",
+                "human_requests_necessary",
                 "human_requests_unnecessary")}})
     return rows
 
@@ -271,7 +275,8 @@ def check_claims(rows: list[dict], trials: list[dict]) -> list[dict]:
             f"{semi} vs {auto}: explored {100 * s['mean_explored_fraction']:.1f} % vs "
             f"{100 * a['mean_explored_fraction']:.1f} % ({'>=' if explores else '<'}), "
             f"incapacitations {s['incapacitations']} vs {a['incapacitations']} "
-            f"({'fewer' if fewer else 'equal' if no_more else 'more'})")
+            f"({'fewer' if fewer else 'equal' if no_more else 'more'}; stuck at the end, not "
+            f"judged: {s['stuck_at_end']} vs {a['stuck_at_end']})")
     claim = {"claim": "semi-autonomous explores at least as much as autonomous, with fewer "
                       "incapacitations", "compares": [" + ".join(p[0] for p in SEMI_CLAIMS),
                                                       " + ".join(p[1] for p in SEMI_CLAIMS)],
@@ -316,8 +321,8 @@ def _fmt(x, pct=False):
 def markdown(rows: list[dict], claims: list[dict]) -> str:
     lines = ["| config | experiment | robots | control mode | worlds | trials (mission over) | "
              "mean trial time (s) | mean time to 90 % (s) | mean explored % | mean victims "
-             "(% identified) | false tags | collisions | incapacitations | human requests "
-             "(necessary / unnecessary) |", "|" + "---|" * 14]
+             "(% identified) | false tags | collisions | incapacitations (stuck at the end) | "
+             "human requests (necessary / unnecessary) |", "|" + "---|" * 14]
     for r in rows:
         lines.append(
             f"| {r['config']} | {r['experiment']} | {r['robots']} | {r['control_mode']} | "
@@ -325,7 +330,8 @@ def markdown(rows: list[dict], claims: list[dict]) -> str:
             f"{_fmt(r['mean_time_to_90_s'])} | {_fmt(r['mean_explored_fraction'], True)} | "
             f"{_fmt(r['mean_victims_found'])} "
             f"({_fmt(r['mean_victims_identified_fraction'], True)}) | {r['false_tags']} | "
-            f"{r['collisions']} | {r['incapacitations']} | {r['human_requests_necessary']} / "
+            f"{r['collisions']} | {r['incapacitations']} ({r['stuck_at_end']}) | "
+            f"{r['human_requests_necessary']} / "
             f"{r['human_requests_unnecessary']} |")
     lines += ["", "| claim | compares | holds | numbers |", "|---|---|---|---|"]
     for c in claims:

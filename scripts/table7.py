@@ -18,34 +18,36 @@ folder ``DIR/<world>_<config>/`` (``metrics.json``, ``timeseries.csv``, ``explor
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
-Measured (2026-12-16, the shipped policy, ``python scripts/table7.py --worlds world3 world4
---configs 1-auto 3-auto --jobs 2 --seed S --out DIR``, 3-5 minutes a seed; the time to the
-thesis's coverage, 93.8 % on World 3 and 92.5 % on World 4; teleoperated 920 s and 1226 s), with
-far walls (the categorizer reads the wall on a neighbour's far edge) and the policy retrained
-with them:
+Measured (2026-12-21, the shipped policy, ``python scripts/table7.py --worlds world3 world4
+--configs 1-auto 3-auto --jobs 2 --seed S --out DIR``, 10-15 minutes a seed on that day's slow
+machine; the time to the thesis's coverage, 93.8 % on World 3 and 92.5 % on World 4;
+teleoperated 920 s and 1226 s), with hard turns (a rotation the executive could not make tells
+the task, whose plans then avoid turning in that cell):
 
 ======  ==================  ==================  =====  ==================  ==================  =====
 seed    World 3, one robot  World 3, three      ratio  World 4, one robot  World 4, three      ratio
 ======  ==================  ==================  =====  ==================  ==================  =====
-0       372 s               197 s               0.53   670 s               282 s               0.42
-1       356 s               197 s               0.55   840 s               232 s               0.28
-2       356 s               197 s               0.55   582 s               376 s               0.65
-3       371 s               never (90.1 %)      -      645 s               234 s               0.36
+0       372 s               233 s               0.63   670 s               282 s               0.42
+1       356 s               183 s               0.51   683 s               232 s               0.34
+2       356 s               185 s               0.52   556 s               376 s               0.68
+3       371 s               190 s               0.51   558 s               234 s               0.42 
 ======  ==================  ==================  =====  ==================  ==================  =====
 
 One robot explores 100 % of both worlds at every seed, finds every victim, tags nothing false,
-and beats the teleoperated times by far. Three robots do not take half its time on World 3:
-the third robot loops from about 90 s to 200 s on the rubble at (6, 7), where it cannot turn
-(its turn fails, the executive drives it out south and the task drives it back north), so the
-team explores with two. At seed 3 a robot flipped at 114 s and another was stuck from 276 s;
-the third ended its mission with the north-west office (10 % of the cells, a victim) unreached.
-Before the far walls (session 5's policy, seeds 0-3): World 3 461-468 s for one robot, 187 /
-320 / 212 / 229 s for three (ratios 0.41 / 0.68 / 0.46 / 0.49); World 4 630 / 804 / 760 / 743
-s and 262 / 362 / 328 / 265 s (0.42 / 0.45 / 0.43 / 0.36). On World 1 and World 2 (seed 0) one
-robot is slower than the teleoperator (100 % in 511 s and 656 s against 432 s and 526 s: open
-floor that a person crosses at a glance, swept cell by cell by the robot; before the far walls
-503 s and 961 s); three robots take 246 s and 275 s (before: 215 s and 428 s). Real-time factor
-11-14 for one robot with two missions running at once, about 4 for three.
+and beats the teleoperated times by far; so do three robots, but they do not take half its time
+on World 3 (0.51-0.63) or on World 4 at seed 2. Before the hard turns (2026-12-16, far walls):
+World 3 three robots 197 s at seeds 0-2 (0.53-0.55) and never at seed 3 (90.1 %): the third
+robot looped from about 90 s to 200 s on the rubble at (6, 7), where its turn east failed, the
+executive drove it out south and the task sent it back north every 14 s (the team explored with
+two), and at seed 3 it then drove into the hole at (7, 8) and flipped, and the north-west office
+was left unreached. Now it goes round and enters the rubble along the row; at seed 0 the team's
+routes then differ and take longer (233 s). World 4, one robot, 840 / 645 s at seeds 1 / 3
+before (the other seeds the same). On World 1 and World 2 (seed 0, 2026-12-16) one robot is
+slower than the teleoperator (100 % in 511 s and 656 s against 432 s and 526 s: open floor that
+a person crosses at a glance, swept cell by cell by the robot); three robots take 246 s and 275
+s. Real-time factor 11-14 for one robot with two missions running at once, about 4 for three, on
+the machine of 2026-12-16; about a third of that on 2026-12-21's (``scripts/benchmark.py``
+prints a machine reference).
 """
 
 import argparse

@@ -29,9 +29,13 @@ robots. Every ``period`` seconds it
     position well inside another cell (within ``progress_fraction`` of the half cell from that
     cell's centre, Chebyshev, so a robot rocking on an edge does not "move"): it is then
     counted in ``stuck_recoveries`` (with its log), not as an incapacitation. A run that has
-    not recovered within ``recovery_window`` seconds of simulated time, or by the end of the
-    mission (:meth:`MissionMonitor.metrics` counts a run still open then), is one
-    incapacitation, logged at the time the run began;
+    not recovered within ``recovery_window`` seconds of simulated time is one incapacitation,
+    logged at the time the run began. A run still open when the mission ends, its window not
+    over, is not judged: :meth:`MissionMonitor.metrics` reports it as ``stuck_at_end`` (with
+    its log), not as an incapacitation. (A robot with work left keeps its mission going, so a
+    robot that cannot go on is judged within the window; a run open at the end is one whose
+    mission was over, such as a robot that climbed onto rubble with two STUCK reports, swept
+    its last cells from there and had nothing left to do, or a mission cut by its time limit);
   - each robot counts at most once per incapacity: while it is flipped, fallen or stuck no new
     incapacity begins (a flip during an open stuck run is the one incapacity, the flip); it is
     able again when righted, or (stuck) when a primitive moves it to another cell as above, and
@@ -65,7 +69,9 @@ from worlds.spec import WorldSpec
 
 # 2: incapacitations count stuck runs only when the robot does not go on (recovery_window);
 #    stuck_recoveries and stuck_recovery_log added.
-FORMAT_VERSION = 2
+# 3: a stuck run still open at the end (not judged) is stuck_at_end (and stuck_at_end_log), no
+#    longer an incapacitation.
+FORMAT_VERSION = 3
 POSE_SIZE = 6
 CHASSIS_HEIGHT = 0.11  # m: the chassis frame above a flat floor (the wheel radius)
 # Object kinds (worlds.sdf.OBJECT_KINDS) a robot must not touch.
@@ -390,12 +396,11 @@ class MissionMonitor(LeafSystem):
         return row, col
 
     @staticmethod
-    def _all_incapacitations(s: MonitorState) -> list:
-        """The incapacitations counted so far plus every stuck run still open (the mission is
-        taken to end now), in time order."""
-        open_runs = [(since[0], name, "stuck") for name, since in s.stuck_since.items()
-                     if since is not None and s.incapacitated.get(name) != "stuck"]
-        return sorted(s.incapacitations + open_runs)
+    def _open_runs(s: MonitorState) -> list:
+        """(start time, robot) of every stuck run not judged yet (neither recovered nor past its
+        window), in time order."""
+        return sorted((since[0], name) for name, since in s.stuck_since.items()
+                      if since is not None and s.incapacitated.get(name) != "stuck")
 
     def _sample(self, context, state):
         s: MonitorState = state.get_mutable_abstract_state(self._state_index).get_value()
@@ -412,7 +417,7 @@ class MissionMonitor(LeafSystem):
         s = self.get_monitor_state(context)
         output.SetFromVector([s.explored_fraction, s.victims_found, len(self._victims),
                               s.false_tags, len(s.collisions),
-                              len(self._all_incapacitations(s)), context.get_time()])
+                              len(s.incapacitations), context.get_time()])
 
     def series_columns(self) -> list[str]:
         """Column names of the time series."""
@@ -429,9 +434,10 @@ class MissionMonitor(LeafSystem):
         ``wall_time_s``, ``control_mode`` and ``human_requests`` (necessary, unnecessary) come
         from the caller (the mission runner and the operator model know them); an unknown
         wall time is written as null. A stuck run still open (not recovered, its recovery window
-        not over) counts as an incapacitation: the mission ends with the robot stuck."""
+        not over) is not judged: it is counted in ``stuck_at_end``, not as an incapacitation."""
         s = self.get_monitor_state(context)
-        incapacitations = self._all_incapacitations(s)
+        incapacitations = sorted(s.incapacitations)
+        open_runs = self._open_runs(s)
         necessary, unnecessary = (int(x) for x in human_requests)
         return {
             "explored_fraction": float(s.explored_fraction),
@@ -441,6 +447,7 @@ class MissionMonitor(LeafSystem):
             "collisions": len(s.collisions),
             "incapacitations": len(incapacitations),
             "stuck_recoveries": len(s.stuck_recoveries),
+            "stuck_at_end": len(open_runs),
             "human_requests": necessary + unnecessary,
             "human_requests_necessary": necessary,
             "human_requests_unnecessary": unnecessary,
@@ -452,6 +459,7 @@ class MissionMonitor(LeafSystem):
             "collision_log": [[t, a, b] for t, a, b in s.collisions],
             "incapacitation_log": [[t, r, why] for t, r, why in incapacitations],
             "stuck_recovery_log": [[t0, t1, r] for t0, t1, r in s.stuck_recoveries],
+            "stuck_at_end_log": [[t, r] for t, r in open_runs],
             "tag_log": self._tag_log(context),
         }
 

@@ -40,7 +40,7 @@ def _trial(ex, config, world="w", seed=0, **kw):
     row = {"config": config, "world": world, "seed": seed, "robots": ex.BY_NAME[config].robots,
            "mode": ex.BY_NAME[config].mode, "finished": True, "trial_time_s": 500.0,
            "explored_fraction": 0.9, "victims_found": 2, "victims_total": 3, "false_tags": 0,
-           "collisions": 1, "incapacitations": 1, "human_requests_necessary": 0,
+           "collisions": 1, "incapacitations": 1, "stuck_at_end": 0, "human_requests_necessary": 0,
            "human_requests_unnecessary": 0, "time_to_90_s": 400.0, "real_time_factor": 5.0,
            "explored_curve": [[0.0, 0.1], [250.0, 0.5], [400.0, 0.9]]}
     row.update(kw)
@@ -101,8 +101,11 @@ def test_semi_claim_needs_coverage_no_more_incapacitations_per_pair_and_fewer_in
     # A pair where semi-autonomous control has more fails the claim, fewer in all or not.
     more = _semi(ex, **{"1-semi-unstruct": {"incapacitations": 0},
                         "3-semi-unstruct": {"incapacitations": 2}})
-    assert more["holds"] is False and "4 vs 2 (more)" in more["detail"]
+    assert more["holds"] is False and "4 vs 2 (more;" in more["detail"]
     assert _semi(ex)["holds"] is False  # equal everywhere is not fewer
+    # Stuck runs open at the end are reported beside the judged ones, and not counted.
+    ended = _semi(ex, **{"1-semi-unstruct": {"incapacitations": 0, "stuck_at_end": 1}})
+    assert ended["holds"] is True and "not judged: 2 vs 0" in ended["detail"]
     # Fewer incapacitations but less explored fails.
     assert _semi(ex, **{"1-semi-unstruct": {"explored_fraction": 0.5,
                                             "incapacitations": 0}})["holds"] is False

@@ -177,10 +177,11 @@ def test_a_permanent_stuck_run_is_one_incapacitation():
     rig = Rig(MissionMonitorConfig(recovery_window=5.0, sample_period=0.5))
     s = _stuck_run(rig)
     t0 = s.stuck_since["robot1"][0]
-    s = rig.advance(3.0)  # within the window: not judged, but a mission ending now counts it
+    s = rig.advance(3.0)  # within the window: a mission ending now has it stuck, not judged
     assert s.incapacitations == []
-    assert _metrics(rig)["incapacitations"] == 1
-    assert _metrics(rig)["incapacitation_log"] == [[t0, "robot1", "stuck"]]
+    m = _metrics(rig)
+    assert (m["incapacitations"], m["incapacitation_log"]) == (0, [])
+    assert (m["stuck_at_end"], m["stuck_at_end_log"]) == (1, [[t0, "robot1"]])
     # More STUCK primitives in the same cell and the window running out: counted once, at t0.
     for seq in (3, 4, 5):
         rig.set(status=[Status.STUCK, seq, 0])
@@ -189,7 +190,8 @@ def test_a_permanent_stuck_run_is_one_incapacitation():
     assert s.incapacitations == [(t0, "robot1", "stuck")]
     assert s.incapacitated["robot1"] == "stuck"
     m = _metrics(rig)
-    assert (m["incapacitations"], m["stuck_recoveries"]) == (1, 0)
+    assert (m["incapacitations"], m["stuck_recoveries"], m["stuck_at_end"]) == (1, 0, 0)
+    assert m["incapacitation_log"] == [[t0, "robot1", "stuck"]]
     series = rig.monitor.series(rig.context)
     assert series["incapacitations"][-1] == 1
     # The series counts the run once judged, `recovery_window` after it began.
