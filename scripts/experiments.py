@@ -55,19 +55,21 @@ with their numbers, are printed.
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
-Measured (2026-12-16, with far walls and the policy retrained with them; seeds 0-3: ``python
-scripts/experiments.py --out DIR --jobs 2 --seeds 4 --resume`` after copying in the autonomous
-unstructured missions of ``scripts/table7.py`` runs at the same commit, the same missions):
-semi-autonomous control explores as much (100 % against 100 % and 98.8 %) with fewer
-incapacitations, 3 against 9 (one robot 0 against 1; the team 3 against 8: flips, and robots
-stuck at the end of a mission). A team finishes sooner in the structured worlds (261 s against
-584 s to the single robot's coverage) and semi-autonomously (274 s against 579 s), but not in
-every autonomous unstructured pair: on World 3 at seed 3 the team never reached 100 % (90.1 %:
-a robot flipped at 114 s, another was stuck from 276 s, and the north-west office was left
-unreached), so that claim does not hold at four seeds; the other seven pairs: 226-401 s against
-373-934 s. At seeds 0 and 1 alone every claim holds (team incapacitations 2 against 3), at seed
-0 alone too (0 against 1). Before the far walls (session 5, seeds 0 and 1) the team was
-incapacitated 3 times semi-autonomously against once autonomously.
+Measured (2026-12-21, with hard turns: a rotation the executive could not make tells the task,
+whose plans then avoid turning in that cell; seeds 0-3: ``python scripts/experiments.py --out
+DIR --jobs 2 --seeds 4 --configs 1-auto-struct 1-semi-unstruct 3-auto-struct 3-semi-unstruct``
+plus the autonomous unstructured missions of ``scripts/table7.py`` runs at the same commit, the
+same missions; their metrics of format 2 reclassified exactly into format 3, stuck runs open at
+the end being ``stuck_at_end``): every claim holds. Semi-autonomous control explores as much (100
+% against 100 %) with fewer incapacitations, 0 against 1 (one robot 0 against 0; the team 0
+against 1, World 4 seed 2's robot 1 stuck from 50 s on), a thin margin; stuck at the end, not
+judged: 2 against 1 (robots whose missions were over). A team finishes sooner: structured, 261
+s against 584 s to the single robot's coverage; autonomous unstructured, 258 s against 549 s
+(all eight pairs, World 3 seed 3 included); semi-autonomous, 267 s against 559 s. Before
+(2026-12-16, far walls, the old stuck rule): semi-autonomous incapacitations 3 against 9, and
+World 3 seed 3's autonomous team never reached the single robot's 100 % (90.1 %: it looped on
+the rubble at (6, 7), flipped into the hole at (7, 8)), so the team claim failed at four seeds.
+Under the old rule this run's incapacitations are 2 against 2 (the semi claim would fail).
 """
 
 from __future__ import annotations
