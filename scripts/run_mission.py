@@ -24,8 +24,8 @@ from pathlib import Path
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
 
 PRINTED = ("explored_fraction", "victims_found", "victims_total", "false_tags", "collisions",
-           "incapacitations", "human_requests", "sim_time_s", "wall_time_s", "real_time_factor",
-           "finished")
+           "incapacitations", "stuck_at_end", "human_requests", "sim_time_s", "wall_time_s",
+           "real_time_factor", "finished")
 
 
 def main(argv=None) -> int:
