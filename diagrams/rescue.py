@@ -6,7 +6,8 @@ import dataclasses
 import math
 from pathlib import Path
 
-from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, SceneGraph
+from pydrake.geometry import (Meshcat, MeshcatParams, MeshcatVisualizer,
+                              MeshcatVisualizerParams, SceneGraph)
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
@@ -145,7 +146,9 @@ def MakeRescueDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None) -> 
     if scenario.meshcat:
         if meshcat is None:
             meshcat = Meshcat(MeshcatParams(host="localhost"))  # not every interface
-        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+        MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat,
+            MeshcatVisualizerParams(publish_period=scenario.meshcat_publish_period))
     diagram = builder.Build()
     diagram.set_name("rescue")
     return RescueDiagram(diagram=diagram, plant=plant, scene_graph=scene_graph, spec=spec,

@@ -83,6 +83,10 @@ class Scenario:
     move: MoveControllerConfig = dataclasses.field(default_factory=MoveControllerConfig)
     # Start a Meshcat visualizer (when the builder is given no Meshcat, one is created).
     meshcat: bool = False
+    # How often the Meshcat visualizer sends the bodies' poses (in s). Each robot is about ten
+    # bodies, and every pose is a websocket message the page handles on its one thread: at
+    # Drake's default 1/64 s a two-robot teleop page on a 2-core machine fell seconds behind.
+    meshcat_publish_period: float = 1 / 32
     # Wheel speed limit of the motors (in rad/s).
     max_wheel_speed: float = 6.4
     # Add every robot's senses (four range scanners + ScanAssembler, TerrainCategorizer, victim
@@ -107,6 +111,9 @@ class Scenario:
         if not self.simulation_duration > 0:
             raise ValueError("Scenario.simulation_duration must be > 0 (in seconds), got "
                              f"{self.simulation_duration!r}")
+        if not self.meshcat_publish_period > 0:
+            raise ValueError("Scenario.meshcat_publish_period must be > 0 (in seconds), got "
+                             f"{self.meshcat_publish_period!r}")
         if not self.plant_config.time_step > 0:
             raise ValueError("Scenario.plant_config.time_step must be > 0: the P3AT's PD wheel "
                              "servos need a discrete plant")

@@ -140,13 +140,15 @@ class TeleopState:
     labels: dict = dataclasses.field(default_factory=dict)  # label role -> button shown
     camera_target: tuple | None = None  # last camera target set (x, y)
     drawn: dict = dataclasses.field(default_factory=dict)  # Meshcat path -> what it shows
+    placed: dict = dataclasses.field(default_factory=dict)  # Meshcat path -> position sent (m)
     log: list = dataclasses.field(default_factory=list)  # (time, robot, event) of the session
 
     def __deepcopy__(self, memo):
         return TeleopState(robots=[dataclasses.replace(r) for r in self.robots],
                            selected=self.selected, clicks=dict(self.clicks),
                            labels=dict(self.labels), camera_target=self.camera_target,
-                           drawn=dict(self.drawn), log=list(self.log))
+                           drawn=dict(self.drawn), placed=dict(self.placed),
+                           log=list(self.log))
 
 
 def rotation_for(yaw: float, turn: int) -> Primitive:
@@ -463,9 +465,18 @@ class MeshcatTeleop(LeafSystem):
         if what is None:
             self._meshcat.Delete(path)
             del s.drawn[path]
+            s.placed.pop(path, None)  # Delete removes the path's transform too
         else:
             self._meshcat.SetObject(path, shape, rgba)
             s.drawn[path] = what
+
+    def _place(self, s: TeleopState, path: str, xyz) -> None:
+        """Moves ``path`` to ``xyz`` (in m), sent only when it moved by 5 mm or more: the page
+        is not sent a message per update for a marker at rest."""
+        xyz = tuple(round(float(v) / 0.005) for v in xyz)
+        if s.placed.get(path) != xyz:
+            self._meshcat.SetTransform(path, RigidTransform([v * 0.005 for v in xyz]))
+            s.placed[path] = xyz
 
     def _selected_label(self, context, s: TeleopState) -> str:
         k = s.selected
@@ -510,7 +521,7 @@ class MeshcatTeleop(LeafSystem):
             self._set_label(s, role, f"HELP {name}: {why} (click, or "
                                      f"Digit{self._numbers[j]} then {cfg.toggle_key})")
             jp = self._pose_inputs[j].Eval(context)
-            mc.SetTransform(f"{p}/help/{name}", RigidTransform([jp[0], jp[1], 0.9]))
+            self._place(s, f"{p}/help/{name}", (jp[0], jp[1], 0.9))
         # The selected robot: a marker at its INS pose and its detections.
         if s.robots[k].human:
             self._set_object(s, f"{p}/selected", "human", Cylinder(0.05, 0.3),
@@ -518,7 +529,7 @@ class MeshcatTeleop(LeafSystem):
         else:
             self._set_object(s, f"{p}/selected", "autonomous", Cylinder(0.05, 0.3),
                              Rgba(0.2, 0.4, 0.95, 0.8))
-        mc.SetTransform(f"{p}/selected", RigidTransform([x, y, 0.6]))
+        self._place(s, f"{p}/selected", (x, y, 0.6))
         if self._detection_inputs and cfg.max_detections_drawn:
             v = self._detection_inputs[k].Eval(context)
             n = int(v[0])
@@ -529,7 +540,7 @@ class MeshcatTeleop(LeafSystem):
                     dx, dy, dz = v[2 + i * fields: 5 + i * fields]
                     self._set_object(s, path, "detection", Sphere(0.06),
                                      Rgba(1.0, 0.85, 0.0, 0.9))
-                    mc.SetTransform(path, RigidTransform([dx, dy, dz]))
+                    self._place(s, path, (dx, dy, dz))
                 else:
                     self._set_object(s, path, None)
         if cfg.follow_camera:

@@ -152,6 +152,7 @@ def test_every_named_world_loads_with_all_its_robots(world):
     ("{move: {speed_profile: warp}}", "unknown speed_profile 'warp'"),
     ("{plant_config: {discrete_contact_approximation: tamsi}}", "'lagged' or 'sap'"),
     ("{plant_config: {time_step: 0.0}}", "discrete plant"),
+    ("{meshcat_publish_period: 0}", "meshcat_publish_period must be > 0"),
     ("{ins: {sigma_position: -1.0}}", "InsConfig.sigma_position"),
 ])
 def test_bad_scenario_fields_are_clear_value_errors(text, match):

@@ -52,7 +52,8 @@ class Browser:
             self._browser = self._pw.chromium.launch(
                 executable_path=CHROMIUM, headless=True,
                 args=["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"])
-            self.page = self._browser.new_page()
+            # A small viewport: Chromium renders Meshcat's WebGL scene in software here.
+            self.page = self._browser.new_page(viewport={"width": 640, "height": 480})
             self.page.set_default_timeout(timeout_s * 1000)
             self.page.goto(url, wait_until="load")
             # The controls panel is built from the websocket messages: wait for a teleop button.
@@ -65,8 +66,12 @@ class Browser:
             lambda: self.page.get_by_text(text, exact=False).first.wait_for(state=state))
 
     def press(self, key: str):
-        """A key press (keydown + keyup) on the page body, which Meshcat's window listener sees."""
-        return self._executor.submit(lambda: self.page.locator("body").press(key))
+        """A key press (keydown + keyup) on the focused page, which Meshcat's window listener sees.
+
+        ``page.keyboard`` types as a person does; a locator's ``press`` would first wait for the
+        element to be stable over animation frames, and a frame of the software-rendered scene
+        can take seconds on a loaded 2-core machine (CI timed out so)."""
+        return self._executor.submit(lambda: self.page.keyboard.press(key))
 
     def close(self):
         def run():
@@ -106,8 +111,11 @@ def session(tmp_path):
     spec = parse_world_spec(WORLD)
     path = tmp_path / f"{spec.name}.yaml"
     path.write_text(WORLD)
+    # Poses at 10 Hz: the page (software WebGL, sharing two cores with the simulation) keeps up;
+    # the test checks keys, robots and labels, not smooth animation.
     scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east"),
-                                                  RobotConfig(number=2, heading="east")])
+                                                  RobotConfig(number=2, heading="east")],
+                        meshcat_publish_period=0.1)
     teleop = MakeTeleopDiagram(scenario=scenario, teleop=TeleopConfig(initial_human=True))
     simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
     simulator.set_target_realtime_rate(1.0)
