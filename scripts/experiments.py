@@ -1,7 +1,7 @@
 """The four experiments of the thesis's section 6.1, as MAXQ-driven 3D missions.
 
-    python scripts/experiments.py --out out/experiments                  # 2 jobs, 1 seed
-    python scripts/experiments.py --out out/exp --seeds 3 --max-sim-time 1800
+    python scripts/experiments.py --out out/experiments          # 2 jobs, seeds 0-7: 96 missions
+    python scripts/experiments.py --out out/quick --seeds 1      # one seed: 12 missions, a look
 
 Section 6.1 lists four tests of MAXQ HRL in USARSim:
 
@@ -53,9 +53,23 @@ them from the missions' ``metrics.json`` without running anything, and ``--resum
 the missions that have none yet. The table and the claims,
 with their numbers, are printed.
 
-Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
+Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine). The default
+is eight seeds because the semi-autonomous claim rests on rare events: autonomous control is now
+incapacitated about once in 32 missions, so one seed (12 missions) shows 0 against 0, which is not
+"fewer". The 96 missions took 2.9 hours on a slow 2-core machine (``machine.python_reference_s``
+of ``scripts/benchmark.py`` about 0.8 s).
 
-Measured (2026-12-21, with hard turns: a rotation the executive could not make tells the task,
+Measured (2026-12-21, seeds 0-7: ``python scripts/experiments.py --out DIR --jobs 2 --seeds 8
+--resume`` over the seeds 0-3 below): every claim holds. Semi-autonomous control explores at
+least as much (one robot 99.9 % against 99.3 %: at World 4 seed 7 the autonomous robot ended at
+91.7 % with the south-west office unexplored, the semi-autonomous one asked for help and reached
+100 %; the team 100 % against 100 %) with fewer incapacitations, 0 against 1 (the same one as at
+four seeds: seeds 4-7 added none in either mode); stuck at the end, not judged: 3 against 2. A
+team finishes sooner: structured 261 s against 583 s to the single robot's coverage; autonomous
+unstructured 257 s against 535 s; semi-autonomous 259 s against 560 s (every one of the 16 pairs
+each).
+
+Measured before at seeds 0-3 (2026-12-21, with hard turns: a rotation the executive could not make tells the task,
 whose plans then avoid turning in that cell; seeds 0-3: ``python scripts/experiments.py --out
 DIR --jobs 2 --seeds 4 --configs 1-auto-struct 1-semi-unstruct 3-auto-struct 3-semi-unstruct``
 plus the autonomous unstructured missions of ``scripts/table7.py`` runs at the same commit, the
@@ -366,7 +380,8 @@ def write_results(trials: list[dict], out: Path, *, settings: dict) -> dict:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out", type=Path, required=True)
-    p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per world")
+    p.add_argument("--seeds", type=int, default=8, help="seeds 0..N-1 per world (default 8; "
+                   "1 for a quick look)")
     p.add_argument("--max-sim-time", type=float, default=1800.0, help="simulated seconds")
     p.add_argument("--jobs", type=int, default=2, help="missions at a time (processes)")
     p.add_argument("--policy", type=Path, default=DEFAULT_POLICY)
