@@ -69,8 +69,8 @@ team finishes sooner: structured 261 s against 583 s to the single robot's cover
 unstructured 257 s against 535 s; semi-autonomous 259 s against 560 s (every one of the 16 pairs
 each).
 
-Measured before at seeds 0-3 (2026-12-21, with hard turns: a rotation the executive could not make tells the task,
-whose plans then avoid turning in that cell; seeds 0-3: ``python scripts/experiments.py --out
+Measured before (2026-12-21, with hard turns: a rotation the executive could not make tells the
+task, whose plans then avoid turning in that cell; seeds 0-3: ``python scripts/experiments.py --out
 DIR --jobs 2 --seeds 4 --configs 1-auto-struct 1-semi-unstruct 3-auto-struct 3-semi-unstruct``
 plus the autonomous unstructured missions of ``scripts/table7.py`` runs at the same commit, the
 same missions; their metrics of format 2 reclassified exactly into format 3, stuck runs open at
@@ -247,8 +247,7 @@ def summarize(trials: list[dict]) -> list[dict]:
                 [t["victims_found"] / t["victims_total"] for t in with_victims]),
             **{k: sum(t[k] for t in ts) for k in (
                 "false_tags", "collisions", "incapacitations", "stuck_at_end",
-                "human_requests_necessary",
-                "human_requests_unnecessary")}})
+                "human_requests_necessary", "human_requests_unnecessary")}})
     return rows
 
 

@@ -65,6 +65,7 @@ FORWARD, BACKWARD, LEFT, RIGHT, SCAN = "forward", "backward", "left", "right", "
 ACTIONS = (FORWARD, BACKWARD, LEFT, RIGHT, SCAN)
 HEADING_NAMES = {Primitive.ROTATE_FRONT: "FRONT", Primitive.ROTATE_LEFT: "LEFT",
                  Primitive.ROTATE_BACK: "BACK", Primitive.ROTATE_RIGHT: "RIGHT"}
+PLACE_STEP = 0.005  # m: markers are placed on this grid, and moved only when their point changes
 
 
 @dataclasses.dataclass
@@ -140,7 +141,7 @@ class TeleopState:
     labels: dict = dataclasses.field(default_factory=dict)  # label role -> button shown
     camera_target: tuple | None = None  # last camera target set (x, y)
     drawn: dict = dataclasses.field(default_factory=dict)  # Meshcat path -> what it shows
-    placed: dict = dataclasses.field(default_factory=dict)  # Meshcat path -> position sent (m)
+    placed: dict = dataclasses.field(default_factory=dict)  # Meshcat path -> grid point sent
     log: list = dataclasses.field(default_factory=list)  # (time, robot, event) of the session
 
     def __deepcopy__(self, memo):
@@ -471,11 +472,11 @@ class MeshcatTeleop(LeafSystem):
             s.drawn[path] = what
 
     def _place(self, s: TeleopState, path: str, xyz) -> None:
-        """Moves ``path`` to ``xyz`` (in m), sent only when it moved by 5 mm or more: the page
-        is not sent a message per update for a marker at rest."""
-        xyz = tuple(round(float(v) / 0.005) for v in xyz)
+        """Moves ``path`` to ``xyz`` (in m) on a grid of ``PLACE_STEP``, sent only when the grid
+        point changes: the page is not sent a message per update for a marker at rest."""
+        xyz = tuple(round(float(v) / PLACE_STEP) for v in xyz)
         if s.placed.get(path) != xyz:
-            self._meshcat.SetTransform(path, RigidTransform([v * 0.005 for v in xyz]))
+            self._meshcat.SetTransform(path, RigidTransform([v * PLACE_STEP for v in xyz]))
             s.placed[path] = xyz
 
     def _selected_label(self, context, s: TeleopState) -> str:
