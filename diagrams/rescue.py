@@ -74,6 +74,49 @@ class RescueDiagram:
         return self.plant.GetBodyFromFrameId(frame_id)
 
 
+@dataclasses.dataclass
+class RescuePlant:
+    """What :func:`AddRescuePlant` added: the finalized plant with the world and the robots."""
+
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    spec: WorldSpec
+    world: WorldModels
+    # Anchored collision geometry of the static world -> the world body it came from.
+    anchored_geometry_bodies: dict
+    # Robot name -> its model instance.
+    instances: dict
+
+
+def AddRescuePlant(builder: DiagramBuilder, scenario: Scenario) -> RescuePlant:
+    """Adds the MultibodyPlant and SceneGraph of ``scenario`` to ``builder``: the world's SDF
+    (static geometry anchored for speed, see :mod:`diagrams.static_geometry`) and one P3AT per
+    robot on its start cell; finalizes the plant. Nothing else: :func:`MakeRescueDiagram` adds
+    the robots' systems, and ``scripts/benchmarks/mission.py`` times the plant alone."""
+    world = resolve_world(scenario.world)
+    spec = load_world_spec(world)
+    starts = spec.starts
+    for r in scenario.robots:
+        if r.number not in starts:
+            raise ValueError(f"Scenario.robots: robot {r.number} has no start cell in world "
+                             f"{spec.name!r} ({spec.source}); its starts are robots "
+                             f"{sorted(starts)}")
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    world_models = AddWorld(plant, world, seed=scenario.world_seed, parser=parser)
+    anchored = AnchorStaticGeometry(
+        plant, scene_graph, [world_models.structure, *world_models.objects.values()])
+    instances = {}
+    for r in scenario.robots:
+        x, y = spec.cell_center(*starts[r.number])
+        instances[r.name] = AddP3at(plant, name=r.name, x=x, y=y, yaw=heading_yaw(r.heading),
+                                    parser=parser)
+    plant.Finalize()
+    return RescuePlant(plant=plant, scene_graph=scene_graph, spec=spec, world=world_models,
+                       anchored_geometry_bodies=anchored, instances=instances)
+
+
 def MakeRescueDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None) -> RescueDiagram:
     """Builds the diagram of ``scenario`` (which is not modified).
 
@@ -90,27 +133,11 @@ def MakeRescueDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None) -> 
     :meth:`RescueDiagram.body_of_geometry` to name the body a geometry came from.
     """
     scenario.validate()
-    world = resolve_world(scenario.world)
-    spec = load_world_spec(world)
-    starts = spec.starts
-    for r in scenario.robots:
-        if r.number not in starts:
-            raise ValueError(f"Scenario.robots: robot {r.number} has no start cell in world "
-                             f"{spec.name!r} ({spec.source}); its starts are robots "
-                             f"{sorted(starts)}")
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
-    parser = Parser(plant)
-    parser.package_map().AddPackageXml(str(PACKAGE_XML))
-    world_models = AddWorld(plant, world, seed=scenario.world_seed, parser=parser)
-    anchored = AnchorStaticGeometry(
-        plant, scene_graph, [world_models.structure, *world_models.objects.values()])
-    instances = {}
-    for r in scenario.robots:
-        x, y = spec.cell_center(*starts[r.number])
-        instances[r.name] = AddP3at(plant, name=r.name, x=x, y=y, yaw=heading_yaw(r.heading),
-                                    parser=parser)
-    plant.Finalize()
+    rescue_plant = AddRescuePlant(builder, scenario)
+    plant, scene_graph, spec = rescue_plant.plant, rescue_plant.scene_graph, rescue_plant.spec
+    world_models, anchored, instances = (rescue_plant.world, rescue_plant.anchored_geometry_bodies,
+                                         rescue_plant.instances)
     renderers = {}
     if scenario.senses:
         from systems.range_scanner import AddSensorRenderers

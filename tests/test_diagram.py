@@ -204,3 +204,26 @@ def test_physics_benchmark_route_is_grid_consistent():
             assert not spec.wall_between(*previous, heading)
         previous = cell
     assert sum(spec.kind(*c) == "small_rubble" for c in set(cells)) >= 2
+
+
+def test_the_benchmarks_plant_alone_is_the_missions_plant():
+    # scripts/benchmarks/mission.py times this plant (AddRescuePlant, wheel servos holding the
+    # robots still) as the ceiling the physics sets on a mission's real-time factor: it must be
+    # the mission's plant, world and robots.
+    import sys
+
+    sys.path.insert(0, str(REPO / "scripts"))
+    from benchmarks.mission import plant_only_real_time_factor
+    from diagrams.rescue import AddRescuePlant
+    from pydrake.systems.framework import DiagramBuilder
+
+    scenario = load_scenario(scenario_text="{world: world3, robots: [{number: 1}, {number: 2}]}")
+    rescue_plant = AddRescuePlant(DiagramBuilder(), scenario)
+    mission = MakeRescueDiagram(scenario=scenario)
+    assert rescue_plant.plant.num_bodies() == mission.plant.num_bodies()
+    assert rescue_plant.plant.num_positions() == mission.plant.num_positions()
+    assert sorted(rescue_plant.instances) == ["robot1", "robot2"]
+    rtf, time_step = plant_only_real_time_factor("world3", sim_time=0.5, scenario=scenario)
+    assert rtf > 0 and time_step == scenario.plant_config.time_step
+    with pytest.raises(ValueError, match="robot 7 has no start cell"):
+        AddRescuePlant(DiagramBuilder(), load_scenario(scenario_text="{robots: [{number: 7}]}"))

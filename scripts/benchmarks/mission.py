@@ -7,14 +7,48 @@ categorizer, the victim sensor, the FrontierMap, the mission monitor and the MAX
 with the shipped policy, learning online, until the mission is over. The real-time factor is
 simulated seconds per wall second; the CPU figure (simulated seconds per process CPU second)
 is also reported because the machine may be shared. Nothing is written but the numbers.
+
+Beside it, in the same run, the ceiling the physics sets: the same plant (World 4, one P3AT,
+the scenario's plant settings) with nothing else in the diagram, its wheel servos holding the
+robot still, for ``PLANT_ONLY_SIM_TIME`` s. No mission can run faster than that on the machine
+(2026-12-21, a machine whose pure-Python reference loop took 0.63-0.82 s: the plant alone ran
+at 9.2 with the 5 ms step, 18.0 with 10 ms; the mission at 3.2).
 """
 
 import time
 
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
+from diagrams.rescue import AddRescuePlant
+from diagrams.scenario import Scenario
 
 WORLD = "world4"
 MAX_SIM_TIME = 1500.0
+PLANT_ONLY_SIM_TIME = 30.0
+
+
+def plant_only_real_time_factor(world: str = WORLD, sim_time: float = PLANT_ONLY_SIM_TIME,
+                                scenario: Scenario | None = None) -> tuple[float, float]:
+    """(real-time factor, plant time step in s) of the plant of ``world`` alone: one P3AT whose
+    wheel servos hold it still (desired wheel angles and speeds 0); no sensors, controllers or
+    learning."""
+    scenario = scenario or Scenario(world=world)
+    builder = DiagramBuilder()
+    rescue_plant = AddRescuePlant(builder, scenario)
+    plant = rescue_plant.plant
+    for instance in rescue_plant.instances.values():
+        port = plant.get_desired_state_input_port(instance)
+        hold = builder.AddSystem(ConstantVectorSource(np.zeros(port.size())))
+        builder.Connect(hold.get_output_port(), port)
+    simulator = Simulator(builder.Build())
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(sim_time)
+    return sim_time / (time.perf_counter() - start), scenario.plant_config.time_step
 
 
 def run(out_dir) -> dict:
@@ -24,6 +58,7 @@ def run(out_dir) -> dict:
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     m = result.metrics
     sim = float(m["sim_time_s"])
+    plant_rtf, time_step = plant_only_real_time_factor()
     return {
         "mission_world": WORLD,
         "mission_robots": 1,
@@ -33,5 +68,7 @@ def run(out_dir) -> dict:
         "mission_wall_time_s": round(wall, 2),
         "mission_real_time_factor": round(sim / wall, 2),
         "mission_cpu_real_time_factor": round(sim / cpu, 2),
+        "mission_plant_only_real_time_factor": round(plant_rtf, 2),
+        "mission_plant_time_step_s": time_step,
         "target_real_time_factor": 10.0,
     }
