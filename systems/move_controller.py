@@ -41,7 +41,11 @@ A turn creeping on rubble or a ramp (a P3AT skid-steering on broken ground turne
 on World 4; a sweep jammed against a wall crept 20 deg in 70 s) is stuck too: a quarter turn
 takes 3.25 s and a sweep turns 10 deg/s, so less than 2 deg in 3 s is no way to turn. A SCAN
 that ends STUCK leaves the steps it captured (the assembler finishes a partial scan on the
-``scan_capture`` = [``SCAN_END``] the controller holds for one update when any SCAN ends).
+``scan_capture`` = [``SCAN_END``] the controller holds for one update when any SCAN ends). A
+sweep whose turn to its start (-10 deg) jams is not given up: it starts from where the robot got
+to, capturing bin 0 there at once and leaving out the bins behind (a P3AT nose-up on rubble
+turned 4 deg, then stalled; the sweep back across the heading worked, and 15 captures read
+the neighbour cells that the task would otherwise have given up as unseen).
 
 Stall protection (linear motion): the P3AT's firmware cuts motor power for a while ("stallwait")
 when the drive pushes hard and the wheels fail to turn. Here the wheels can turn while the robot
@@ -505,8 +509,22 @@ class MoveController(LeafSystem):
             def start(x, t):
                 x[_PHASE], x[_PHASE_T0], x[_BEST], x[_T_BEST] = _SWEEPING, t, math.inf, t
 
+            to_go = offset + half
             if offset <= -half + math.radians(0.25):
                 start(x, t)
+            elif to_go >= x[_BEST] - cfg.progress_angle and \
+                    t - x[_T_BEST] > cfg.stuck_timeout:
+                # The turn to the sweep's start has jammed (a P3AT nose-up on rubble turned 4
+                # deg of the 10, then stalled): rather than end STUCK with no capture, the sweep
+                # starts from here. Bin 0 is captured at once, at this yaw (each capture carries
+                # its pose, so the categorizer places its rays right), the bins behind are left
+                # out, and the sweep turns on through the rest.
+                start(x, t)
+                x[_PHASE_T0] = t - to_go / cfg.scan_sweep_rate  # the yaw ramp starts here
+                step = math.radians(cfg.scan_step_deg)
+                ahead = math.floor(to_go / step - 0.5) + 1  # the first bin centre ahead
+                x[_CAPTURE], x[_SCAN_K] = 0, min(cfg.scan_captures, max(1, ahead))
+                return 0.0, 0.0
             else:
                 return self._rotate(x, t, pose, x[_TYAW] - half, math.radians(0.25), start,
                                     settle_time=0.0)

@@ -347,3 +347,29 @@ def test_a_scan_that_cannot_turn_ends_stuck_and_signals_its_end():
     assert captures[-1] == SCAN_END and SCAN_END not in captures[:-1]
     _step(ctrl, context, command(Primitive.SCAN, 1), t=len(captures) * period)
     assert int(ctrl.GetOutputPort("scan_capture").Eval(context)[0]) == -1  # for one update
+
+
+def test_a_scan_whose_turn_to_the_start_jams_sweeps_from_there():
+    """A P3AT nose-up on rubble turned 4 of the 10 deg to the sweep's start, then stalled (World 3,
+    robot 1 at (7, 1)): after the stuck timeout the sweep starts from there, bin 0 captured at
+    once (its pose says where), bins 1-5 behind it left out, 6-19 swept; the SCAN ends DONE back
+    at the heading, so the categorizer gets 15 captures instead of none."""
+    ctrl, context = _controller("default")
+    period = ctrl.config.period
+    yaw, jam = 0.0, math.radians(-4.0)
+    captures, status, t = [], None, 0.0
+    for k in range(round(12.0 / period)):
+        t = k * period
+        ctrl.GetInputPort("ins_pose").FixValue(context, np.array([0.9, 0.9, 0.11, 0, 0, yaw]))
+        drive, status = _step(ctrl, context, command(Primitive.SCAN, 1), t=t)
+        c = int(ctrl.GetOutputPort("scan_capture").Eval(context)[0])
+        if c >= 0:
+            captures.append(c)
+        if status[0] != Status.BUSY:
+            break
+        # Skid-steer kinematics (yaw rate from the side speeds), jammed below -4 deg.
+        yaw = max(jam, yaw + 0.4 * (drive[1] - drive[0]) * period)
+    assert status[0] == Status.DONE
+    assert captures == [0] + list(range(6, 20))
+    assert abs(yaw) <= ctrl.config.heading_tolerance + 1e-9
+    assert ctrl.config.stuck_timeout < t < ctrl.config.stuck_timeout + 6.0
