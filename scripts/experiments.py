@@ -67,7 +67,10 @@ least as much (one robot 99.9 % against 99.3 %: at World 4 seed 7 the autonomous
 four seeds: seeds 4-7 added none in either mode); stuck at the end, not judged: 3 against 2. A
 team finishes sooner: structured 261 s against 583 s to the single robot's coverage; autonomous
 unstructured 257 s against 535 s; semi-autonomous 259 s against 560 s (every one of the 16 pairs
-each).
+each). That was before two rules of 2026-12-21 that change 3D missions: a SCAN whose turn to
+the sweep's start jams sweeps from there (``systems.move_controller``), and a move waits while
+a teammate drives into the same cell (``systems.maxq_executive``). The eight seeds were not run
+again after them (2.9 hours on this machine).
 
 Measured before (2026-12-21, with hard turns: a rotation the executive could not make tells the
 task, whose plans then avoid turning in that cell; seeds 0-3: ``python scripts/experiments.py --out

@@ -45,7 +45,13 @@ are passing obstacles, and the map they grow may open frontier again) and looks 
 ``standby_poll_s``; its mission is over when no teammate explores any more. A robot does not
 start a rotation or a SCAN while a teammate within ``rotation_clearance`` is turning or scanning
 (two P3ATs turning side by side in 0.6 m cells push each other out of their cells), or has been
-waiting for clearance longer (first come, first served).
+waiting for clearance longer (first come, first served). Likewise a robot does not start a
+FORWARD/BACKWARD into the cell a teammate's move under way (or waiting longer) goes to: the
+task decides from the cells teammates stand in, and two robots commanded into one free cell
+within a second of each other (World 3 and 4's start office, whose north door two of the three
+robots make for) wedged there for 40-90 s, one of them for the rest of the mission. When the
+wait ends with a teammate in that cell the task is told the move was blocked by a robot,
+without driving into it.
 A robot that cannot turn where it stands (a rotation finished STUCK twice in a row: a P3AT
 skid-steering on a ramp or on rubble) drives out of its cell, backward and then forward (along
 the grid heading it faces now) into a cell the map holds traversable (``recovery_moves``, a
@@ -113,6 +119,8 @@ SUMMARY_FIELDS = ("done", "decisions", "primitives", "return")
 # Primitives that turn the robot in place (a SCAN sweeps +-10 deg): the clearance rule.
 _TURNING = (Primitive.ROTATE_FRONT, Primitive.ROTATE_LEFT, Primitive.ROTATE_BACK,
               Primitive.ROTATE_RIGHT, Primitive.SCAN)
+# Primitives that drive into a neighbour cell: the cell reservation rule.
+_MOVES = (Primitive.FORWARD, Primitive.BACKWARD)
 _ROTATIONS = _TURNING[:4]
 _INIT = -1  # the pseudo action of a robot's first scan
 
@@ -533,13 +541,30 @@ class MaxqExecutive(LeafSystem):
                     continue
                 run.waiting = ""
             elif run.waiting == "clearance":
-                if self._rotation_blocked(context, s, k, t) and \
+                if self._must_wait(context, s, k, t) and \
                         t - run.started < self._config.rotation_wait_max:
                     continue
                 s.own()
-                self._command_primitive(context, s, run, k, TaskPrimitive(run.task_primitive),
-                                        t, retry=run.clearance_retry)
-                continue
+                view = s.team.iface.view(k)
+                target = self._move_target(view.pose, run.primitive)[1] \
+                    if run.primitive in _MOVES else None
+                if target is not None and self._teammate_within(
+                        context, k, self._centre(target), self._config.teammate_yield_distance):
+                    # The teammate got there first: blocked by a robot, not driven into it.
+                    run.spent("clearance", t - run.started)
+                    key = f"{run.primitive.name}:BLOCKED"
+                    run.outcomes[key] = run.outcomes.get(key, 0) + 1
+                    s.team.iface.record(k, PrimitiveRecord(
+                        primitive=TaskPrimitive(run.task_primitive), outcome=Outcome.BLOCKED,
+                        pose=view.pose, clock=t, stuck=view.stuck, fallen=view.fallen,
+                        blocked_by_robot=self._first_block(run, target, t)))
+                    run.primitives += 1
+                    run.waiting = ""
+                else:
+                    self._command_primitive(context, s, run, k,
+                                            TaskPrimitive(run.task_primitive), t,
+                                            retry=run.clearance_retry)
+                    continue
             elif run.waiting == "yield":
                 if not self._end_wait(s, run, t):
                     continue
@@ -997,6 +1022,29 @@ class MaxqExecutive(LeafSystem):
                    self._config.rotation_clearance
                    for j, run in enumerate(s.runs) if j != k and not run.done)
 
+    def _move_contested(self, context, s: ExecutiveState, k: int, t: float) -> bool:
+        """Robot k's FORWARD/BACKWARD goes to the cell that a teammate's move under way goes
+        to, or that a teammate waiting longer for clearance wants to move into."""
+        run = s.runs[k]
+        target = self._move_target(s.team.iface.view(k).pose, run.primitive)[1]
+        mine = (run.started if run.waiting == "clearance" else t, k)
+        for j, other in enumerate(s.runs):
+            if j == k or other.done or other.primitive not in _MOVES:
+                continue
+            if other.waiting in ("primitive", "yield") or (other.waiting == "clearance"
+                                                           and (other.started, j) < mine):
+                if self._move_target(s.team.iface.view(j).pose, other.primitive)[1] == target:
+                    return True
+        return False
+
+    def _must_wait(self, context, s: ExecutiveState, k: int, t: float) -> bool:
+        """Robot k's commanded primitive waits for clearance (:meth:`_rotation_blocked` for a
+        turn or a sweep, :meth:`_move_contested` for a move)."""
+        primitive = s.runs[k].primitive
+        if primitive in _TURNING:
+            return self._rotation_blocked(context, s, k, t)
+        return primitive in _MOVES and self._move_contested(context, s, k, t)
+
     def _command_primitive(self, context, s: ExecutiveState, run: RobotRun, k, primitive, t, *,
                            retry: bool = False, align: bool = True,
                            align_within: float = math.pi / 4) -> None:
@@ -1019,7 +1067,7 @@ class MaxqExecutive(LeafSystem):
                 run.align_for = int(primitive)
                 run.primitive = _ROTATIONS[heading]
                 run.task_primitive = int(TaskPrimitive[run.primitive.name])
-        if run.primitive in _TURNING and self._rotation_blocked(context, s, k, t):
+        if self._must_wait(context, s, k, t):
             if run.waiting != "clearance":
                 run.waiting, run.started, run.clearance_retry = "clearance", t, retry
             if t - run.started < self._config.rotation_wait_max:

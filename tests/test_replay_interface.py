@@ -429,3 +429,31 @@ def test_a_stall_against_a_teammate_is_not_counted_as_stuck():
     for seq in (5, 6, 7):
         rec = _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, seq, _centre(0, 0))
     assert run.stuck_reports == 3 and rec.stuck
+
+
+def test_a_move_waits_while_a_teammate_drives_into_the_same_cell(pair):
+    """Robots 1 and 2 of World 3 seed 0 were commanded into one free cell half a second apart
+    and wedged there; a move into the cell a teammate's move goes to waits for it."""
+    from types import SimpleNamespace as NS
+
+    exe, context = pair
+    # Robot 1 in (1, 0) facing north (heading 1), robot 2 in (0, 1) facing west (heading 2):
+    # both FORWARDs go to (0, 0).
+    views = [NS(pose=(1, 0, 1)), NS(pose=(0, 1, 2))]
+    s = NS(team=NS(iface=NS(view=lambda k: views[k])),
+           runs=[RobotRun(primitive=Primitive.FORWARD),
+                 RobotRun(waiting="primitive", primitive=Primitive.FORWARD)])
+    assert exe._move_contested(context, s, 0, 5.0) and exe._must_wait(context, s, 0, 5.0)
+    s.runs[1].primitive = Primitive.BACKWARD  # robot 2 backs into (0, 2): no conflict
+    assert not exe._move_contested(context, s, 0, 5.0)
+    s.runs[1] = RobotRun(waiting="yield", primitive=Primitive.FORWARD)  # retrying it soon
+    assert exe._move_contested(context, s, 0, 5.0)
+    # First come, first served between two waiting for the cell.
+    s.runs = [RobotRun(waiting="clearance", started=2.0, primitive=Primitive.FORWARD),
+              RobotRun(waiting="clearance", started=3.0, primitive=Primitive.FORWARD)]
+    assert not exe._move_contested(context, s, 0, 5.0)
+    assert exe._move_contested(context, s, 1, 5.0)
+    s.runs[1].done = True
+    assert not exe._move_contested(context, s, 0, 5.0) and not exe._move_contested(
+        context, NS(team=s.team, runs=[RobotRun(primitive=Primitive.FORWARD), s.runs[1]]), 0,
+        5.0)
