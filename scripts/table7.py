@@ -19,23 +19,35 @@ folder ``DIR/<world>_<config>/`` (``metrics.json``, ``timeseries.csv``, ``explor
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
 Measured (2026-12-21, the shipped policy, ``python scripts/table7.py --worlds world3 world4
---configs 1-auto 3-auto --jobs 2 --seed S --out DIR``, 10-15 minutes a seed on that day's slow
-machine; the time to the thesis's coverage, 93.8 % on World 3 and 92.5 % on World 4;
-teleoperated 920 s and 1226 s), with hard turns (a rotation the executive could not make tells
-the task, whose plans then avoid turning in that cell):
+--configs 1-auto 3-auto --jobs 2 --seed S --out DIR``; the time to the thesis's coverage, 93.8 %
+on World 3 and 92.5 % on World 4; teleoperated 920 s and 1226 s), with two rules of that day: a
+SCAN whose turn to the sweep's start jams sweeps from there (``systems.move_controller``), and a
+move waits while a teammate drives into the same cell (``systems.maxq_executive``; it needs a
+teammate, so the one-robot columns were measured without it and are the same with it):
 
 ======  ==================  ==================  =====  ==================  ==================  =====
 seed    World 3, one robot  World 3, three      ratio  World 4, one robot  World 4, three      ratio
 ======  ==================  ==================  =====  ==================  ==================  =====
-0       372 s               233 s               0.63   670 s               282 s               0.42
-1       356 s               183 s               0.51   683 s               232 s               0.34
-2       356 s               185 s               0.52   556 s               376 s               0.68
-3       371 s               190 s               0.51   558 s               234 s               0.42 
+0       372 s               178 s               0.48   495 s               282 s               0.57
+1       356 s               174 s               0.49   683 s               232 s               0.34
+2       356 s               155 s               0.44   556 s               276 s               0.50
+3       371 s               158 s               0.43   558 s               234 s               0.42
 ======  ==================  ==================  =====  ==================  ==================  =====
 
+Before them (same day): World 3 three robots 233 / 183 / 185 / 190 s (0.51-0.63), World 4 670 /
+683 / 556 / 558 s for one robot and 282 / 232 / 376 / 234 s for three. World 3 seed 0's 233 s:
+robot 1, nose-up on the rubble at (7, 1), could not turn to its sweep's start, so its SCAN read
+nothing and the task gave the south-west office up; robot 3 crossed the map to finish it while
+the north-west office waited until 190 s. World 4 seed 2's 376 s (342 s with the sweep rule):
+robots 1 and 2, commanded half a second apart into one free cell below the start office's north
+door, wedged there for 90 s, and robot 2 stood in the door to the end. World 4 seed 0's 0.57 is
+left: the sweep rule sped up the single robot (670 to 495 s) but not the team, whose third robot
+failed twice to pass that door (50-80 s) and whose last office (north-east) was reached by a
+robot 10 rows away.
+
 One robot explores 100 % of both worlds at every seed, finds every victim, tags nothing false,
-and beats the teleoperated times by far; so do three robots, but they do not take half its time
-on World 3 (0.51-0.63) or on World 4 at seed 2. Before the hard turns (2026-12-16, far walls):
+and beats the teleoperated times by far; so do three robots, in at most half its time except on
+World 4 at seed 0. Before the hard turns (2026-12-16, far walls):
 World 3 three robots 197 s at seeds 0-2 (0.53-0.55) and never at seed 3 (90.1 %): the third
 robot looped from about 90 s to 200 s on the rubble at (6, 7), where its turn east failed, the
 executive drove it out south and the task sent it back north every 14 s (the team explored with
