@@ -10,9 +10,12 @@ is also reported because the machine may be shared. Nothing is written but the n
 
 Beside it, in the same run, the ceiling the physics sets: the same plant (World 4, one P3AT,
 the scenario's plant settings) with nothing else in the diagram, its wheel servos holding the
-robot still, for ``PLANT_ONLY_SIM_TIME`` s. No mission can run faster than that on the machine
-(2026-12-21, a machine whose pure-Python reference loop took 0.63-0.82 s: the plant alone ran
-at 9.2 with the 5 ms step, 18.0 with 10 ms; the mission at 3.2).
+robot still, for ``PLANT_ONLY_SIM_TIME`` s. No mission can run faster than that on the machine.
+Measured (2026-12-21, ``python scripts/benchmark.py --out DIR --only mission``, pure-Python
+reference 0.382 s): the mission 4.4 (572 simulated s, 100 % explored), the plant alone 12.75 at
+the 5 ms step, so the sensors, controllers, map and learning take about two thirds of the
+mission's wall time. The same machine, slower earlier that day (reference 0.63-0.82 s): the
+plant alone 9.2 at 5 ms and 18.0 at 10 ms (a one-off script), the mission 3.2.
 """
 
 import time
