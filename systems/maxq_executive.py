@@ -554,9 +554,9 @@ class MaxqExecutive(LeafSystem):
                     run.spent("clearance", t - run.started)
                     key = f"{run.primitive.name}:BLOCKED"
                     run.outcomes[key] = run.outcomes.get(key, 0) + 1
-                    s.team.iface.record(k, PrimitiveRecord(
-                        primitive=TaskPrimitive(run.task_primitive), outcome=Outcome.BLOCKED,
-                        pose=view.pose, clock=t, stuck=view.stuck, fallen=view.fallen,
+                    s.team.iface.record(k, dataclasses.replace(
+                        self._plain_record(context, s, k, TaskPrimitive(run.task_primitive), t),
+                        outcome=Outcome.BLOCKED,
                         blocked_by_robot=self._first_block(run, target, t)))
                     run.primitives += 1
                     run.waiting = ""

@@ -383,11 +383,15 @@ class MoveController(LeafSystem):
             x[_CAPTURE] = SCAN_END  # for this update: the assembler finishes the scan
         x[_MODE], x[_STATUS], x[_ELAPSED] = _IDLE, status, t - x[_T_START]
 
+    def _jammed(self, x, t, to_go: float, eps: float) -> bool:
+        """No progress by ``eps`` on ``to_go`` for longer than the stuck timeout."""
+        return to_go >= x[_BEST] - eps and t - x[_T_BEST] > self._config.stuck_timeout
+
     def _progress(self, x, t, to_go: float, eps: float) -> bool:
         """Records progress; returns False (and marks STUCK) after the stuck timeout."""
         if to_go < x[_BEST] - eps:
             x[_BEST], x[_T_BEST] = to_go, t
-        elif t - x[_T_BEST] > self._config.stuck_timeout:
+        elif self._jammed(x, t, to_go, eps):
             self._finish(x, t, Status.STUCK)
             return False
         return True
@@ -512,8 +516,7 @@ class MoveController(LeafSystem):
             to_go = offset + half
             if offset <= -half + math.radians(0.25):
                 start(x, t)
-            elif to_go >= x[_BEST] - cfg.progress_angle and \
-                    t - x[_T_BEST] > cfg.stuck_timeout:
+            elif self._jammed(x, t, to_go, cfg.progress_angle):
                 # The turn to the sweep's start has jammed (a P3AT nose-up on rubble turned 4
                 # deg of the 10, then stalled): rather than end STUCK with no capture, the sweep
                 # starts from here. Bin 0 is captured at once, at this yaw (each capture carries

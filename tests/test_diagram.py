@@ -223,7 +223,7 @@ def test_the_benchmarks_plant_alone_is_the_missions_plant():
     assert rescue_plant.plant.num_bodies() == mission.plant.num_bodies()
     assert rescue_plant.plant.num_positions() == mission.plant.num_positions()
     assert sorted(rescue_plant.instances) == ["robot1", "robot2"]
-    rtf, time_step = plant_only_real_time_factor("world3", sim_time=0.5, scenario=scenario)
+    rtf, time_step = plant_only_real_time_factor(scenario, sim_time=0.5)
     assert rtf > 0 and time_step == scenario.plant_config.time_step
     with pytest.raises(ValueError, match="robot 7 has no start cell"):
         AddRescuePlant(DiagramBuilder(), load_scenario(scenario_text="{robots: [{number: 7}]}"))

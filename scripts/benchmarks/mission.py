@@ -34,12 +34,12 @@ MAX_SIM_TIME = 1500.0
 PLANT_ONLY_SIM_TIME = 30.0
 
 
-def plant_only_real_time_factor(world: str = WORLD, sim_time: float = PLANT_ONLY_SIM_TIME,
-                                scenario: Scenario | None = None) -> tuple[float, float]:
-    """(real-time factor, plant time step in s) of the plant of ``world`` alone: one P3AT whose
-    wheel servos hold it still (desired wheel angles and speeds 0); no sensors, controllers or
-    learning."""
-    scenario = scenario or Scenario(world=world)
+def plant_only_real_time_factor(scenario: Scenario | None = None,
+                                sim_time: float = PLANT_ONLY_SIM_TIME) -> tuple[float, float]:
+    """(real-time factor, plant time step in s) of the plant of ``scenario`` (default: World 4,
+    one robot) alone: its P3ATs' wheel servos hold them still (desired wheel angles and speeds
+    0); no sensors, controllers or learning."""
+    scenario = scenario or Scenario(world=WORLD)
     builder = DiagramBuilder()
     rescue_plant = AddRescuePlant(builder, scenario)
     plant = rescue_plant.plant
