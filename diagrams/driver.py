@@ -47,6 +47,7 @@ class PrimitiveDriver:
         if robot not in rescue.robots:
             raise ValueError(f"unknown robot {robot!r}; the diagram has "
                              f"{', '.join(rescue.robots)}")
+        self.robot = robot
         self._simulator = simulator
         diagram = rescue.diagram
         self._command = diagram.GetInputPort(f"{robot}.command")

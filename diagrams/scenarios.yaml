@@ -14,7 +14,7 @@ OneOfEverything:
     target_realtime_rate: 0.0
     publish_every_time_step: false
   plant_config:
-    time_step: 0.005
+    time_step: 0.01
     discrete_contact_approximation: sap
     contact_model: point
   ins:

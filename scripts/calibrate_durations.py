@@ -7,6 +7,8 @@ and a FORWARD into it (a blocked move), a half turn back, then the physics bench
 rubble at (4, 1) and (7, 1)), then a BACKWARD on flat floor. Every primitive is classified by
 what happened on the ground-truth cells (moved onto flat floor / onto climbable rubble / stayed
 put) and its duration (``PrimitiveResult.duration``, simulated seconds) goes into that kind.
+Then each of the world's robot starts in turn faces each heading and drives FORWARD until a
+move is blocked (``BUMP_HEADINGS``), so that the blocked kind has more than one sample.
 Writes ``durations.json`` (per kind: n, mean, min, max, the samples) and prints the table.
 
     python scripts/calibrate_durations.py --out out/durations
@@ -31,7 +33,7 @@ from scripts.benchmarks.physics import WORLD3_ROUTE  # noqa: E402
 from systems.primitives import ROTATION_YAW, Primitive, Status  # noqa: E402
 from worlds.spec import Terrain  # noqa: E402
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 ROUTE = ([Primitive.ROTATE_BACK, Primitive.FORWARD, Primitive.ROTATE_FRONT] + list(WORLD3_ROUTE)
          + [Primitive.BACKWARD])
 
@@ -41,25 +43,35 @@ def _quarter_turns(yaw_from: float, yaw_to: float) -> int:
     return int(round(abs(d) / (math.pi / 2)))
 
 
-def measure(world: str = "world3", senses: bool = True) -> dict:
-    scenario = load_scenario(scenario_text=f"{{world: {world}, senses: {str(senses).lower()}}}")
-    rescue = MakeRescueDiagram(scenario=scenario)
-    simulator = MakeSimulator(rescue=rescue, scenario=scenario)
-    driver = PrimitiveDriver(simulator, rescue, "robot1")
-    spec = rescue.spec
-    yaw = 0.0
-    kinds: dict[str, list[float]] = {}
-    log = []
-    pose = driver._truth.Eval(simulator.get_context())
-    cell = spec.cell_at(pose[0], pose[1])
-    wall0 = time.perf_counter()
-    for p in ROUTE:
-        res = driver.run(p, timeout=90.0)
+# After the route, every robot start of the world in turn (each in a fresh diagram) faces each
+# heading and drives FORWARD until a move is blocked: more blocked moves than the route's one,
+# whose duration depends on how the robot meets that wall (World 3, robot 1's west wall: 3.40 s
+# at the 5 ms plant step, 3.98 s at 10 ms; the others 3.18-3.22 s at both).
+BUMP_HEADINGS = (Primitive.ROTATE_FRONT, Primitive.ROTATE_LEFT, Primitive.ROTATE_BACK,
+                 Primitive.ROTATE_RIGHT)
+BUMP_MAX_MOVES = 6
+
+
+class _Recorder:
+    """Classifies each primitive by what happened on the ground-truth cells and records its
+    duration under that kind."""
+
+    def __init__(self, spec, driver):
+        self.spec, self.driver = spec, driver
+        self.kinds: dict[str, list[float]] = {}
+        self.log: list[dict] = []
+        pose = driver._truth.Eval(driver._simulator.get_context())
+        self.cell = spec.cell_at(pose[0], pose[1])
+        self.yaw = float(pose[5])
+
+    def run(self, p: Primitive):
+        res = self.driver.run(p, timeout=90.0)
+        spec, cell = self.spec, self.cell
         new_cell = spec.cell_at(res.ground_truth_pose[0], res.ground_truth_pose[1])
         if p in ROTATION_YAW:
-            turns = _quarter_turns(yaw, ROTATION_YAW[p])
+            turns = _quarter_turns(self.yaw, ROTATION_YAW[p])
             kind = {0: "rotate_0", 1: "rotate_90", 2: "rotate_180"}[turns]
-            yaw = ROTATION_YAW[p]
+            self.yaw = ROTATION_YAW[p]
         elif p == Primitive.SCAN:
             kind = "scan"
         elif new_cell == cell:
@@ -68,16 +80,50 @@ def measure(world: str = "world3", senses: bool = True) -> dict:
             t = spec.terrain(*new_cell)
             kind = ("climb" if t == Terrain.CLIMBABLE else "move") + (
                 "_backward" if p == Primitive.BACKWARD else "")
-        kinds.setdefault(kind, []).append(round(res.duration, 3))
-        log.append({"primitive": p.name, "kind": kind, "status": Status(res.status).name,
-                    "from": list(cell), "to": list(new_cell), "duration_s": round(res.duration, 3)})
-        cell = new_cell
+        self.kinds.setdefault(kind, []).append(round(res.duration, 3))
+        self.log.append({"robot": self.driver.robot, "primitive": p.name, "kind": kind,
+                         "status": Status(res.status).name, "from": list(cell),
+                         "to": list(new_cell), "duration_s": round(res.duration, 3)})
+        self.cell = new_cell
+        return res
+
+
+def _driver(world: str, senses: bool, number: int):
+    scenario = load_scenario(scenario_text=f"{{world: {world}, senses: {str(senses).lower()}, "
+                                           f"robots: [{{number: {number}}}]}}")
+    rescue = MakeRescueDiagram(scenario=scenario)
+    simulator = MakeSimulator(rescue=rescue, scenario=scenario)
+    return rescue.spec, simulator, PrimitiveDriver(simulator, rescue, f"robot{number}")
+
+
+def measure(world: str = "world3", senses: bool = True) -> dict:
+    spec, simulator, driver = _driver(world, senses, 1)
+    recorders = [_Recorder(spec, driver)]
+    sim_time = 0.0
+    wall0 = time.perf_counter()
+    for p in ROUTE:
+        recorders[0].run(p)
+    for number in sorted(spec.starts):
+        if number != 1:
+            sim_time += simulator.get_context().get_time()
+            spec, simulator, driver = _driver(world, senses, number)
+            recorders.append(_Recorder(spec, driver))
+        for heading in BUMP_HEADINGS:
+            recorders[-1].run(heading)
+            for _ in range(BUMP_MAX_MOVES):
+                if recorders[-1].run(Primitive.FORWARD).status == Status.STUCK:
+                    break
+    sim_time += simulator.get_context().get_time()
+    kinds: dict[str, list[float]] = {}
+    for recorder in recorders:
+        for k, v in recorder.kinds.items():
+            kinds.setdefault(k, []).extend(v)
     summary = {k: {"n": len(v), "mean_s": round(sum(v) / len(v), 3), "min_s": min(v),
                    "max_s": max(v), "samples_s": v} for k, v in sorted(kinds.items())}
     return {"format_version": FORMAT_VERSION, "world": world, "senses": senses,
-            "sim_time_s": round(simulator.get_context().get_time(), 3),
+            "sim_time_s": round(sim_time, 3),
             "wall_time_s": round(time.perf_counter() - wall0, 3), "kinds": summary,
-            "primitives": log}
+            "primitives": [entry for r in recorders for entry in r.log]}
 
 
 def main(argv=None) -> int:

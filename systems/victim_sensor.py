@@ -6,7 +6,8 @@ depth image rendered by a Drake :class:`RgbdSensor` on the robot's ``camera`` fr
 robot's own self-blind renderer (:func:`systems.range_scanner.AddSensorRenderers`), so walls and
 furniture occlude victims exactly as they occlude light. Every ``period`` seconds the sensor
 
-1. renders the label and depth images (only then: nothing renders between updates);
+1. renders the label images, and the depth image of a view only if its label image shows a
+   victim or decoy part (only then: nothing renders between updates);
 2. groups the pixels by the object they hit; geometry of a model named ``victim_r<row>_c<col>``
    (the worlds generator's naming, :func:`worlds.sdf.parse_object_name`) is a victim,
    ``decoy_...`` a decoy. :func:`LabelVictimParts` gives every victim and decoy *part* (head,
@@ -273,12 +274,13 @@ class VictimSensor(LeafSystem):
         objects: dict[tuple, tuple[list, set]] = {}
         for v, X_BC in enumerate(self._X_BC):
             labels = np.asarray(self._label_inputs[v].Eval(context).data)[:, :, 0]
+            seen = [label for label in np.unique(labels) if int(label) in self._parts]
+            if not seen:
+                continue  # no victim or decoy in view: its depth image is never rendered
             depth = np.asarray(self._depth_inputs[v].Eval(context).data)[:, :, 0].astype(float)
             valid = np.isfinite(depth) & (depth > 0)
-            for label in np.unique(labels[valid]):
-                part = self._parts.get(int(label))
-                if part is None:
-                    continue
+            for label in seen:
+                part = self._parts[int(label)]
                 mask = valid & (labels == label)
                 P_C = np.stack([self._ray_x[mask] * depth[mask],
                                 self._ray_y[mask] * depth[mask], depth[mask]], axis=1)

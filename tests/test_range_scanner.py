@@ -245,3 +245,61 @@ def test_senses_ports_are_exported(two_robots):
                        "victim_detections", "ground_truth_victim_sources"):
             assert diagram.HasOutputPort(f"robot{number}.{signal}")
         assert diagram.HasInputPort(f"robot{number}.terrain_thresholds_command")
+
+
+# ---- two scanners sharing one camera ---------------------------------------------------------
+def _scanner_ranges(shared: bool, x: float, y: float, yaw: float) -> tuple[list, np.ndarray]:
+    """(the sensors, the 4 x num_rays noiseless ranges) of a P3AT posed at (x, y, yaw) in the
+    corridor, its scanners added with or without shared cameras."""
+    from pydrake.math import RigidTransform, RollPitchYaw
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from pydrake.systems.framework import DiagramBuilder
+
+    from models import PACKAGE_XML
+    from systems.range_scanner import AddRangeScanners, AddSensorRenderers
+    from worlds.sdf import AddWorld
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    AddWorld(plant, CORRIDOR, parser=parser)
+    (robot,) = parser.AddModels(url="package://usar/p3at.sdf")
+    plant.Finalize()
+    (renderer,) = AddSensorRenderers(plant=plant, scene_graph=scene_graph, robots=[robot])
+    pairs = AddRangeScanners(builder=builder, plant=plant, scene_graph=scene_graph,
+                             model_instance=robot, renderer_name=renderer,
+                             config=RangeScannerConfig(range_noise=0.0), shared_cameras=shared)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant.SetFreeBodyPose(plant.GetMyMutableContextFromRoot(context),
+                          plant.GetBodyByName("chassis", robot),
+                          RigidTransform(RollPitchYaw(0.0, 0.0, yaw), [x, y, 0.11]))
+    ranges = np.array([s.get_output_port(0).Eval(s.GetMyContextFromRoot(context))
+                       for _, s in pairs])
+    return [sensor for sensor, _ in pairs], ranges
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.4, -2.0])
+def test_shared_cameras_give_the_lone_strips_ranges_with_half_the_renders(yaw):
+    x, y = CORRIDOR.cell_center(0, 1)
+    lone_sensors, lone = _scanner_ranges(False, x + 0.1, y + 0.05, yaw)
+    shared_sensors, shared = _scanner_ranges(True, x + 0.1, y + 0.05, yaw)
+    assert len({id(s) for s in lone_sensors}) == 4
+    # front+left and back+right: two cameras of 2 x 100 pixels.
+    assert shared_sensors[0] is shared_sensors[1] and shared_sensors[2] is shared_sensors[3]
+    assert len({id(s) for s in shared_sensors}) == 2
+    assert np.array_equal(np.isfinite(lone), np.isfinite(shared))
+    assert np.array_equal(np.isposinf(lone), np.isposinf(shared))
+    finite = np.isfinite(lone)
+    assert finite.sum() > 150  # floor and walls in every direction
+    # The same rays, to float32 depth precision (measured: at most 2.1e-6 relative).
+    np.testing.assert_allclose(shared[finite], lone[finite], rtol=1e-5, atol=0.0)
+
+
+def test_a_shared_camera_rejects_an_azimuth_its_rows_cannot_follow():
+    from systems.range_scanner import scanner_depth_camera
+
+    with pytest.raises(ValueError, match="azimuth"):
+        scanner_depth_camera(RangeScannerConfig(), "r", azimuth=1.2)

@@ -40,4 +40,13 @@ def test_physics_scans_categorize_every_class_at_95_percent():
     result = module.evaluate_physics(seeds=1, progress=False)
     for name, r in result["per_class"].items():
         assert r["cells"] >= 4 and r["accuracy"] >= 0.95, (name, r)
-    assert 5.0 < result["mean_scan_sweep_s"] < 20.0
+    # The sweep turns through the capture bins 1 deg apart at MoveControllerConfig's
+    # scan_sweep_rate (10 deg/s): (num_steps - 1) deg take 1.9 s. (The thesis's stop-and-go scan
+    # took about 10 s; this bound was 5-20 s before the continuous sweep.)
+    import math
+
+    from systems.move_controller import MoveControllerConfig
+    from systems.scan_assembler import ScanConfig
+
+    sweep_s = math.radians(ScanConfig().num_steps - 1) / MoveControllerConfig().scan_sweep_rate
+    assert result["mean_scan_sweep_s"] == pytest.approx(sweep_s, rel=0.15)
