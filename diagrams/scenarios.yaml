@@ -44,7 +44,8 @@ OneOfEverything:
 # generator of 2026-12-13): peak error after the rubble 0.5-1.3 cm for seeds 0-3 and 5; seed 4's
 # pile yaws the robot ~35 deg: 20.4 cm, back below the flat-floor bound (1.1 cm; mean 0.19 cm)
 # after 3 movements (with the former 12 N m wheels 0.5-4.0 cm, seed 4 the largest, 3.2 cm).
-# Regenerated rubble or another wheel torque changes these numbers.
+# Regenerated rubble or another wheel torque changes these numbers. At the 10 ms step (the
+# default since 2026-12-21) seed 4: peak 8.8 cm, back below the bound after 2 movements.
 Fig13:
   world: worlds/fig13_corridor.yaml
   world_seed: 4
