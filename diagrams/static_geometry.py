@@ -9,7 +9,7 @@ world body (anchored geometry: same shape, pose in the world, name ``anchored::<
 and the same proximity, illustration and perception properties, render labels included) and
 removes the original. The bodies themselves stay in the plant (without geometry).
 
-Rendering: the range scanners and the victim sensor render 2 x 100 and 32 x 32 images, whose
+Rendering: the range scanners and the victim sensor render 1 x 100 and 32 x 32 images, whose
 cost is per geometry, not per pixel (a World 4 scan: 0.29 s with its 403 perception geometries,
 0.07 s in an empty room with 34). So the *perception* role of the anchored boxes (walls, floor
 tiles, rubble, furniture: not the victims and decoys, whose parts the victim sensor tells apart

@@ -4,25 +4,15 @@ Thesis section 3.1.4: four range scanners at the chassis centre, 0.30 m above th
 FRONT, LEFT, BACK and RIGHT, each scanning a *vertical* plane with a field of view of 2*pi/3 and
 100 points, so that the lowest ray meets the floor 0.17 m ahead of the robot's centre.
 
-Each scanner is a :class:`RangeScanner` system converting a column of a rendered z-depth image
-(a Drake :class:`RgbdSensor`, ``RenderEngineVtk``, headless) to the range along each ray. A lone
-scanner's camera is a 1 x 100 strip, a pinhole camera with explicit intrinsics ``CameraInfo(1,
-100, f, f, 0.5, 50)`` (Drake's pixel centres are at index + 0.5): pixel row ``v`` (0 = top)
-looks along the direction ``(1, 0, -(v + 0.5 - 50) / f)`` of the scanner frame (x forward, z
-up), with the focal length ``f`` chosen so that the outermost rays are exactly at +-fov/2. The
-ray elevations are therefore ``atan(-(v - 49.5) / f)``: spaced about 2 deg near the horizon and
-0.6 deg at the ends, not uniformly as a spinning laser would be (:func:`ray_elevations` gives
-them; every consumer uses them, so the geometry stays exact).
-
-Two scanners at one point whose planes are a quarter turn apart (the P3AT's front and left, back
-and right) share one camera, :func:`scanner_view`: a 2 x 100 image looking half-way between them,
-whose two pixel columns lie exactly in the two scan planes (the column of a pinhole image spans a
-vertical plane through the camera centre). With the column at azimuth ``a`` off the optical axis,
-``fx = 0.5 / tan(a)`` and ``fy = f cos(a)`` give every row the same elevation as the lone strip's,
-and the range is the z-depth over ``cos(a) cos(elevation)``. A render costs the same for one
-column or two (VTK's cost is per render and per object, not per pixel: about 0.5 ms + 15 us per
-object here), so a rotating scan renders 40 images instead of 80; the ranges agree with the lone
-strips' to float precision (``tests/test_range_scanner.py``).
+Each scanner is a Drake :class:`RgbdSensor` with a 1 x 100 depth image (``RenderEngineVtk``,
+headless) plus a :class:`RangeScanner` system converting the rendered z-depth to the range along
+each ray. The strip is a pinhole camera with explicit intrinsics ``CameraInfo(1, 100, f, f, 0.5,
+50)`` (Drake's pixel centres are at index + 0.5): pixel row ``v`` (0 = top) looks along the
+direction ``(1, 0, -(v + 0.5 - 50) / f)`` of the scanner frame (x forward, z up), with the
+focal length ``f`` chosen so that the outermost rays are exactly at +-fov/2. The ray elevations
+are therefore ``atan(-(v - 49.5) / f)``: spaced about 2 deg near the horizon and 0.6 deg at the
+ends, not uniformly as a spinning laser would be (:func:`ray_elevations` gives them; every
+consumer uses them, so the geometry stays exact).
 
 Out-of-range rays (no surface closer than ``max_range``) are reported as ``+inf``, rays that hit
 something closer than ``min_range`` as ``-inf``; never as 0.
@@ -123,16 +113,13 @@ def ray_directions(config: RangeScannerConfig) -> np.ndarray:
     return np.stack([np.cos(el), np.zeros_like(el), np.sin(el)], axis=1)
 
 
-def depth_to_range(depth: np.ndarray, config: RangeScannerConfig,
-                   azimuth: float = 0.0) -> np.ndarray:
-    """Converts rendered z-depths of one image column (shape (num_rays,)) to ranges along each
-    ray; ``azimuth`` (rad) is the column's angle off the camera's optical axis (0 for a lone
-    scanner's strip, pi/4 in a shared camera, see :func:`scanner_view`).
+def depth_to_range(depth: np.ndarray, config: RangeScannerConfig) -> np.ndarray:
+    """Converts rendered z-depths of the strip (shape (num_rays,)) to ranges along each ray.
 
     Drake reports depth beyond the camera's maximum as +inf and nearer than its minimum as 0;
     ranges beyond ``max_range`` become +inf and nearer than ``min_range`` (or depth 0) -inf."""
     depth = np.asarray(depth, dtype=float).reshape(-1)
-    cos_el = np.cos(ray_elevations(config)) * math.cos(azimuth)
+    cos_el = np.cos(ray_elevations(config))
     with np.errstate(invalid="ignore"):
         rng = depth / cos_el
     out = rng.copy()
@@ -141,42 +128,18 @@ def depth_to_range(depth: np.ndarray, config: RangeScannerConfig,
     return out
 
 
-def scanner_depth_camera(config: RangeScannerConfig, renderer_name: str,
-                         azimuth: float = 0.0) -> DepthRenderCamera:
-    """The depth camera of one scanner (``azimuth`` 0: a 1 x num_rays strip) or of two scanners
-    whose planes are ``2 * azimuth`` apart (a 2 x num_rays image whose columns lie in the two
-    planes, at -azimuth and +azimuth off the optical axis). Explicit intrinsics: Drake's fov_y
-    constructor rejects width 1."""
+def scanner_depth_camera(config: RangeScannerConfig, renderer_name: str) -> DepthRenderCamera:
+    """The 1 x num_rays depth camera of one scanner (explicit intrinsics: Drake's fov_y
+    constructor rejects width 1)."""
     f = config.focal
-    if azimuth == 0.0:
-        # Drake puts pixel centres at index + 0.5, so the principal point of a symmetric strip is
-        # (0.5, num_rays / 2) (DESIGN.md's 49.5 for 100 rows would tilt it by half a pixel).
-        info = CameraInfo(1, config.num_rays, f, f, 0.5, 0.5 * config.num_rays)
-    else:
-        if not 0.0 < azimuth < math.pi / 3:
-            raise ValueError(f"a shared scanner camera needs 0 < azimuth < pi/3, got {azimuth!r}")
-        # Column centres at x = 0.5 and 1.5, principal point 1: (u + 0.5 - 1) / fx = -+tan(a).
-        # Rows: tan(elevation) = (v + 0.5 - cy) / fy * cos(a) must equal the strip's / f.
-        info = CameraInfo(2, config.num_rays, 0.5 / math.tan(azimuth), f * math.cos(azimuth),
-                          1.0, 0.5 * config.num_rays)
-    # The depth camera measures z-depth, which is <= range * cos(azimuth): render out to
-    # max_range, clip later; the nearest depth kept must still admit min_range at the steepest
-    # ray.
-    shrink = math.cos(azimuth) * (math.cos(config.fov / 2) if azimuth else 1.0)
-    near = 0.5 * config.min_range * shrink
+    # Drake puts pixel centres at index + 0.5, so the principal point of a symmetric strip is
+    # (0.5, num_rays / 2) (DESIGN.md's 49.5 for 100 rows would tilt it by half a pixel).
+    info = CameraInfo(1, config.num_rays, f, f, 0.5, 0.5 * config.num_rays)
+    # The depth camera measures z-depth, which is <= range: render out to max_range, clip later.
+    near = 0.5 * config.min_range
     core = RenderCameraCore(renderer_name, info, ClippingRange(near, config.max_range + 0.1),
                             RigidTransform())
-    return DepthRenderCamera(core, DepthRange(1.5 * near, config.max_range))
-
-
-@dataclasses.dataclass(frozen=True)
-class ScannerView:
-    """Where a scanner's rays are in a rendered depth image: its ``column`` of an image
-    ``width`` pixels wide, at ``azimuth`` (rad) off the camera's optical axis."""
-
-    width: int = 1
-    column: int = 0
-    azimuth: float = 0.0
+    return DepthRenderCamera(core, DepthRange(config.min_range * 0.75, config.max_range))
 
 
 class RangeScanner(LeafSystem):
@@ -190,8 +153,7 @@ class RangeScanner(LeafSystem):
         output_ports:
         - ranges
 
-    ``depth_image``: the RgbdSensor's ``depth_image_32f`` (view.width x num_rays, z-depth in
-    metres); the scanner reads its column ``view.column``.
+    ``depth_image``: the RgbdSensor's ``depth_image_32f`` (1 x num_rays, z-depth in metres).
     ``ranges``: num_rays ranges along the rays (in metres), row 0 = top ray (elevation +fov/2);
     +inf = no return within ``max_range``, -inf = closer than ``min_range``; finite ranges carry
     Gaussian noise of standard deviation ``range_noise * range``.
@@ -207,23 +169,18 @@ class RangeScanner(LeafSystem):
         seed: the scenario's random seed.
         stream: distinguishes robots sharing one seed (e.g. the robot number).
         index: the scanner's direction index (0..3 = front, left, back, right).
-        view: where its rays are in the depth image (default: a lone 1 x num_rays strip).
     """
 
     def __init__(self, config: RangeScannerConfig | None = None, *, seed: int = 0,
-                 stream: int = 0, index: int = 0, view: ScannerView = ScannerView()):
+                 stream: int = 0, index: int = 0):
         super().__init__()
         self._config = config = dataclasses.replace(config) if config else RangeScannerConfig()
         config.validate()
-        if not 0 <= view.column < view.width:
-            raise ValueError(f"ScannerView.column must be in [0, {view.width}), "
-                             f"got {view.column!r}")
         self._stream = int(stream)
         self._index = int(index)
-        self._view = view
         self._seed_param = self.DeclareNumericParameter(BasicVector([float(seed)]))
         self._depth_input = self.DeclareAbstractInputPort(
-            "depth_image", Value[ImageDepth32F](ImageDepth32F(view.width, config.num_rays)))
+            "depth_image", Value[ImageDepth32F](ImageDepth32F(1, config.num_rays)))
         self.DeclareVectorOutputPort(
             "ranges", BasicVector(config.num_rays), self._calc_ranges,
             prerequisites_of_calc={
@@ -236,9 +193,7 @@ class RangeScanner(LeafSystem):
 
     def _calc_ranges(self, context, output):
         image = self._depth_input.Eval(context)
-        view = self._view
-        ranges = depth_to_range(np.asarray(image.data)[:, view.column, 0], self._config,
-                                view.azimuth)
+        ranges = depth_to_range(np.asarray(image.data).reshape(-1), self._config)
         if self._config.range_noise > 0:
             seed = int(context.get_numeric_parameter(self._seed_param).GetAtIndex(0))
             tick = int(round(context.get_time() * 1e6))
@@ -324,72 +279,36 @@ def model_frame(plant, model_instance, name: str, purpose: str):
     return plant.GetFrameByName(name, model_instance)
 
 
-def _quarter_turn_apart(X_BS_i: RigidTransform, X_BS_j: RigidTransform) -> bool:
-    """Whether frame j is frame i turned a quarter turn counter-clockwise about i's z axis, at
-    the same origin (their scan planes can share one camera)."""
-    if np.linalg.norm(X_BS_i.translation() - X_BS_j.translation()) > 1e-9:
-        return False
-    R_ij = X_BS_i.rotation().inverse().multiply(X_BS_j.rotation()).matrix()
-    return bool(np.allclose(R_ij, RotationMatrix.MakeZRotation(math.pi / 2).matrix(), atol=1e-9))
-
-
 def AddRangeScanners(*, builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph,
                      model_instance, renderer_name: str,
                      config: RangeScannerConfig | None = None, seed: int = 0, stream: int = 0,
-                     frame_prefix: str = "scanner_",
-                     shared_cameras: bool = True) -> list[tuple[RgbdSensor, RangeScanner]]:
-    """Adds the four scanners of one robot on the model's frames ``<frame_prefix><direction>``:
-    per scanner a RangeScanner, and per camera an RgbdSensor. With ``shared_cameras``, two
-    scanners on one body at one point whose frames are a quarter turn apart about z (the P3AT's
-    front and left, back and right) read the two columns of one camera looking half-way
-    between them (:func:`scanner_depth_camera`); any other scanner has its own 1 x num_rays
-    strip.
+                     frame_prefix: str = "scanner_") -> list[tuple[RgbdSensor, RangeScanner]]:
+    """Adds the four scanners of one robot: per direction an RgbdSensor on the model's frame
+    ``<frame_prefix><direction>`` and a RangeScanner reading its depth strip.
 
-    Returns [(sensor, scanner)] in :data:`SCANNER_DIRECTIONS` order (a shared sensor appears
-    twice). The RangeScanner's ``ranges`` ports are left unconnected for the caller (normally a
-    :class:`ScanAssembler`)."""
+    Returns [(sensor, scanner)] in :data:`SCANNER_DIRECTIONS` order. The RangeScanner's
+    ``ranges`` ports are left unconnected for the caller (normally a :class:`ScanAssembler`)."""
     config = dataclasses.replace(config) if config else RangeScannerConfig()
     config.validate()
     if not scene_graph.HasRenderer(renderer_name):
         raise ValueError(f"renderer {renderer_name!r} is not registered with the SceneGraph; "
                          "call AddSensorRenderers first")
+    camera = scanner_depth_camera(config, renderer_name)
     model_name = plant.GetModelInstanceName(model_instance)
-    frames = [model_frame(plant, model_instance, frame_prefix + direction,
-                          f"{direction} range scanner") for direction in SCANNER_DIRECTIONS]
-    # Cameras: (scanner indices by column, azimuth of the columns, the camera's scanner frame).
-    cameras, used = [], set()
-    for i, frame in enumerate(frames):
-        if i in used:
-            continue
-        partner = next((j for j in range(len(frames)) if shared_cameras and j != i and
-                        j not in used and frames[j].body().index() == frame.body().index() and
-                        _quarter_turn_apart(frame.GetFixedPoseInBodyFrame(),
-                                            frames[j].GetFixedPoseInBodyFrame())), None)
+    out = []
+    for index, direction in enumerate(SCANNER_DIRECTIONS):
+        frame = model_frame(plant, model_instance, frame_prefix + direction,
+                            f"{direction} range scanner")
         X_BS = frame.GetFixedPoseInBodyFrame()
-        if partner is None:
-            cameras.append(((i,), 0.0, X_BS))
-            used.add(i)
-        else:
-            # Column 0 (the image's left) is the counter-clockwise scanner.
-            cameras.append(((partner, i), math.pi / 4,
-                            X_BS @ RigidTransform(RotationMatrix.MakeZRotation(math.pi / 4))))
-            used.update((i, partner))
-    out: list = [None] * len(frames)
-    for indices, azimuth, X_BS in cameras:
-        body = frames[indices[0]].body()
-        sensor = builder.AddSystem(RgbdSensor(
-            plant.GetBodyFrameIdOrThrow(body.index()), X_BS @ RigidTransform(R_SCANNER_CAMERA),
-            scanner_depth_camera(config, renderer_name, azimuth)))
-        sensor.set_name(f"{model_name}.range_sensor_"
-                        + "_".join(SCANNER_DIRECTIONS[k] for k in sorted(indices)))
+        parent = plant.GetBodyFrameIdOrThrow(frame.body().index())
+        sensor = builder.AddSystem(RgbdSensor(parent, X_BS @ RigidTransform(R_SCANNER_CAMERA),
+                                              camera))
+        sensor.set_name(f"{model_name}.range_sensor_{direction}")
         builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
-        for column, index in enumerate(indices):
-            view = ScannerView(width=len(indices), column=column, azimuth=azimuth)
-            scanner = builder.AddSystem(RangeScanner(config, seed=seed, stream=stream,
-                                                     index=index, view=view))
-            scanner.set_name(f"{model_name}.range_scanner_{SCANNER_DIRECTIONS[index]}")
-            builder.Connect(sensor.depth_image_32F_output_port(), scanner.get_input_port(0))
-            out[index] = (sensor, scanner)
+        scanner = builder.AddSystem(RangeScanner(config, seed=seed, stream=stream, index=index))
+        scanner.set_name(f"{model_name}.range_scanner_{direction}")
+        builder.Connect(sensor.depth_image_32F_output_port(), scanner.get_input_port(0))
+        out.append((sensor, scanner))
     return out
 
 

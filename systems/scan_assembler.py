@@ -5,9 +5,8 @@ through the +-10 deg field of view, sweeping past (or, stop-and-go, holding stil
 of each of its twenty 1 deg bins (-9.5, -8.5, ..., +9.5 deg; step ``k`` = 0..19) as it outputs
 ``scan_capture = [k]`` (``[-1]`` otherwise). At the first poll that sees a step not yet
 captured, this system reads the four :class:`~systems.range_scanner.RangeScanner` outputs and the
-INS pose and stores them in its discrete state. Only then are the depth images rendered: a P3AT
-renders 2 x 20 images per scan (front and left share a camera, back and right another:
-:func:`systems.range_scanner.AddRangeScanners`), not every simulation step.
+INS pose and stores them in its discrete state. Only then are the depth strips rendered: a mission
+renders 4 x 20 strips per scan, not every simulation step.
 
 The thesis writes "+-10 degrees ... scanning at each degree ... 20 x 100": one column per degree
 of the 20 deg field of view, so the images here are 20 x 100 (``ScanConfig.num_steps``), the

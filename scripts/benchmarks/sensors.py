@@ -1,8 +1,7 @@
 """Sensors benchmark: wall time of one full rotating scan (4 scanners x 20 steps) and friends.
 
-* ``scan_render_wall_s``: one rotating scan in World 3 with the robot posed kinematically: 40
-  renders (20 steps x 2 cameras, each shared by two scanners), range conversion and assembly
-  (mean of ``repeats`` scans after a warm-up);
+* ``scan_render_wall_s``: one rotating scan in World 3 with the robot posed kinematically: 80
+  depth-strip renders, range conversion and assembly (mean of ``repeats`` scans after a warm-up);
 * ``categorize_wall_s``: the terrain categorization of that scan;
 * ``victim_update_wall_s``: one victim-sensor update (label renders, and a depth render for each
   view showing a victim or decoy; 32 x 32 traces);
