@@ -19,31 +19,39 @@ folder ``DIR/<world>_<config>/`` (``metrics.json``, ``timeseries.csv``, ``explor
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
 Measured (2026-12-21, the shipped policy, ``python scripts/table7.py --worlds world3 world4
---configs 1-auto 3-auto --jobs 2 --seed S --out DIR``; the time to the thesis's coverage, 93.8 %
-on World 3 and 92.5 % on World 4; teleoperated 920 s and 1226 s), with two rules of that day: a
-SCAN whose turn to the sweep's start jams sweeps from there (``systems.move_controller``), and a
-move waits while a teammate drives into the same cell (``systems.maxq_executive``; it needs a
-teammate, so the one-robot columns were measured without it and are the same with it):
+--configs 1-auto 3-auto --jobs 1 --seed S --out DIR``; the time to the thesis's coverage, 93.8 %
+on World 3 and 92.5 % on World 4; teleoperated 920 s and 1226 s), at the 10 ms plant step of
+that day (``diagrams.scenario``), with its two rules: a SCAN whose turn to the sweep's start
+jams sweeps from there (``systems.move_controller``), and a move waits while a teammate drives
+into the same cell (``systems.maxq_executive``):
 
 ======  ==================  ==================  =====  ==================  ==================  =====
 seed    World 3, one robot  World 3, three      ratio  World 4, one robot  World 4, three      ratio
 ======  ==================  ==================  =====  ==================  ==================  =====
-0       372 s               178 s               0.48   495 s               282 s               0.57
-1       356 s               174 s               0.49   683 s               232 s               0.34
-2       356 s               155 s               0.44   556 s               276 s               0.50
-3       371 s               158 s               0.43   558 s               234 s               0.42
+0       362 s               181 s               0.50   486 s               280 s               0.58
+1       375 s               153 s               0.41   685 s               222 s               0.32
+2       415 s               153 s               0.37   612 s               293 s               0.48
+3       400 s               157 s               0.39   644 s               266 s               0.41
 ======  ==================  ==================  =====  ==================  ==================  =====
 
-Before them (same day): World 3 three robots 233 / 183 / 185 / 190 s (0.51-0.63), World 4 670 /
-683 / 556 / 558 s for one robot and 282 / 232 / 376 / 234 s for three. World 3 seed 0's 233 s:
-robot 1, nose-up on the rubble at (7, 1), could not turn to its sweep's start, so its SCAN read
-nothing and the task gave the south-west office up; robot 3 crossed the map to finish it while
-the north-west office waited until 190 s. World 4 seed 2's 376 s (342 s with the sweep rule):
-robots 1 and 2, commanded half a second apart into one free cell below the start office's north
-door, wedged there for 90 s, and robot 2 stood in the door to the end. World 4 seed 0's 0.57 is
-left: the sweep rule sped up the single robot (670 to 495 s) but not the team, whose third robot
-failed twice to pass that door (50-80 s) and whose last office (north-east) was reached by a
-robot 10 rows away.
+At the former 5 ms step (same day, same rules): World 3 372 / 356 / 356 / 371 s for one robot and
+178 / 174 / 155 / 158 s for three; World 4 495 / 683 / 556 / 558 s and 282 / 232 / 276 / 234 s.
+World 4 seed 0's three robots are still above half (0.58): robot 3 spends its first 100 s in
+and around the start office, claiming the south-west office, then the one north of the start
+(yielded at its door, at 54 s, to robot 2's earlier claim), then the south-west office again
+(robot 1 had given it up a moment before); that office was explored by 77 s, and robot 3 turned
+north again.
+
+Before the two rules (5 ms step, same day): World 3 three robots 233 / 183 / 185 / 190 s
+(0.51-0.63), World 4 670 / 683 / 556 / 558 s for one robot and 282 / 232 / 376 / 234 s for three.
+World 3 seed 0's 233 s: robot 1, nose-up on the rubble at (7, 1), could not turn to its sweep's
+start, so its SCAN read nothing and the task gave the south-west office up; robot 3 crossed the map
+to finish it while the north-west office waited until 190 s. World 4 seed 2's 376 s (342 s with the
+sweep rule): robots 1 and 2, commanded half a second apart into one free cell below the start
+office's north door, wedged there for 90 s, and robot 2 stood in the door to the end. World 4 seed
+0's 0.57 is left: the sweep rule sped up the single robot (670 to 495 s) but not the team, whose
+third robot failed twice to pass that door (50-80 s) and whose last office (north-east) was reached
+by a robot 10 rows away.
 
 One robot explores 100 % of both worlds at every seed, finds every victim, tags nothing false,
 and beats the teleoperated times by far; so do three robots, in at most half its time except on

@@ -11,11 +11,21 @@ is also reported because the machine may be shared. Nothing is written but the n
 Beside it, in the same run, the ceiling the physics sets: the same plant (World 4, one P3AT,
 the scenario's plant settings) with nothing else in the diagram, its wheel servos holding the
 robot still, for ``PLANT_ONLY_SIM_TIME`` s. No mission can run faster than that on the machine.
-Measured (2026-12-21, ``python scripts/benchmark.py --out DIR --only mission``, pure-Python
-reference 0.382 s): the mission 4.4 (572 simulated s, 100 % explored), the plant alone 12.75 at
-the 5 ms step, so the sensors, controllers, map and learning take about two thirds of the
-mission's wall time. The same machine, slower earlier that day (reference 0.63-0.82 s): the
-plant alone 9.2 at 5 ms and 18.0 at 10 ms (a one-off script), the mission 3.2.
+Measured (2026-12-21, ``python scripts/benchmark.py --out DIR --only mission``), the plant step
+10 ms since that day: the mission 6.31 (564 simulated s, 100 % explored), the plant alone 26.1
+(pure-Python reference 0.216 s). In the same minutes, on the other core, the code before the
+change (5 ms step): the mission 4.86 (572 s), the plant alone 12.5 (reference 0.307 s), so the
+10 ms step makes the mission 1.3x faster and the plant 2.1x. The sensors, controllers, map and
+learning take three quarters of the mission's wall time. A py-spy profile of the whole mission
+(``py-spy record --native``): the plant's step 38 % (its SAP solve 33 %, the WheelDrive output it
+reads 4 %), the range scanners' renders 15 % (a 1 x 100 strip renders in 1.35 ms in World 4, of
+which 0.8 ms is VTK's cost per render and per object and the rest the triangles in its frustum),
+the victim sensor 5 %, the mission monitor 5 %, the move controller, INS and wheel drive 4 % each,
+the Simulator re-collecting witness functions after each unrestricted update (every plant step)
+4 %, the terrain categorizer 3 %. The target of 10 is not reached: even with every Python system
+free the mission would run at about 16. Tried and dropped: two scanners sharing one 2 x 100
+camera (its 127 deg frustum renders in 2.7 ms, as much as two strips), and a 20 ms step (climbs
+2.79 s against the cell level's 2.4 s, rotations and blocked moves spread out).
 """
 
 import time
