@@ -69,8 +69,11 @@ team finishes sooner: structured 261 s against 583 s to the single robot's cover
 unstructured 257 s against 535 s; semi-autonomous 259 s against 560 s (every one of the 16 pairs
 each). That was before two rules of 2026-12-21 that change 3D missions: a SCAN whose turn to
 the sweep's start jams sweeps from there (``systems.move_controller``), and a move waits while
-a teammate drives into the same cell (``systems.maxq_executive``). The eight seeds were not run
-again after them (2.9 hours on this machine).
+a teammate drives into the same cell (``systems.maxq_executive``), and before the plant's step
+went from 5 ms to 10 ms (``diagrams.scenario``). The eight seeds were not run again after them
+(2.9 hours on this machine at 5 ms). At 10 ms, World 4 seed 7's autonomous robot reaches 100 %
+(92.5 % at 683 s; ``scripts/run_mission.py --world world4 --seed 7``): its trajectory changed,
+no rule fixed the shuttle that stranded it at 5 ms.
 
 Measured before (2026-12-21, with hard turns: a rotation the executive could not make tells the
 task, whose plans then avoid turning in that cell; seeds 0-3: ``python scripts/experiments.py --out
