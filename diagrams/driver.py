@@ -38,7 +38,7 @@ class PrimitiveDriver:
     Args:
         simulator: a Simulator of ``rescue.diagram`` (see ``diagrams.rescue.MakeSimulator``).
         rescue: the RescueDiagram.
-        robot: the robot's name (``robot1``).
+        robot: the robot's name (``robot1``), kept as ``robot``.
 
     The constructor fixes the command to idle and initializes the simulator.
     """
@@ -60,6 +60,10 @@ class PrimitiveDriver:
         # The robot's command must have a value before Initialize evaluates anything.
         self._command.FixValue(simulator.get_mutable_context(), command(Primitive.NONE, 0))
         simulator.Initialize()
+
+    def ground_truth_pose(self) -> np.ndarray:
+        """The robot's ground-truth pose now: [x, y, z, roll, pitch, yaw] (m, rad)."""
+        return np.array(self._truth.Eval(self._simulator.get_context()))
 
     def start(self, primitive: Primitive) -> int:
         """Sends ``primitive`` with the next sequence number (returned) without waiting."""

@@ -60,7 +60,7 @@ class _Recorder:
         self.spec, self.driver = spec, driver
         self.kinds: dict[str, list[float]] = {}
         self.log: list[dict] = []
-        pose = driver._truth.Eval(driver._simulator.get_context())
+        pose = driver.ground_truth_pose()
         self.cell = spec.cell_at(pose[0], pose[1])
         self.yaw = float(pose[5])
 

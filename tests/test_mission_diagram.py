@@ -424,3 +424,17 @@ def test_visualizer_draws_each_new_depth_scan_once():
     assert len([c for c in fake.take() if c[1][0] == vis.cloud_path("robot1")]) == 1
     with pytest.raises(ValueError, match="scanner_mounts.*robot2"):
         MapVisualizer(fake, spec, ["robot1", "robot2"], scanner_mounts={"robot1": mounts})
+
+
+def test_the_driver_reads_the_ground_truth_pose_a_primitive_ended_at(tmp_path_factory):
+    scenario = _scenario(tmp_path_factory, TINY, [RobotConfig(number=1, heading="east")])
+    scenario.senses = False
+    rescue = MakeRescueDiagram(scenario=scenario)
+    driver = PrimitiveDriver(MakeSimulator(rescue=rescue, scenario=scenario), rescue, "robot1")
+    assert driver.robot == "robot1"
+    start = driver.ground_truth_pose()
+    result = driver.run(Primitive.FORWARD)
+    assert result.status == Status.DONE
+    np.testing.assert_array_equal(driver.ground_truth_pose(), result.ground_truth_pose)
+    cell = rescue.spec.cell_size
+    assert result.ground_truth_pose[0] - start[0] == pytest.approx(cell, abs=0.02)
