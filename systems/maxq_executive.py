@@ -291,6 +291,11 @@ class RobotRun:
     # Per "<primitive>:<outcome>": how often.
     outcomes: dict = dataclasses.field(default_factory=dict)
 
+    def tally(self, outcome: str) -> None:
+        """Counts ``outcome`` of the current primitive (``outcomes["<primitive>:<outcome>"]``)."""
+        key = f"{self.primitive.name}:{outcome}"
+        self.outcomes[key] = self.outcomes.get(key, 0) + 1
+
     def spent(self, what: str, seconds: float) -> None:
         entry = self.time_by_primitive.setdefault(what, [0, 0.0])
         entry[0] += 1
@@ -552,8 +557,7 @@ class MaxqExecutive(LeafSystem):
                         context, k, self._centre(target), self._config.teammate_yield_distance):
                     # The teammate got there first: blocked by a robot, not driven into it.
                     run.spent("clearance", t - run.started)
-                    key = f"{run.primitive.name}:BLOCKED"
-                    run.outcomes[key] = run.outcomes.get(key, 0) + 1
+                    run.tally("BLOCKED")
                     s.team.iface.record(k, dataclasses.replace(
                         self._plain_record(context, s, k, TaskPrimitive(run.task_primitive), t),
                         outcome=Outcome.BLOCKED,
@@ -751,8 +755,7 @@ class MaxqExecutive(LeafSystem):
             self._teammate_blocking(context, k, view.pose, run.primitive)
         if by_robot and run.yields < cfg.teammate_retries:
             run.yields += 1
-            key = f"{run.primitive.name}:YIELDED"
-            run.outcomes[key] = run.outcomes.get(key, 0) + 1
+            run.tally("YIELDED")
             run.waiting, run.started, run.until = "yield", t, t + cfg.teammate_wait_s
             return None
         if outcome == Outcome.BLOCKED and not told and run.retries < cfg.move_retries and \
@@ -761,8 +764,7 @@ class MaxqExecutive(LeafSystem):
             # door post or a rubble chunk in a 0.6 m cell tries once more before the task hears
             # of a collision (which maps the cell as an obstacle for good).
             run.retries += 1
-            key = f"{run.primitive.name}:RETRIED"
-            run.outcomes[key] = run.outcomes.get(key, 0) + 1
+            run.tally("RETRIED")
             self._command_primitive(context, s, run, k, TaskPrimitive(run.task_primitive), t,
                                     retry=True, align_within=cfg.retry_align_yaw)
             return None
@@ -778,8 +780,7 @@ class MaxqExecutive(LeafSystem):
             by_robot = self._first_block(run, self._move_target(view.pose,
                                                                       run.primitive)[1], t)
         by_robot = by_robot or transient
-        key = f"{run.primitive.name}:{outcome.name}"
-        run.outcomes[key] = run.outcomes.get(key, 0) + 1
+        run.tally(outcome.name)
         fallen = view.fallen or outcome == Outcome.FELL
         stuck = view.stuck or (cfg.control_mode == "semi-autonomous" and
                                0 < cfg.stuck_help_reports <= run.stuck_reports)
@@ -797,8 +798,7 @@ class MaxqExecutive(LeafSystem):
         the primitive that just finished, counted as ``<primitive>:<label>``; the record of the
         drive will report the task's primitive."""
         run.spent(run.primitive.name, t - run.started)
-        key = f"{run.primitive.name}:{label}"
-        run.outcomes[key] = run.outcomes.get(key, 0) + 1
+        run.tally(label)
         task_primitive = run.task_primitive
         self._command_primitive(context, s, run, k, drive, t, retry=True, align=False)
         run.task_primitive = task_primitive
