@@ -53,16 +53,25 @@ BUMP_MAX_MOVES = 6
 
 
 class _Recorder:
-    """Classifies each primitive by what happened on the ground-truth cells and records its
-    duration under that kind."""
+    """One robot of ``world`` in a diagram of its own: runs primitives, classifies each by what
+    happened on the ground-truth cells and records its duration under that kind."""
 
-    def __init__(self, spec, driver):
-        self.spec, self.driver = spec, driver
+    def __init__(self, world: str, senses: bool, number: int):
+        scenario = load_scenario(scenario_text=f"{{world: {world}, senses: {str(senses).lower()}, "
+                                               f"robots: [{{number: {number}}}]}}")
+        rescue = MakeRescueDiagram(scenario=scenario)
+        self.simulator = MakeSimulator(rescue=rescue, scenario=scenario)
+        self.spec = rescue.spec
+        self.driver = PrimitiveDriver(self.simulator, rescue, f"robot{number}")
         self.kinds: dict[str, list[float]] = {}
         self.log: list[dict] = []
-        pose = driver.ground_truth_pose()
-        self.cell = spec.cell_at(pose[0], pose[1])
+        pose = self.driver.ground_truth_pose()
+        self.cell = self.spec.cell_at(pose[0], pose[1])
         self.yaw = float(pose[5])
+
+    @property
+    def sim_time(self) -> float:
+        return self.simulator.get_context().get_time()
 
     def run(self, p: Primitive):
         res = self.driver.run(p, timeout=90.0)
@@ -87,33 +96,26 @@ class _Recorder:
         self.cell = new_cell
         return res
 
-
-def _driver(world: str, senses: bool, number: int):
-    scenario = load_scenario(scenario_text=f"{{world: {world}, senses: {str(senses).lower()}, "
-                                           f"robots: [{{number: {number}}}]}}")
-    rescue = MakeRescueDiagram(scenario=scenario)
-    simulator = MakeSimulator(rescue=rescue, scenario=scenario)
-    return rescue.spec, simulator, PrimitiveDriver(simulator, rescue, f"robot{number}")
+    def bump_walls(self) -> None:
+        """Faces each of ``BUMP_HEADINGS`` and drives FORWARD until a move is blocked."""
+        for heading in BUMP_HEADINGS:
+            self.run(heading)
+            for _ in range(BUMP_MAX_MOVES):
+                if self.run(Primitive.FORWARD).status == Status.STUCK:
+                    break
 
 
 def measure(world: str = "world3", senses: bool = True) -> dict:
-    spec, simulator, driver = _driver(world, senses, 1)
-    recorders = [_Recorder(spec, driver)]
-    sim_time = 0.0
     wall0 = time.perf_counter()
+    first = _Recorder(world, senses, 1)
     for p in ROUTE:
-        recorders[0].run(p)
-    for number in sorted(spec.starts):
+        first.run(p)
+    first.bump_walls()
+    recorders = [first]
+    for number in sorted(first.spec.starts):
         if number != 1:
-            sim_time += simulator.get_context().get_time()
-            spec, simulator, driver = _driver(world, senses, number)
-            recorders.append(_Recorder(spec, driver))
-        for heading in BUMP_HEADINGS:
-            recorders[-1].run(heading)
-            for _ in range(BUMP_MAX_MOVES):
-                if recorders[-1].run(Primitive.FORWARD).status == Status.STUCK:
-                    break
-    sim_time += simulator.get_context().get_time()
+            recorders.append(_Recorder(world, senses, number))
+            recorders[-1].bump_walls()
     kinds: dict[str, list[float]] = {}
     for recorder in recorders:
         for k, v in recorder.kinds.items():
@@ -121,7 +123,7 @@ def measure(world: str = "world3", senses: bool = True) -> dict:
     summary = {k: {"n": len(v), "mean_s": round(sum(v) / len(v), 3), "min_s": min(v),
                    "max_s": max(v), "samples_s": v} for k, v in sorted(kinds.items())}
     return {"format_version": FORMAT_VERSION, "world": world, "senses": senses,
-            "sim_time_s": round(sim_time, 3),
+            "sim_time_s": round(sum(r.sim_time for r in recorders), 3),
             "wall_time_s": round(time.perf_counter() - wall0, 3), "kinds": summary,
             "primitives": [entry for r in recorders for entry in r.log]}
 

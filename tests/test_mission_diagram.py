@@ -428,7 +428,6 @@ def test_visualizer_draws_each_new_depth_scan_once():
 
 def test_the_driver_reads_the_ground_truth_pose_a_primitive_ended_at(tmp_path_factory):
     scenario = _scenario(tmp_path_factory, TINY, [RobotConfig(number=1, heading="east")])
-    scenario.senses = False
     rescue = MakeRescueDiagram(scenario=scenario)
     driver = PrimitiveDriver(MakeSimulator(rescue=rescue, scenario=scenario), rescue, "robot1")
     assert driver.robot == "robot1"
