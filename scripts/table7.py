@@ -2,6 +2,8 @@
 
     python scripts/table7.py --out out/table7                 # Worlds 1-4, three configurations
     python scripts/table7.py --worlds world3 --configs 1-auto --out out/t7_w3
+    python scripts/table7.py --worlds world3 world4 --configs 1-auto 3-auto --seeds 0 1 2 3 \
+        --out out/t7_seeds                                     # the team ratio over four seeds
 
 Runs every world of ``--worlds`` in every configuration of ``--configs``: ``1-auto`` (one robot,
 autonomous), ``1-semi`` (one robot, semi-autonomous with the scripted operator) and ``3-auto``
@@ -15,6 +17,13 @@ folder ``DIR/<world>_<config>/`` (``metrics.json``, ``timeseries.csv``, ``explor
   100 %, World 2 526 s 100 %, World 3 920 s 93.8 %, World 4 1226 s 92.5 %) and whether the run
   beat it (reached that coverage in less time);
 * ``DIR/table7_explored.png``: explored percentage over simulated time, one panel per world.
+
+With several ``--seeds`` (the noise seeds of the sensors and the learner's exploration; the
+worlds are the same), each seed's missions and tables go to ``DIR/s<seed>/`` as above, and
+``DIR/table7_seeds.csv`` / ``.md`` give per world and seed the time to the thesis's coverage of
+every configuration and, where both ran, the three robots' time over the one autonomous
+robot's (issue 6: at most one half), with the mean and the largest ratio per world. A mission
+that never reached the coverage makes its ratio blank (and the summary names it).
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
@@ -88,7 +97,7 @@ THESIS_TELEOP = {"world1": (432.0, 1.0), "world2": (526.0, 1.0), "world3": (920.
                  "world4": (1226.0, 0.925)}
 CONFIGS = {"1-auto": (1, "autonomous"), "1-semi": (1, "semi-autonomous"),
            "3-auto": (3, "autonomous")}
-COLUMNS = ("world", "config", "robots", "mode", "explored_pct", "sim_time_s", "finished",
+COLUMNS = ("world", "config", "seed", "robots", "mode", "explored_pct", "sim_time_s", "finished",
            "time_to_thesis_coverage_s", "thesis_teleop_time_s", "thesis_coverage_pct",
            "beats_teleop", "victims_found", "victims_total", "false_tags", "collisions",
            "incapacitations", "human_requests", "real_time_factor")
@@ -103,7 +112,7 @@ def run_one(world: str, config: str, policy, seed: int, max_sim_time: float, out
     m = result.metrics
     teleop_t, teleop_f = THESIS_TELEOP.get(world, (None, None))
     reach = (m["time_to_coverage_s"][f"{teleop_f:g}"] if teleop_f is not None else None)
-    return {"world": world, "config": config, "robots": robots, "mode": mode,
+    return {"world": world, "config": config, "seed": seed, "robots": robots, "mode": mode,
             "explored_pct": round(100 * m["explored_fraction"], 1),
             "sim_time_s": round(m["sim_time_s"], 1), "finished": m["finished"],
             "time_to_thesis_coverage_s": reach, "thesis_teleop_time_s": teleop_t,
@@ -132,6 +141,57 @@ def write_table(rows: list[dict], out: Path) -> None:
             f"{r['victims_found']}/{r['victims_total']} | {r['false_tags']} | {r['collisions']} "
             f"| {r['human_requests']} | {r['real_time_factor']} |")
     write_atomic(out / "table7.md", "\n".join(lines) + "\n")
+
+
+def team_ratios(rows: list[dict], team: str = "3-auto", one: str = "1-auto") -> list[dict]:
+    """Per (world, seed) with both configurations: their times to the thesis's coverage and
+    ``ratio`` = team / one (None where either never reached it), in world and seed order."""
+    times = {(r["world"], r["seed"], r["config"]): r["time_to_thesis_coverage_s"] for r in rows}
+    out = []
+    for world, seed in sorted({(w, s) for w, s, c in times if c == team}):
+        if (world, seed, one) not in times:
+            continue
+        t_team, t_one = times[(world, seed, team)], times[(world, seed, one)]
+        ratio = None if t_team is None or not t_one else round(t_team / t_one, 3)
+        out.append({"world": world, "seed": seed, f"{one}_s": t_one, f"{team}_s": t_team,
+                    "ratio": ratio})
+    return out
+
+
+def write_seed_summary(rows: list[dict], out: Path, *, bound: float = 0.5) -> list[dict]:
+    """``DIR/table7_seeds.csv`` and ``.md``: every row's time to the thesis's coverage per
+    world and seed, and the team ratios of :func:`team_ratios` with their mean, largest value
+    and how many are at most ``bound``. Returns the ratios."""
+    configs = [c for c in CONFIGS if any(r["config"] == c for r in rows)]
+    ratios = {(x["world"], x["seed"]): x["ratio"] for x in team_ratios(rows)}
+    times = {(r["world"], r["seed"], r["config"]): r["time_to_thesis_coverage_s"] for r in rows}
+    keys = sorted({(r["world"], r["seed"]) for r in rows})
+    fields = ["world", "seed"] + [f"{c}_s" for c in configs] + ["ratio"]
+    table = [dict(zip(fields, [w, s] + [times.get((w, s, c)) for c in configs]
+                      + [ratios.get((w, s))])) for w, s in keys]
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=fields, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(table)
+    write_atomic(out / "table7_seeds.csv", text.getvalue())
+    lines = ["Time to the thesis's coverage (simulated s) per seed; ratio = 3-auto / 1-auto.", "",
+             "| " + " | ".join(fields) + " |", "|" + "---|" * len(fields)]
+    lines += ["| " + " | ".join("" if row[f] is None else str(row[f]) for f in fields) + " |"
+              for row in table]
+    lines.append("")
+    for world in sorted({w for w, _ in ratios}):
+        values = [ratios[(w, s)] for w, s in sorted(ratios) if w == world]
+        known = [v for v in values if v is not None]
+        if not known:
+            lines.append(f"- {world}: no seed where both configurations reached the coverage")
+            continue
+        lines.append(f"- {world}: ratio mean {sum(known) / len(known):.3f}, largest "
+                     f"{max(known):.3f}; at most {bound:g} at {sum(v <= bound for v in known)} "
+                     f"of {len(values)} seeds"
+                     + (f" ({len(values) - len(known)} without a time)"
+                        if len(known) < len(values) else ""))
+    write_atomic(out / "table7_seeds.md", "\n".join(lines) + "\n")
+    return [{"world": w, "seed": s, "ratio": ratios[(w, s)]} for w, s in sorted(ratios)]
 
 
 def plot(rows: list[dict], out: Path) -> Path:
@@ -171,27 +231,46 @@ def main(argv=None) -> int:
     p.add_argument("--worlds", nargs="+", default=list(THESIS_TELEOP))
     p.add_argument("--configs", nargs="+", default=list(CONFIGS), choices=list(CONFIGS))
     p.add_argument("--policy", type=Path, default=DEFAULT_POLICY)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seeds", "--seed", dest="seeds", type=int, nargs="+", default=[0],
+                   help="noise seeds (one or several; see the module docstring)")
     p.add_argument("--max-sim-time", type=float, default=2500.0)
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
-    jobs = [(w, c) for w in args.worlds for c in args.configs]
+    if len(set(args.seeds)) != len(args.seeds):
+        p.error(f"--seeds has a seed twice: {args.seeds}")
+    many = len(args.seeds) > 1
+    folders = {s: args.out / f"s{s}" if many else args.out for s in args.seeds}
+    for folder in folders.values():
+        folder.mkdir(parents=True, exist_ok=True)
+    jobs = [(w, c, s) for s in args.seeds for w in args.worlds for c in args.configs]
     done = {}
+
+    def tables(rows):
+        for s, folder in folders.items():
+            mine = [r for r in rows if r["seed"] == s]
+            if mine:
+                write_table(mine, folder)
+        if many:
+            write_seed_summary(rows, args.out)
 
     def partial(i, row):  # a batch cut short keeps the rows it measured
         done[i] = row
-        write_table([done[j] for j in sorted(done)], args.out)
+        tables([done[j] for j in sorted(done)])
 
-    ordered = run_jobs(run_one, [(w, c, args.policy, args.seed, args.max_sim_time, args.out)
-                                 for w, c in jobs], jobs=max(1, args.jobs), desc="table 7",
+    ordered = run_jobs(run_one, [(w, c, args.policy, s, args.max_sim_time, folders[s])
+                                 for w, c, s in jobs], jobs=max(1, args.jobs), desc="table 7",
                        on_result=partial)
-    write_table(ordered, args.out)
-    plot(ordered, args.out)
-    print((args.out / "table7.md").read_text())
-    print(json.dumps({"wrote": [str(args.out / n) for n in
-                                ("table7.csv", "table7.md", "table7_explored.png")]}))
+    tables(ordered)
+    wrote = []
+    for s, folder in folders.items():
+        plot([r for r in ordered if r["seed"] == s], folder)
+        print((folder / "table7.md").read_text())
+        wrote += [str(folder / n) for n in ("table7.csv", "table7.md", "table7_explored.png")]
+    if many:
+        print((args.out / "table7_seeds.md").read_text())
+        wrote += [str(args.out / n) for n in ("table7_seeds.csv", "table7_seeds.md")]
+    print(json.dumps({"wrote": wrote}))
     return 0
 
 

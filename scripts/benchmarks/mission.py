@@ -26,6 +26,12 @@ the Simulator re-collecting witness functions after each unrestricted update (ev
 free the mission would run at about 16. Tried and dropped: two scanners sharing one 2 x 100
 camera (its 127 deg frustum renders in 2.7 ms, as much as two strips), and a 20 ms step (climbs
 2.79 s against the cell level's 2.4 s, rotations and blocked moves spread out).
+
+The machine, not the code, decides whether the target is met. Later the same night (reference
+0.22-0.41 s) this code ran the mission at 4.42 alone, and at 5.03 and 5.05 (two runs in a row)
+while, on the other core, the code of 2026-12-14 (ac9932e, 5 ms step, its own benchmark) ran it
+at 3.55; that code had measured 10.27 alone on 2026-12-14's machine. So this code is 1.4x
+faster than code that met the target, and the machine runs it about 2.5-3x slower than then.
 """
 
 import time
