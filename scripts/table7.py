@@ -41,7 +41,18 @@ seed    World 3, one robot  World 3, three      ratio  World 4, one robot  World
 1       375 s               153 s               0.41   685 s               222 s               0.32
 2       415 s               153 s               0.37   612 s               293 s               0.48
 3       400 s               157 s               0.39   644 s               266 s               0.41
+4       359 s               155 s               0.43   560 s               232 s               0.41
+5       369 s               155 s               0.42   614 s               236 s               0.38
+6       370 s               155 s               0.42   521 s               232 s               0.45
+7       356 s               154 s               0.43   683 s               248 s               0.36
 ======  ==================  ==================  =====  ==================  ==================  =====
+
+(Seeds 4-7 the same night, same code.) Over the eight seeds the ratio is at most half at 15 of
+16 world-seeds: World 3 mean 0.42 (largest 0.50), World 4 mean 0.42 (largest 0.58, seed 0,
+where one robot is fastest). Tried and dropped the same night: letting a claim made knowingly
+on a teammate's sub-scene (every one was held) hold against the crossed-claims rule. World 4
+seed 0's team took 260 s instead of 280, but the eight World 4 seeds together 2091 s against
+2009 (World 3 seeds 0-3: 646 against 644).
 
 At the former 5 ms step (same day, same rules): World 3 372 / 356 / 356 / 371 s for one robot and
 178 / 174 / 155 / 158 s for three; World 4 495 / 683 / 556 / 558 s and 282 / 232 / 276 / 234 s.
