@@ -52,7 +52,11 @@ seed    World 3, one robot  World 3, three      ratio  World 4, one robot  World
 where one robot is fastest). Tried and dropped the same night: letting a claim made knowingly
 on a teammate's sub-scene (every one was held) hold against the crossed-claims rule. World 4
 seed 0's team took 260 s instead of 280, but the eight World 4 seeds together 2091 s against
-2009 (World 3 seeds 0-3: 646 against 644).
+2009 (World 3 seeds 0-3: 646 against 644). Also dropped: two SCAN sweeps side by side without
+the turning clearance (a +-10 deg sweep reaches 0.28 m from the robot's centre, so two at
+0.58 m or more swept at once): seed 0 231 s, but seeds 3 and 7 316 and 314 s, the eight
+together 2135 s, with more collisions (106 at seed 7 against 58): sweeps that start together
+still touch.
 
 At the former 5 ms step (same day, same rules): World 3 372 / 356 / 356 / 371 s for one robot and
 178 / 174 / 155 / 158 s for three; World 4 495 / 683 / 556 / 558 s and 282 / 232 / 276 / 234 s.
