@@ -23,7 +23,7 @@ worlds are the same), each seed's missions and tables go to ``DIR/s<seed>/`` as 
 ``DIR/table7_seeds.csv`` / ``.md`` give per world and seed the time to the thesis's coverage of
 every configuration and, where both ran, the three robots' time over the one autonomous
 robot's (issue 6: at most one half), with the mean and the largest ratio per world. A mission
-that never reached the coverage makes its ratio blank (and the summary names it).
+that never reached the coverage makes its ratio blank (and the summary counts it).
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
