@@ -158,10 +158,15 @@ def write_table(rows: list[dict], out: Path) -> None:
     write_atomic(out / "table7.md", "\n".join(lines) + "\n")
 
 
+def _coverage_times(rows: list[dict]) -> dict:
+    """(world, seed, config) -> time to the thesis's coverage (s, None if never reached)."""
+    return {(r["world"], r["seed"], r["config"]): r["time_to_thesis_coverage_s"] for r in rows}
+
+
 def team_ratios(rows: list[dict], team: str = "3-auto", one: str = "1-auto") -> list[dict]:
     """Per (world, seed) with both configurations: their times to the thesis's coverage and
     ``ratio`` = team / one (None where either never reached it), in world and seed order."""
-    times = {(r["world"], r["seed"], r["config"]): r["time_to_thesis_coverage_s"] for r in rows}
+    times = _coverage_times(rows)
     out = []
     for world, seed in sorted({(w, s) for w, s, c in times if c == team}):
         if (world, seed, one) not in times:
@@ -173,13 +178,13 @@ def team_ratios(rows: list[dict], team: str = "3-auto", one: str = "1-auto") -> 
     return out
 
 
-def write_seed_summary(rows: list[dict], out: Path, *, bound: float = 0.5) -> list[dict]:
+def write_seed_summary(rows: list[dict], out: Path, *, bound: float = 0.5) -> None:
     """``DIR/table7_seeds.csv`` and ``.md``: every row's time to the thesis's coverage per
     world and seed, and the team ratios of :func:`team_ratios` with their mean, largest value
-    and how many are at most ``bound``. Returns the ratios."""
+    and how many are at most ``bound``."""
     configs = [c for c in CONFIGS if any(r["config"] == c for r in rows)]
     ratios = {(x["world"], x["seed"]): x["ratio"] for x in team_ratios(rows)}
-    times = {(r["world"], r["seed"], r["config"]): r["time_to_thesis_coverage_s"] for r in rows}
+    times = _coverage_times(rows)
     keys = sorted({(r["world"], r["seed"]) for r in rows})
     fields = ["world", "seed"] + [f"{c}_s" for c in configs] + ["ratio"]
     table = [dict(zip(fields, [w, s] + [times.get((w, s, c)) for c in configs]
@@ -206,7 +211,6 @@ def write_seed_summary(rows: list[dict], out: Path, *, bound: float = 0.5) -> li
                      + (f" ({len(values) - len(known)} without a time)"
                         if len(known) < len(values) else ""))
     write_atomic(out / "table7_seeds.md", "\n".join(lines) + "\n")
-    return [{"world": w, "seed": s, "ratio": ratios[(w, s)]} for w, s in sorted(ratios)]
 
 
 def plot(rows: list[dict], out: Path) -> Path:
