@@ -22,8 +22,8 @@ reads 4 %), the range scanners' renders 15 % (a 1 x 100 strip renders in 1.35 ms
 which 0.8 ms is VTK's cost per render and per object and the rest the triangles in its frustum),
 the victim sensor 5 %, the mission monitor 5 %, the move controller, INS and wheel drive 4 % each,
 the Simulator re-collecting witness functions after each unrestricted update (every plant step)
-4 %, the terrain categorizer 3 %. The target of 10 is not reached: even with every Python system
-free the mission would run at about 16. Tried and dropped: two scanners sharing one 2 x 100
+4 %, the terrain categorizer 3 %. The target of 10 was not reached that day: even with every
+Python system free the mission would have run at about 16. Tried and dropped: two scanners sharing one 2 x 100
 camera (its 127 deg frustum renders in 2.7 ms, as much as two strips), and a 20 ms step (climbs
 2.79 s against the cell level's 2.4 s, rotations and blocked moves spread out).
 
@@ -32,6 +32,10 @@ The machine, not the code, decides whether the target is met. Later the same nig
 while, on the other core, the code of 2026-12-14 (ac9932e, 5 ms step, its own benchmark) ran it
 at 3.55; that code had measured 10.27 alone on 2026-12-14's machine. So this code is 1.4x
 faster than code that met the target, and the machine runs it about 2.5-3x slower than then.
+
+On 2026-12-22 (same code, 319cfff, alone on the machine, three runs in a row) the mission ran at
+11.43, 10.39 and 11.09 (564 simulated s, 100 % explored; references 0.116, 0.215 and 0.116 s),
+the plant alone at 41.9, 38.0 and 36.2: the target is met on that day's machine, by 4-14 %.
 """
 
 import time
