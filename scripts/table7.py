@@ -60,11 +60,11 @@ still touch.
 
 Tried and dropped on 2026-12-22 (World 4, three robots, seeds 0-7, against the 2009 s above):
 teammates' cells passable in the plans at 10 flat moves each instead of impassable (410 / 323 /
-405 / 410 / 256 / 273 / 270 / 288 s, 2635 s; 132 collisions at seed 0 against 60); a sub-scene ranked 4 flat moves farther for every
-sub-scene next to it that a teammate holds (spreading out, as Burgard et al.'s utility discount
-does: 302 / 281 / 255 / 232 / 295 / 231 / 234 / 290 s, 2120 s); and ``reclaim_margin`` 2
-instead of 0 (277 / 222 / 262 / 266 / 232 / 235 / 219 / 283 s, 1996 s: within the seeds'
-spread, and seed 0 still 0.57).
+405 / 410 / 256 / 273 / 270 / 288 s, 2635 s; 132 collisions at seed 0 against 60); a sub-scene
+ranked 4 flat moves farther for every sub-scene next to it that a teammate holds (spreading
+out, as Burgard et al.'s utility discount does: 302 / 281 / 255 / 232 / 295 / 231 / 234 / 290
+s, 2120 s); and ``reclaim_margin`` 2 instead of 0 (277 / 222 / 262 / 266 / 232 / 235 / 219 /
+283 s, 1996 s: within the seeds' spread, and seed 0 still 0.57).
 
 At the former 5 ms step (same day, same rules): World 3 372 / 356 / 356 / 371 s for one robot and
 178 / 174 / 155 / 158 s for three; World 4 495 / 683 / 556 / 558 s and 282 / 232 / 276 / 234 s.
