@@ -65,6 +65,11 @@ ranked 4 flat moves farther for every sub-scene next to it that a teammate holds
 out, as Burgard et al.'s utility discount does: 302 / 281 / 255 / 232 / 295 / 231 / 234 / 290
 s, 2120 s); and ``reclaim_margin`` 2 instead of 0 (277 / 222 / 262 / 266 / 232 / 235 / 219 /
 283 s, 1996 s: within the seeds' spread, and seed 0 still 0.57).
+A lead left for later: the executive's ``standby_poll_s`` 1 s instead of 5 (a robot with
+nothing reachable looks again sooner) gave 229 / 236 / 253 / 266 / 233 / 236 / 497 / 248 s:
+seed 0 at 0.47 and six other seeds as fast or faster, but at seed 6 two robots turned back and
+forth for minutes (robot 2 43 ROTATE_BACK and 36 ROTATE_FRONT, robot 3 65 ROTATE_RIGHT and 28
+ROTATE_LEFT, all ROTATED, between few moves), 2198 s in all. That loop is the thing to find.
 
 At the former 5 ms step (same day, same rules): World 3 372 / 356 / 356 / 371 s for one robot and
 178 / 174 / 155 / 158 s for three; World 4 495 / 683 / 556 / 558 s and 282 / 232 / 276 / 234 s.
