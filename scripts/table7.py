@@ -68,8 +68,9 @@ s, 2120 s); and ``reclaim_margin`` 2 instead of 0 (277 / 222 / 262 / 266 / 232 /
 A lead left for later: the executive's ``standby_poll_s`` 1 s instead of 5 (a robot with
 nothing reachable looks again sooner) gave 229 / 236 / 253 / 266 / 233 / 236 / 497 / 248 s:
 seed 0 at 0.47, seed 2 253 s against 293, seeds 3, 5 and 7 the same, seeds 1 and 4 14 s and
-1 s slower, but at seed 6 two robots turned back and forth for minutes (robot 2 43 ROTATE_BACK and 36 ROTATE_FRONT, robot 3 65 ROTATE_RIGHT and 28
-ROTATE_LEFT, all ROTATED, between few moves), 2198 s in all. That loop is the thing to find.
+1 s slower, but at seed 6 two robots turned back and forth for minutes (robot 2 43 ROTATE_BACK
+and 36 ROTATE_FRONT, robot 3 65 ROTATE_RIGHT and 28 ROTATE_LEFT, all ROTATED, between few
+moves), 2198 s in all. That loop is the thing to find.
 
 At the former 5 ms step (same day, same rules): World 3 372 / 356 / 356 / 371 s for one robot and
 178 / 174 / 155 / 158 s for three; World 4 495 / 683 / 556 / 558 s and 282 / 232 / 276 / 234 s.
