@@ -68,14 +68,15 @@ s, 2120 s); and ``reclaim_margin`` 2 instead of 0 (277 / 222 / 262 / 266 / 232 /
 A lead left for later: the executive's ``standby_poll_s`` 1 s instead of 5 (a robot with
 nothing reachable looks again sooner) gave 229 / 236 / 253 / 266 / 233 / 236 / 497 / 248 s:
 seed 0 at 0.47, seed 2 253 s against 293, seeds 3, 5 and 7 the same, seeds 1 and 4 14 s and
-1 s slower, but at seed 6 two robots turned back and forth for minutes (robot 2 43 ROTATE_BACK
-and 36 ROTATE_FRONT, robot 3 65 ROTATE_RIGHT and 28 ROTATE_LEFT, all ROTATED, between few
-moves), 2198 s in all. Both were trapped, holding their claims: robot 2 on the ramp cell (5, 8)
-with walls north, east and south of it in its map, its turns stalling between -77 and -109 deg
-(twelve STUCK turns in a row, no recovery drive free: the only way out, west, needs a turn);
-robot 3 in the start office's north door, 0.32 m south of (8, 4)'s centre, yawed 34 deg. Telling
-the task such a turn failed (a hard turn) did not free robot 2. What would: a robot trapped so
-(stuck again and again with nowhere to drive) giving its claim up to its teammates.
+1 s slower, but at seed 6 two robots turned back and forth for minutes between few moves
+(robot 2 43 ROTATE_BACK and 36 ROTATE_FRONT, robot 3 65 ROTATE_RIGHT and 28 ROTATE_LEFT, each
+told to the task as ROTATED), 2198 s in all. Both were trapped, holding their claims: robot 2
+on the ramp cell (5, 8) with walls north, east and south of it in its map, its turns stalling
+between -77 and -109 deg (the controller's STUCK at least twelve times in a row, no recovery
+drive free: the only way out, west, needs a turn); robot 3 in the start office's north door,
+0.32 m south of (8, 4)'s centre, yawed 34 deg. Telling the task such a turn failed (a hard
+turn) did not free robot 2. What might: a robot trapped so (stuck again and again with nowhere
+to drive) giving its claim up to its teammates.
 
 At the former 5 ms step (same day, same rules): World 3 372 / 356 / 356 / 371 s for one robot and
 178 / 174 / 155 / 158 s for three; World 4 495 / 683 / 556 / 558 s and 282 / 232 / 276 / 234 s.
