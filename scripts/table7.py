@@ -65,18 +65,28 @@ ranked 4 flat moves farther for every sub-scene next to it that a teammate holds
 out, as Burgard et al.'s utility discount does: 302 / 281 / 255 / 232 / 295 / 231 / 234 / 290
 s, 2120 s); and ``reclaim_margin`` 2 instead of 0 (277 / 222 / 262 / 266 / 232 / 235 / 219 /
 283 s, 1996 s: within the seeds' spread, and seed 0 still 0.57).
-A lead left for later: the executive's ``standby_poll_s`` 1 s instead of 5 (a robot with
-nothing reachable looks again sooner) gave 229 / 236 / 253 / 266 / 233 / 236 / 497 / 248 s:
-seed 0 at 0.47, seed 2 253 s against 293, seeds 3, 5 and 7 the same, seeds 1 and 4 14 s and
-1 s slower, but at seed 6 two robots turned back and forth for minutes between few moves
-(robot 2 43 ROTATE_BACK and 36 ROTATE_FRONT, robot 3 65 ROTATE_RIGHT and 28 ROTATE_LEFT, each
-told to the task as ROTATED), 2198 s in all. Both were trapped, holding their claims: robot 2
-on the ramp cell (5, 8) with walls north, east and south of it in its map, its turns stalling
+Also measured on 2026-12-22 (branches ``trapped`` and ``trapped-only``, with their tests): the
+executive's ``standby_poll_s`` 1 s instead of 5 (a robot with nothing reachable looks again
+sooner; World 4 seed 0's robot 3, boxed in at the start, stood by just as its teammates made
+way and looked again only 5 s later) gave 229 / 236 / 253 / 266 / 233 / 236 / 497 / 248 s at
+seeds 0-7: seed 0 at 0.47, seed 2 253 s against 293, seeds 3, 5 and 7 the same, seeds 1 and 4
+14 s and 1 s slower, but at seed 6 two robots were trapped for minutes, holding their claims:
+robot 2 on the ramp cell (5, 8), walled in north, east and south in its map, its turns stalling
 between -77 and -109 deg (the controller's STUCK at least twelve times in a row, no recovery
-drive free: the only way out, west, needs a turn); robot 3 in the start office's north door,
-0.32 m south of (8, 4)'s centre, yawed 34 deg. Telling the task such a turn failed (a hard
-turn) did not free robot 2. What might: a robot trapped so (stuck again and again with nowhere
-to drive) giving its claim up to its teammates.
+drive free: the only way out, west, needs a turn; told to the task as ROTATED, 43 ROTATE_BACK
+and 36 ROTATE_FRONT in all), robot 3 in the start office's north door, 0.32 m south of (8, 4)'s
+centre, yawed 34 deg (65 ROTATE_RIGHT, 28 ROTATE_LEFT). Telling the task such a turn failed (a
+hard turn) did not free robot 2. With a trap rule added (in a team, a robot whose primitives
+finished STUCK 8 times in a row while a teammate explores is told stuck, so its mission ends)
+and the claims of robots out of the mission (fallen, or stuck autonomously) free for their
+teammates, seed 6 took 488 s (robot 1 explored the rest alone), seeds 0-7 2189 s against
+2009, seeds 8-15 272 / 290 / 242 / 272 / 232 / 256 / 239 / 237 s, 2040 s against main's 329 /
+254 / 236 / 291 / 232 / 256 / 283 / 243 s, 2124 s: 4229 s over sixteen seeds against 4133, one
+trap against none, and seed 6's ratio 0.94. The trap rule and free claims alone (poll 5 s):
+seeds 0-15 as main except seeds 8 and 11 (332 and 303 s against 329 and 291, where a robot of
+main's was incapacitated), 4148 s against 4133. Neither is merged. What the faster poll needs
+first: robots that do not get trapped (a turn started while straddling a door, a ramp cell
+its map walls in on three sides).
 
 At the former 5 ms step (same day, same rules): World 3 372 / 356 / 356 / 371 s for one robot and
 178 / 174 / 155 / 158 s for three; World 4 495 / 683 / 556 / 558 s and 282 / 232 / 276 / 234 s.
