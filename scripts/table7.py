@@ -85,8 +85,9 @@ teammates, seed 6 took 488 s (robot 1 explored the rest alone), seeds 0-7 2189 s
 trap against none, and seed 6's ratio 0.94. The trap rule and free claims alone (poll 5 s):
 seeds 0-15 as main except seeds 8 and 11 (332 and 303 s against 329 and 291, where a robot of
 main's was incapacitated), 4148 s against 4133. Neither is merged. What the faster poll needs
-first: robots that do not get trapped (a turn started while straddling a door, a ramp cell
-its map walls in on three sides).
+first: robots that do not get trapped (robot 3's turn east at (8, 4)'s centre, at 56 s, ended
+0.2 m south in the door's mouth and the turns after it pushed it in; a ramp cell its map walls
+in on three sides).
 
 At the former 5 ms step (same day, same rules): World 3 372 / 356 / 356 / 371 s for one robot and
 178 / 174 / 155 / 158 s for three; World 4 495 / 683 / 556 / 558 s and 282 / 232 / 276 / 234 s.
