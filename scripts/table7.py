@@ -65,6 +65,7 @@ ranked 4 flat moves farther for every sub-scene next to it that a teammate holds
 out, as Burgard et al.'s utility discount does: 302 / 281 / 255 / 232 / 295 / 231 / 234 / 290
 s, 2120 s); and ``reclaim_margin`` 2 instead of 0 (277 / 222 / 262 / 266 / 232 / 235 / 219 /
 283 s, 1996 s: within the seeds' spread, and seed 0 still 0.57).
+
 Also measured on 2026-12-22 (branches ``trapped`` and ``trapped-only``, with their tests): the
 executive's ``standby_poll_s`` 1 s instead of 5 (a robot with nothing reachable looks again
 sooner; World 4 seed 0's robot 3, boxed in at the start, stood by just as its teammates made

@@ -23,9 +23,10 @@ which 0.8 ms is VTK's cost per render and per object and the rest the triangles 
 the victim sensor 5 %, the mission monitor 5 %, the move controller, INS and wheel drive 4 % each,
 the Simulator re-collecting witness functions after each unrestricted update (every plant step)
 4 %, the terrain categorizer 3 %. The target of 10 was not reached that day: even with every
-Python system free the mission would have run at about 16. Tried and dropped: two scanners sharing one 2 x 100
-camera (its 127 deg frustum renders in 2.7 ms, as much as two strips), and a 20 ms step (climbs
-2.79 s against the cell level's 2.4 s, rotations and blocked moves spread out).
+Python system free the mission would have run at about 16. Tried and dropped: two scanners
+sharing one 2 x 100 camera (its 127 deg frustum renders in 2.7 ms, as much as two strips), and a
+20 ms step (climbs 2.79 s against the cell level's 2.4 s, rotations and blocked moves spread
+out).
 
 The machine, not the code, decides whether the target is met. Later the same night (reference
 0.22-0.41 s) this code ran the mission at 4.42 alone, and at 5.03 and 5.05 (two runs in a row)
