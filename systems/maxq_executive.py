@@ -52,6 +52,11 @@ within a second of each other (World 3 and 4's start office, whose north door tw
 robots make for) wedged there for 40-90 s, one of them for the rest of the mission. When the
 wait ends with a teammate in that cell the task is told the move was blocked by a robot,
 without driving into it.
+A new FORWARD/BACKWARD or SCAN of the task's by a robot that rubble, a door post or a teammate
+has pushed off its cell's centre (``centre_offset``: across the move's line, or for a sweep
+in any direction) is preceded by the move controller's CENTRE, which drives it back to the
+centre: off its centre line a P3AT catches the post of the door ahead, and a sweep from off the
+centre leaves cells beside it unseen.
 A robot that cannot turn where it stands (a rotation finished STUCK twice in a row: a P3AT
 skid-steering on a ramp or on rubble) drives out of its cell, backward and then forward (along
 the grid heading it faces now) into a cell the map holds traversable (``recovery_moves``, a
@@ -122,6 +127,8 @@ _TURNING = (Primitive.ROTATE_FRONT, Primitive.ROTATE_LEFT, Primitive.ROTATE_BACK
 # Primitives that drive into a neighbour cell: the cell reservation rule.
 _MOVES = (Primitive.FORWARD, Primitive.BACKWARD)
 _ROTATIONS = _TURNING[:4]
+# CENTRE turns in place too (to face its cell's centre and back): the clearance rule holds.
+_TURNING = _TURNING + (Primitive.CENTRE,)
 _INIT = -1  # the pseudo action of a robot's first scan
 
 
@@ -212,6 +219,15 @@ class MaxqExecutiveConfig:
     # from that cell's centre line next time). Once per target cell within
     # ``robot_block_memory``.
     back_off: bool = True
+    # A FORWARD/BACKWARD of the task's whose robot stands farther than this (in m, by its INS)
+    # from the line through its cell's centre along the move, or a SCAN farther than this from
+    # the centre, first re-centres it (the move controller's CENTRE): a P3AT (0.49 m wide)
+    # driving into a 0.6 m door off its centre line catches a post and stops half in the door,
+    # and a sweep from there leaves cells beside it unseen. (World 4's robot 1 of three, seed
+    # 0, began a move west 0.23 m south of its row's centre line; the sweep from where the post
+    # stopped it left two cells of its sub-scene unseen, and it gave the sub-scene up.) None:
+    # never.
+    centre_offset: float | None = 0.12
     # A move commanded while the INS yaw is farther than 45 deg from the task's heading (the
     # controller would drive along another grid heading) turns back to it first; a re-command
     # of a blocked move (``move_retries``) already when it is farther than this (in rad: a
@@ -238,6 +254,9 @@ class MaxqExecutiveConfig:
             if int(value) != value or value < 0:
                 raise ValueError(f"MaxqExecutiveConfig.{name} must be an integer >= 0, "
                                  f"got {value!r}")
+        if self.centre_offset is not None and not self.centre_offset > 0:
+            raise ValueError(f"MaxqExecutiveConfig.centre_offset must be > 0 or None, "
+                             f"got {self.centre_offset!r}")
         if not 0 <= self.repeat_fraction <= 1:
             raise ValueError(f"MaxqExecutiveConfig.repeat_fraction must be in [0, 1], "
                              f"got {self.repeat_fraction!r}")
@@ -270,6 +289,7 @@ class RobotRun:
     recovering: bool = False  # the primitive running is a recovery drive after a rotation
     backing_off: bool = False  # the primitive running backs off from a blocked move
     aligning: bool = False  # the rotation running turns to the task's heading before a move
+    centring: bool = False  # the CENTRE running re-centres the robot before a task primitive
     align_for: int = -1  # that move (the task's Primitive)
     yields: int = 0  # re-commands of the current move after a teammate blocked it
     clearance_retry: bool = False  # the rotation waiting for clearance is a re-command
@@ -696,6 +716,15 @@ class MaxqExecutive(LeafSystem):
         if not (finished or timed_out):
             return None
         view = s.team.iface.view(k)
+        if run.centring:
+            # Re-centred (or as near as it got): the task's primitive follows. (A CENTRE that
+            # ended STUCK is not counted as stuck: the primitive itself will tell.)
+            run.centring = False
+            run.spent(run.primitive.name, t - run.started)
+            run.tally("DONE" if finished and int(state) == Status.DONE else "STUCK")
+            self._command_primitive(context, s, run, k, TaskPrimitive(run.task_primitive), t,
+                                    centre=False)
+            return None
         task_pose = self._task_pose(view.pose, pose, run.primitive)
         if finished and run.finished_at < 0:  # (a SCAN is polled until its observation came)
             if int(state) != Status.STUCK:
@@ -802,6 +831,22 @@ class MaxqExecutive(LeafSystem):
         task_primitive = run.task_primitive
         self._command_primitive(context, s, run, k, drive, t, retry=True, align=False)
         run.task_primitive = task_primitive
+
+    def _off_centre(self, s, k, context, primitive: Primitive) -> bool:
+        """Robot k, in its task cell by the INS, stands farther than ``centre_offset`` from the
+        line through the cell's centre along the move ``primitive`` would make (a SCAN: from the
+        centre)."""
+        offset = self._config.centre_offset
+        if offset is None or primitive not in _MOVES + (Primitive.SCAN,):
+            return False
+        pose, task = self._pose(context, k), s.team.iface.view(k).pose
+        if self._snapped(pose)[:2] != tuple(task[:2]):
+            return False
+        dx, dy = np.asarray(pose[:2]) - self._centre(task[:2])
+        if primitive == Primitive.SCAN:
+            return math.hypot(dx, dy) > offset
+        along = task[2] * math.pi / 2
+        return abs(-dx * math.sin(along) + dy * math.cos(along)) > offset
 
     @staticmethod
     def _move_target(before, primitive: Primitive) -> tuple[int, tuple[int, int]]:
@@ -1047,14 +1092,19 @@ class MaxqExecutive(LeafSystem):
 
     def _command_primitive(self, context, s: ExecutiveState, run: RobotRun, k, primitive, t, *,
                            retry: bool = False, align: bool = True,
-                           align_within: float = math.pi / 4) -> None:
+                           align_within: float = math.pi / 4, centre: bool = True) -> None:
         """Commands ``primitive`` (the task's) to robot k's move controller, or makes it wait
         for turning clearance; ``align``: a move of the task's is preceded by a rotation back
         to the task's heading when the INS yaw is farther than ``align_within`` (rad) from it
-        (not for the recovery and back-off drives, which the task does not see)."""
+        (not for the recovery and back-off drives, which the task does not see); ``centre``: a
+        new move or SCAN of the task's by a robot off its cell's centre (``centre_offset``) is
+        preceded by a CENTRE."""
         run.primitive = primitive_by_name(TaskPrimitive(primitive).name)
         run.task_primitive = int(primitive)
-        if run.primitive in (Primitive.FORWARD, Primitive.BACKWARD):
+        if centre and align and not retry and self._off_centre(s, k, context, run.primitive):
+            run.centring, run.aligning = True, False
+            run.primitive = Primitive.CENTRE
+        elif run.primitive in (Primitive.FORWARD, Primitive.BACKWARD):
             heading = s.team.iface.view(k).pose[2]
             yaw_off = abs(math.remainder(self._pose(context, k)[5] - heading * math.pi / 2,
                                          2 * math.pi))

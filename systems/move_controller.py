@@ -35,6 +35,12 @@ heading and reports DONE: 3.2 s in all. With ``scan_sweep = False`` it stops at 
 instead and holds [k] for ``capture_time`` seconds once settled (8 s; the thesis measured about
 10 s for its stop-and-go sweep). The status's ``elapsed_s`` is the scan's simulated duration.
 
+CENTRE (not one of the thesis's primitives: the executive re-centres a robot that rubble, a
+door post or a teammate pushed off its cell's centre before it drives on): turn in place to
+face the centre of the cell the INS is in (or to face away from it, whichever turns less), drive
+straight to it (the linear motion above, forward or backward), then turn to the grid heading
+nearest the yaw the robot started with. Within ``centre_tolerance`` of the centre it only turns.
+
 Stuck: when the remaining distance (or angle) has not decreased by ``progress_distance``
 (``progress_angle``) within ``stuck_timeout`` seconds, the wheels stop and the status is STUCK.
 A turn creeping on rubble or a ramp (a P3AT skid-steering on broken ground turned 1 rad in 150 s
@@ -139,6 +145,10 @@ class MoveControllerConfig:
     lookahead: float = 0.4
     max_correction: float = 0.35
     steering_gain: float = 8.0
+    # CENTRE: within this distance (in m) of the cell's centre the robot only turns to the grid
+    # heading; it aims at the centre to within centre_aim_tolerance (rad) before driving.
+    centre_tolerance: float = 0.03
+    centre_aim_tolerance: float = 0.05
     # Stuck detection: time without progress (in s) and the progress that counts (m, rad).
     stuck_timeout: float = 3.0
     progress_distance: float = 0.01
@@ -199,7 +209,8 @@ class MoveControllerConfig:
                      "lookahead", "scan_tolerance", "capture_time", "stall_filter_time",
                      "stall_time", "stall_wait", "stall_level_pitch", "stall_pitch",
                      "scan_min_rotate_speed", "scan_sweep_rate", "scan_sweep_gain",
-                     "progress_distance", "progress_angle"):
+                     "progress_distance", "progress_angle", "centre_tolerance",
+                     "centre_aim_tolerance"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"MoveControllerConfig.{name} must be > 0, got "
                                  f"{getattr(self, name)!r}")
@@ -225,14 +236,16 @@ class MoveControllerConfig:
 # Stall protection: _PREV_REM = remaining distance at the previous update (NaN: none yet),
 # _V_FILT = filtered chassis speed toward the target (m/s), _STALL_T0 = time the stall began
 # (NaN: not stalled), _CUT_UNTIL = the wheels stay stopped until this time (s), _STALLS = stalls
-# in the current primitive, _CUT = 1 while stopped by the stall protection.
+# in the current primitive, _CUT = 1 while stopped by the stall protection. CENTRE:
+# _STEP = one of _AIM, _DRIVE, _TURN_BACK, _AIM_YAW = the yaw it drives along (rad).
 _MODE, _STATUS, _SEQ, _T_START, _TX, _TY, _TYAW, _DIR, _PHASE, _PHASE_T0, _SCAN_K, _BEST, \
     _T_BEST, _LEFT, _RIGHT, _CAPTURE, _ELAPSED, _PREV_REM, _V_FILT, _STALL_T0, _CUT_UNTIL, \
-    _STALLS, _CUT = range(23)
-_STATE_SIZE = 23
-# Modes and phases.
-_IDLE, _LINEAR, _ROTATE, _SCAN = range(4)
+    _STALLS, _CUT, _STEP, _AIM_YAW = range(25)
+_STATE_SIZE = 25
+# Modes, phases and the steps of CENTRE.
+_IDLE, _LINEAR, _ROTATE, _SCAN, _CENTRE = range(5)
 _MOVING, _SETTLING, _CAPTURING, _SWEEPING = range(4)
+_AIM, _DRIVE, _TURN_BACK = range(3)
 
 
 def snap_to_cell_center(x: float, y: float, cell_size: float) -> tuple[float, float]:
@@ -249,7 +262,7 @@ def snap_heading(yaw: float) -> float:
 
 
 class MoveController(LeafSystem):
-    """Executes primitive commands (FORWARD, BACKWARD, ROTATE_*, SCAN) on INS feedback.
+    """Executes primitive commands (FORWARD, BACKWARD, ROTATE_*, SCAN, CENTRE) on INS feedback.
 
     .. pydrake_system::
 
@@ -337,6 +350,14 @@ class MoveController(LeafSystem):
             x[_MODE], x[_TYAW] = _ROTATE, ROTATION_YAW[code]
         elif code == Primitive.SCAN:
             x[_MODE] = _SCAN
+        elif code == Primitive.CENTRE:
+            x[_MODE], x[_STEP] = _CENTRE, _TURN_BACK
+            dx, dy = cx - pose[0], cy - pose[1]
+            if math.hypot(dx, dy) > self._config.centre_tolerance:
+                bearing = math.atan2(dy, dx)
+                s = 1.0 if abs(wrap_angle_scalar(bearing - pose[5])) <= math.pi / 2 else -1.0
+                x[_STEP], x[_DIR] = _AIM, s
+                x[_AIM_YAW] = bearing if s > 0 else wrap_angle_scalar(bearing + math.pi)
         else:  # NONE: stop
             x[_MODE], x[_STATUS] = _IDLE, Status.DONE
 
@@ -373,6 +394,8 @@ class MoveController(LeafSystem):
                                        self._finish)
         elif mode == _SCAN:
             left, right = self._scan(x, t, pose)
+        elif mode == _CENTRE:
+            left, right = self._centre(x, t, pose)
         if x[_STATUS] == Status.BUSY:
             x[_ELAPSED] = t - x[_T_START]
         x[_LEFT], x[_RIGHT] = left, right
@@ -404,17 +427,20 @@ class MoveController(LeafSystem):
             on_settled(x, t)
         return 0.0, 0.0
 
-    def _linear(self, x, t, pose) -> tuple[float, float]:
+    def _linear(self, x, t, pose, heading=None, on_done=None) -> tuple[float, float]:
+        """Drives along (``_DIR`` = 1) or against (-1) ``heading`` (default: ``_TYAW``) to the
+        target point, then settles and calls ``on_done`` (default: the primitive is DONE)."""
         cfg = self._config
-        s, h = x[_DIR], x[_TYAW]
+        s, h = x[_DIR], x[_TYAW] if heading is None else heading
+        on_done = on_done or self._finish
         if x[_PHASE] == _SETTLING:
-            return self._settle(x, t, self._finish)
+            return self._settle(x, t, on_done)
         ux, uy = math.cos(h), math.sin(h)
         dx, dy = pose[0] - x[_TX], pose[1] - x[_TY]
         remaining = -s * (dx * ux + dy * uy)
         lateral = -dx * uy + dy * ux  # offset to the left of the target line (m)
         if remaining <= cfg.position_tolerance:
-            return self._settle(x, t, self._finish)
+            return self._settle(x, t, on_done)
         if not self._progress(x, t, remaining, cfg.progress_distance):
             return 0.0, 0.0
         if cfg.stall_protection and self._stalled(x, t, remaining, -s * pose[4]):
@@ -474,6 +500,23 @@ class MoveController(LeafSystem):
         w = min(self._speeds.rotate, max(w_min, cfg.slow_down_rotate * abs(error)))
         w = math.copysign(w, error)  # +yaw (counter-clockwise): left back, right forward
         return -w, w
+
+    def _centre(self, x, t, pose) -> tuple[float, float]:
+        """CENTRE: aim at the cell's centre, drive to it, turn to the grid heading."""
+        cfg = self._config
+
+        def next_step(step):
+            def begin(x, t):
+                x[_STEP], x[_PHASE], x[_BEST], x[_T_BEST] = step, _MOVING, math.inf, t
+                x[_PREV_REM], x[_V_FILT], x[_STALL_T0] = math.nan, 0.0, math.nan
+            return begin
+
+        if x[_STEP] == _AIM:
+            return self._rotate(x, t, pose, x[_AIM_YAW], cfg.centre_aim_tolerance,
+                                next_step(_DRIVE), settle_time=0.0)
+        if x[_STEP] == _DRIVE:
+            return self._linear(x, t, pose, heading=x[_AIM_YAW], on_done=next_step(_TURN_BACK))
+        return self._rotate(x, t, pose, x[_TYAW], cfg.heading_tolerance, self._finish)
 
     def _scan(self, x, t, pose) -> tuple[float, float]:
         if self._config.scan_sweep:

@@ -40,6 +40,10 @@ class Primitive(enum.IntEnum):
     ROTATE_BACK = 5  # rotate in place to yaw pi
     ROTATE_RIGHT = 6  # rotate in place to yaw -pi/2
     SCAN = 7  # the +-10 deg scanning sweep (see MoveController)
+    # Drive to the centre of the current cell (turning to face it, forward or backward, the
+    # way that turns less), then turn to the grid heading nearest the yaw it started with.
+    # Not a task primitive: the executive re-centres a robot pushed off its cell's centre.
+    CENTRE = 8
 
 
 class Status(enum.IntEnum):

@@ -84,6 +84,35 @@ def test_same_seq_is_one_command_and_a_new_seq_another():
                                [0.9, 1.5, math.pi / 2], atol=1e-12)
 
 
+def test_centre_aims_the_short_way_drives_to_the_cell_centre_and_turns_back():
+    # 0.1 m east and 0.15 m south of (0.9, 0.9), facing east: the centre is 124 deg to the
+    # left, so the robot turns 56 deg right to face away from it and backs up to it.
+    ctrl, context = _controller("default", pose=(1.0, 0.75, 0.11, 0, 0, 0.0))
+    pose = ctrl.GetInputPort("ins_pose")
+    cmd = command(Primitive.CENTRE, 1)
+    drive, status = _step(ctrl, context, cmd)
+    assert status[0] == Status.BUSY and drive[0] > 0 > drive[1]  # a right (clockwise) turn
+    aim = math.atan2(0.15, -0.1) - math.pi
+    pose.FixValue(context, np.array([1.0, 0.75, 0.11, 0, 0, aim]))
+    _step(ctrl, context, cmd, t=0.02)  # aimed
+    drive, _ = _step(ctrl, context, cmd, t=0.04)
+    assert drive[0] < 0 and drive[1] < 0  # backward, along the aim line
+    pose.FixValue(context, np.array([0.9, 0.9, 0.11, 0, 0, aim]))
+    for k in range(3, 12):
+        drive, status = _step(ctrl, context, cmd, t=0.02 * k)
+    assert status[0] == Status.BUSY and drive[0] < 0 < drive[1]  # at the centre: back to 0
+    pose.FixValue(context, np.array([0.9, 0.9, 0.11, 0, 0, 0.001]))
+    for k in range(12, 22):
+        drive, status = _step(ctrl, context, cmd, t=0.02 * k)
+    assert status[0] == Status.DONE and np.all(drive == 0)
+    np.testing.assert_allclose(ctrl.GetOutputPort("target").Eval(context), [0.9, 0.9, 0.0])
+    # Near the centre it only turns to the grid heading nearest its yaw (here north).
+    pose.FixValue(context, np.array([0.91, 0.9, 0.11, 0, 0, 1.4]))
+    drive, status = _step(ctrl, context, command(Primitive.CENTRE, 2), t=1.0)
+    assert drive[0] < 0 < drive[1] and status[0] == Status.BUSY
+    assert ctrl.GetOutputPort("target").Eval(context)[2] == pytest.approx(math.pi / 2)
+
+
 def test_unknown_primitive_code_is_a_clear_error():
     ctrl, context = _controller()
     with pytest.raises(ValueError, match="unknown primitive code"):
@@ -166,6 +195,34 @@ def test_rotations_in_a_corner_cell_reach_each_heading(tmp_path):
         assert rescue.spec.cell_at(*result.ground_truth_pose[:2]) == (0, 0)
         assert np.linalg.norm(result.ground_truth_pose[:2] - centre) < 0.1
         assert abs(result.ground_truth_pose[3]) < 0.05 and abs(result.ground_truth_pose[4]) < 0.05
+
+
+@pytest.mark.parametrize("dx, dy, yaw", [(0.1, -0.15, 0.1), (-0.12, 0.08, 1.4)])
+def test_centre_brings_a_robot_pushed_off_its_cell_back_to_the_centre(tmp_path, dx, dy, yaw):
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    path = tmp_path / "room.yaml"
+    path.write_text(ROOM)
+    scenario = load_scenario(scenario_text=f"{{world: {path}}}")
+    rescue = MakeRescueDiagram(scenario=scenario)
+    simulator = MakeSimulator(rescue=rescue, scenario=scenario)
+    plant = rescue.plant
+    plant_context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    chassis = plant.GetBodyByName("chassis")
+    centre = np.array(rescue.spec.cell_center(1, 1))
+    z = plant.EvalBodyPoseInWorld(plant_context, chassis).translation()[2]
+    # Pushed off the centre before the start (the INS integrates the ground truth's motion,
+    # so it starts there too).
+    plant.SetFreeBodyPose(plant_context, chassis,
+                          RigidTransform(RollPitchYaw(0, 0, yaw), [centre[0] + dx,
+                                                                   centre[1] + dy, z]))
+    driver = PrimitiveDriver(simulator, rescue, "robot1")
+    result = driver.run(Primitive.CENTRE, timeout=20)
+    heading = round(yaw / (math.pi / 2)) * math.pi / 2
+    assert result.status == Status.DONE and result.duration < 8.0
+    assert np.linalg.norm(result.ground_truth_pose[:2] - centre) < 0.02
+    assert abs(math.remainder(result.ground_truth_pose[5] - heading, 2 * math.pi)) < 0.015
+    np.testing.assert_allclose(result.target, [*centre, heading], atol=1e-9)
 
 
 def test_forward_backward_reach_cell_centres_then_stuck_at_the_wall(room):

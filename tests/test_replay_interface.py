@@ -150,6 +150,8 @@ def test_bad_executive_settings_are_named():
         MaxqExecutiveConfig(control_mode="manual").validate()
     with pytest.raises(ValueError, match="repeat_fraction"):
         MaxqExecutiveConfig(repeat_fraction=1.5).validate()
+    with pytest.raises(ValueError, match="centre_offset"):
+        MaxqExecutiveConfig(centre_offset=0.0).validate()
     with pytest.raises(ValueError, match="no start for robot"):
         MaxqExecutive(ROOM, ["robot2"], make_learner("maxq"), cell_size=0.6,
                       num_rows=ROOM.height)
@@ -373,6 +375,43 @@ def test_a_move_blocked_twice_backs_off_and_maps_nothing_once_per_way():
     rec = _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, 5, pose, 24.0)
     assert rec.outcome == Outcome.BLOCKED and rec.pose[:2] == (0, 1)
     assert not rec.blocked_by_robot
+
+
+def test_a_robot_off_its_cell_centre_re_centres_before_a_move_or_a_sweep():
+    from maxq.domains.usar.interface import Primitive as TaskPrimitive
+    from systems.primitives import Status
+
+    exe, context, s = _single()
+    run = s.runs[0]
+    s.team.iface._views[0].pose = (0, 0, 0)  # the task has robot 1 in (0, 0), facing east
+
+    def command(task_primitive, x, y, t=1.0):
+        exe.input("robot1", "ins_pose").FixValue(context, np.array([x, y, 0.11, 0, 0, 0.0]))
+        exe._command_primitive(context, s, run, 0, task_primitive, t)
+        return run.primitive
+
+    # 0.15 m south of the row's centre line: CENTRE first, then the FORWARD.
+    assert command(TaskPrimitive.FORWARD, 0.3, 0.75) == Primitive.CENTRE and run.centring
+    assert run.task_primitive == int(TaskPrimitive.FORWARD)
+    exe.input("robot1", "ins_pose").FixValue(context, np.array([0.3, 0.9, 0.11, 0, 0, 0.0]))
+    exe.input("robot1", "status").FixValue(context, [float(Status.DONE), float(run.seq), 5.0])
+    assert exe._poll_primitive(context, s, 0, 6.0) is None
+    assert run.primitive == Primitive.FORWARD and not run.centring
+    assert run.outcomes == {"CENTRE:DONE": 1}
+    # A CENTRE that ended STUCK is not a stuck report; the move follows all the same.
+    command(TaskPrimitive.BACKWARD, 0.3, 1.05)
+    assert run.primitive == Primitive.CENTRE
+    exe.input("robot1", "status").FixValue(context, [float(Status.STUCK), float(run.seq), 5.0])
+    assert exe._poll_primitive(context, s, 0, 7.0) is None
+    assert run.primitive == Primitive.BACKWARD and run.stuck_reports == 0
+    # Off-centre along the move only: no CENTRE (the move's target is the next cell's
+    # centre); a sweep from there re-centres; near the centre nothing does.
+    assert command(TaskPrimitive.FORWARD, 0.45, 0.9) == Primitive.FORWARD
+    assert command(TaskPrimitive.SCAN, 0.45, 0.9) == Primitive.CENTRE
+    assert command(TaskPrimitive.SCAN, 0.38, 0.85) == Primitive.SCAN
+    # Over the cell's edge by the INS (the task's cell and the INS's differ): no CENTRE,
+    # which would drive to the other cell's centre.
+    assert command(TaskPrimitive.SCAN, 0.64, 0.9) == Primitive.SCAN
 
 
 def test_a_move_of_a_robot_yawed_off_the_task_heading_turns_back_first():
