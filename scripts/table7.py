@@ -27,12 +27,52 @@ that never reached the coverage makes its ratio blank (and the summary counts it
 
 Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine).
 
-Measured (2026-12-21, the shipped policy, ``python scripts/table7.py --worlds world3 world4
---configs 1-auto 3-auto --jobs 1 --seed S --out DIR``; the time to the thesis's coverage, 93.8 %
-on World 3 and 92.5 % on World 4; teleoperated 920 s and 1226 s), at the 10 ms plant step of
-that day (``diagrams.scenario``), with its two rules: a SCAN whose turn to the sweep's start
-jams sweeps from there (``systems.move_controller``), and a move waits while a teammate drives
-into the same cell (``systems.maxq_executive``):
+Measured (2026-12-22, the shipped policy, ``python scripts/table7.py --worlds world3 world4
+--configs 1-auto 3-auto --seeds 0 1 2 3 4 5 6 7 --jobs 2 --out DIR``; the time to the thesis's
+coverage, 93.8 % on World 3 and 92.5 % on World 4; teleoperated 920 s and 1226 s), with the
+re-centring: a task's move or SCAN by a robot pushed more than 0.12 m off its cell's centre
+(across the move's line) is preceded by the move controller's CENTRE
+(``MaxqExecutiveConfig.centre_offset``):
+
+======  ==================  ==================  =====  ==================  ==================  =====
+seed    World 3, one robot  World 3, three      ratio  World 4, one robot  World 4, three      ratio
+======  ==================  ==================  =====  ==================  ==================  =====
+0       362 s               181 s               0.50   536 s               230 s               0.43
+1       375 s               153 s               0.41   651 s               232 s               0.36
+2       415 s               153 s               0.37   612 s               293 s               0.48
+3       400 s               157 s               0.39   644 s               280 s               0.43
+4       359 s               155 s               0.43   560 s               248 s               0.44
+5       369 s               155 s               0.42   614 s               240 s               0.39
+6       370 s               155 s               0.42   521 s               238 s               0.46
+7       356 s               154 s               0.43   683 s               248 s               0.36
+======  ==================  ==================  =====  ==================  ==================  =====
+
+The ratio is at most half at all 16 world-seeds: World 3 mean 0.42 (largest 0.50, seed 0),
+World 4 mean 0.42 (largest 0.48). Every mission explored 100 % (World 3 one robot 98.8 % at
+seed 5), found 3 of 3 victims and tagged nothing false. CENTRE ran 0-2 times a mission, only on
+World 4 (World 3's times are those of the rules before it, below), 6-7 s each; 2 of 11 ended
+STUCK. What it changed: World 4 seed 0's team took 230 s against 280, because its robot 1 no
+longer catches the post of the south-west office's door (it began that move west 0.23 m south
+of its row's centre line, stopped 0.22 m short of (10, 2)'s centre, half in the door, and the
+sweep from there left (10, 1) and (9, 2) unseen, whose only observation spot was its own cell,
+so it gave the office up). The other seeds moved both ways, as under any rule: World 4's three
+robots took 2009 s over seeds 0-7 as before, and 293 / 276 / 261 / 291 / 232 / 291 / 249 / 254
+s over seeds 8-15, 2147 s against 2124 (4156 against 4133 over sixteen seeds); one robot took
+536 s at seed 0 against 486, 651 s at seed 1 against 685, and the same elsewhere. So the rule
+removes a failure; it does not save time on average.
+
+Tried on 2026-12-22 and not merged: a move that stopped (STUCK) inside its target cell but
+more than 0.15 m short of its centre drives back and makes the move again (World 4 seed 0's
+team 256 s: the second try at that door stopped short too; with CENTRE no move stopped short);
+``standby_poll_s`` 2 s instead of 5, alone (sixteen World 4 seeds, three robots, 4222 s against
+4133: seed 0 229 s, but seed 6 497 s, the trap of the 1 s poll below) and with CENTRE (4156 s:
+seed 6 270 s, no trap, seeds 0-7 237 / 286 / 259 / 280 / 240 / 240 / 270 / 248 s, 2060 s
+against CENTRE's 2009).
+
+Before the re-centring (2026-12-21, ``--jobs 1 --seed S``), at the 10 ms plant step of that day
+(``diagrams.scenario``), with its two rules: a SCAN whose turn to the sweep's start jams sweeps
+from there (``systems.move_controller``), and a move waits while a teammate drives into the
+same cell (``systems.maxq_executive``):
 
 ======  ==================  ==================  =====  ==================  ==================  =====
 seed    World 3, one robot  World 3, three      ratio  World 4, one robot  World 4, three      ratio
@@ -109,9 +149,9 @@ office's north door, wedged there for 90 s, and robot 2 stood in the door to the
 third robot failed twice to pass that door (50-80 s) and whose last office (north-east) was reached
 by a robot 10 rows away.
 
-One robot explores 100 % of both worlds at every seed, finds every victim, tags nothing false,
-and beats the teleoperated times by far; so do three robots, in at most half its time except on
-World 4 at seed 0. Before the hard turns (2026-12-16, far walls):
+Before the re-centring, one robot explored 100 % of both worlds at every seed, found every
+victim, tagged nothing false, and beat the teleoperated times by far; so did three robots, in at
+most half its time except on World 4 at seed 0. Before the hard turns (2026-12-16, far walls):
 World 3 three robots 197 s at seeds 0-2 (0.53-0.55) and never at seed 3 (90.1 %): the third
 robot looped from about 90 s to 200 s on the rubble at (6, 7), where its turn east failed, the
 executive drove it out south and the task sent it back north every 14 s (the team explored with
