@@ -37,6 +37,8 @@ faster than code that met the target, and the machine runs it about 2.5-3x slowe
 On 2026-12-22 (same code, 319cfff, alone on the machine, three runs in a row) the mission ran at
 11.43, 10.39 and 11.09 (564 simulated s, 100 % explored; references 0.116, 0.215 and 0.116 s),
 the plant alone at 41.9, 38.0 and 36.2: the target is met on that day's machine, by 4-14 %.
+With the re-centring (f35bb3f, later that day, three runs in a row): 11.47, 11.19 and 12.21
+(614 simulated s, 100 % explored; references 0.209, 0.111 and 0.112 s).
 """
 
 import time
