@@ -72,21 +72,9 @@ against CENTRE's 2009).
 Before the re-centring (2026-12-21, ``--jobs 1 --seed S``), at the 10 ms plant step of that day
 (``diagrams.scenario``), with its two rules: a SCAN whose turn to the sweep's start jams sweeps
 from there (``systems.move_controller``), and a move waits while a teammate drives into the
-same cell (``systems.maxq_executive``):
-
-======  ==================  ==================  =====  ==================  ==================  =====
-seed    World 3, one robot  World 3, three      ratio  World 4, one robot  World 4, three      ratio
-======  ==================  ==================  =====  ==================  ==================  =====
-0       362 s               181 s               0.50   486 s               280 s               0.58
-1       375 s               153 s               0.41   685 s               222 s               0.32
-2       415 s               153 s               0.37   612 s               293 s               0.48
-3       400 s               157 s               0.39   644 s               266 s               0.41
-4       359 s               155 s               0.43   560 s               232 s               0.41
-5       369 s               155 s               0.42   614 s               236 s               0.38
-6       370 s               155 s               0.42   521 s               232 s               0.45
-7       356 s               154 s               0.43   683 s               248 s               0.36
-======  ==================  ==================  =====  ==================  ==================  =====
-
+same cell (``systems.maxq_executive``), at seeds 0-7: World 3 the same as above; World 4 one
+robot 486 / 685 / 612 / 644 / 560 / 614 / 521 / 683 s, three robots 280 / 222 / 293 / 266 /
+232 / 236 / 232 / 248 s (ratios 0.58 / 0.32 / 0.48 / 0.41 / 0.41 / 0.38 / 0.45 / 0.36).
 (Seeds 4-7 the same night, same code.) Over the eight seeds the ratio is at most half at 15 of
 16 world-seeds: World 3 mean 0.42 (largest 0.50), World 4 mean 0.42 (largest 0.58, seed 0,
 where one robot is fastest). Tried and dropped the same night: letting a claim made knowingly
