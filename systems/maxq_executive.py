@@ -121,14 +121,13 @@ from systems.victim_sensor import decode_detections
 
 POSE_SIZE = 6
 SUMMARY_FIELDS = ("done", "decisions", "primitives", "return")
-# Primitives that turn the robot in place (a SCAN sweeps +-10 deg): the clearance rule.
+# Primitives that turn the robot in place (a SCAN sweeps +-10 deg; a CENTRE turns to face its
+# cell's centre and back): the clearance rule.
 _TURNING = (Primitive.ROTATE_FRONT, Primitive.ROTATE_LEFT, Primitive.ROTATE_BACK,
-              Primitive.ROTATE_RIGHT, Primitive.SCAN)
+            Primitive.ROTATE_RIGHT, Primitive.SCAN, Primitive.CENTRE)
 # Primitives that drive into a neighbour cell: the cell reservation rule.
 _MOVES = (Primitive.FORWARD, Primitive.BACKWARD)
 _ROTATIONS = _TURNING[:4]
-# CENTRE turns in place too (to face its cell's centre and back): the clearance rule holds.
-_TURNING = _TURNING + (Primitive.CENTRE,)
 _INIT = -1  # the pseudo action of a robot's first scan
 
 
