@@ -831,7 +831,7 @@ class MaxqExecutive(LeafSystem):
         self._command_primitive(context, s, run, k, drive, t, retry=True, align=False)
         run.task_primitive = task_primitive
 
-    def _off_centre(self, s, k, context, primitive: Primitive) -> bool:
+    def _off_centre(self, context, s, k, primitive: Primitive) -> bool:
         """Robot k, in its task cell by the INS, stands farther than ``centre_offset`` from the
         line through the cell's centre along the move ``primitive`` would make (a SCAN: from the
         centre)."""
@@ -1100,7 +1100,7 @@ class MaxqExecutive(LeafSystem):
         preceded by a CENTRE."""
         run.primitive = primitive_by_name(TaskPrimitive(primitive).name)
         run.task_primitive = int(primitive)
-        if centre and align and not retry and self._off_centre(s, k, context, run.primitive):
+        if centre and align and not retry and self._off_centre(context, s, k, run.primitive):
             run.centring, run.aligning = True, False
             run.primitive = Primitive.CENTRE
         elif run.primitive in (Primitive.FORWARD, Primitive.BACKWARD):
