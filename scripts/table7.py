@@ -61,6 +61,14 @@ s over seeds 8-15, 2147 s against 2124 (4156 against 4133 over sixteen seeds); o
 536 s at seed 0 against 486, 651 s at seed 1 against 685, and the same elsewhere. So the rule
 removes a failure; it does not save time on average.
 
+On the missions' time to their end (every robot's map done) instead, the same runs give World
+4 at most half at 8 of 8 seeds (0.36-0.47) and World 3 at 6 of 8: seed 0 212 / 380 s (0.56),
+seed 5 210 / 390 s (0.54). At World 3 seed 5 the team's maps had no frontier left from 172 s;
+the last 38 s went to one open victim candidate at (5, 8), a weak report from afar that the
+task keeps as a target until it is identified from a cell next to it, and that robot 3, going
+round a blocked move with a SCAN at each cell, dismissed at about 204 s (a probe of the
+executive's commands, 2026-12-22).
+
 Tried on 2026-12-22 and not merged: a move that stopped (STUCK) inside its target cell but
 more than 0.15 m short of its centre drives back and makes the move again (World 4 seed 0's
 team 256 s: the second try at that door stopped short too; with CENTRE no move stopped short);
