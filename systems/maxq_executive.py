@@ -292,6 +292,7 @@ class RobotRun:
     align_for: int = -1  # that move (the task's Primitive)
     yields: int = 0  # re-commands of the current move after a teammate blocked it
     clearance_retry: bool = False  # the rotation waiting for clearance is a re-command
+    clearance_centre: bool = True  # ... and may be preceded by a CENTRE (not after one)
     robot_blocks: dict = dataclasses.field(default_factory=dict)  # cell -> last robot block (s)
     tag_serial: int = 0
     tag_cell: tuple = (0, 0)
@@ -586,7 +587,8 @@ class MaxqExecutive(LeafSystem):
                 else:
                     self._command_primitive(context, s, run, k,
                                             TaskPrimitive(run.task_primitive), t,
-                                            retry=run.clearance_retry)
+                                            retry=run.clearance_retry,
+                                            centre=run.clearance_centre)
                     continue
             elif run.waiting == "yield":
                 if not self._end_wait(s, run, t):
@@ -1118,7 +1120,8 @@ class MaxqExecutive(LeafSystem):
                 run.task_primitive = int(TaskPrimitive[run.primitive.name])
         if self._must_wait(context, s, k, t):
             if run.waiting != "clearance":
-                run.waiting, run.started, run.clearance_retry = "clearance", t, retry
+                run.waiting, run.started = "clearance", t
+                run.clearance_retry, run.clearance_centre = retry, centre
             if t - run.started < self._config.rotation_wait_max:
                 return  # turns when the teammate has turned (see _update)
             run.spent("clearance", t - run.started)

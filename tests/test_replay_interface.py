@@ -414,6 +414,43 @@ def test_a_robot_off_its_cell_centre_re_centres_before_a_move_or_a_sweep():
     assert command(TaskPrimitive.SCAN, 0.64, 0.9) == Primitive.SCAN
 
 
+
+def test_a_move_after_a_centre_waits_for_clearance_without_centring_again():
+    from maxq.domains.usar.interface import Primitive as TaskPrimitive
+    from systems.primitives import Status
+
+    exe, context, s = _single()
+    run = s.runs[0]
+    s.team.iface._views[0].pose = (0, 0, 0)
+    off_centre = np.array([0.3, 0.75, 0.11, 0, 0, 0.0])  # 0.15 m south of the row's line
+    exe.input("robot1", "ins_pose").FixValue(context, off_centre)
+    wait = [False]
+    exe._must_wait = lambda *args: wait[0]
+
+    def update(t):
+        context.SetTime(t)
+        exe._update(context, context.get_mutable_state())
+
+    # The CENTRE ends STUCK where it began; its FORWARD must wait for turning clearance.
+    exe._command_primitive(context, s, run, 0, TaskPrimitive.FORWARD, 1.0)
+    assert run.primitive == Primitive.CENTRE
+    exe.input("robot1", "status").FixValue(context, [float(Status.STUCK), float(run.seq), 5.0])
+    wait[0] = True
+    assert exe._poll_primitive(context, s, 0, 6.0) is None
+    assert run.waiting == "clearance" and run.primitive == Primitive.FORWARD
+    # Cleared: the FORWARD itself, not a second CENTRE from the same spot.
+    wait[0] = False
+    update(7.0)
+    assert run.waiting == "primitive" and run.primitive == Primitive.FORWARD
+    assert run.task_primitive == int(TaskPrimitive.FORWARD)
+    # A CENTRE that waited for clearance itself is still a CENTRE once cleared.
+    wait[0] = True
+    exe._command_primitive(context, s, run, 0, TaskPrimitive.SCAN, 8.0)
+    assert run.waiting == "clearance" and run.primitive == Primitive.CENTRE
+    wait[0] = False
+    update(9.0)
+    assert run.waiting == "primitive" and run.primitive == Primitive.CENTRE and run.centring
+
 def test_a_move_of_a_robot_yawed_off_the_task_heading_turns_back_first():
     from maxq.domains.usar.interface import Primitive as TaskPrimitive
     from systems.primitives import Status
