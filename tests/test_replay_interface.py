@@ -414,7 +414,6 @@ def test_a_robot_off_its_cell_centre_re_centres_before_a_move_or_a_sweep():
     assert command(TaskPrimitive.SCAN, 0.64, 0.9) == Primitive.SCAN
 
 
-
 def test_a_move_after_a_centre_waits_for_clearance_without_centring_again():
     from maxq.domains.usar.interface import Primitive as TaskPrimitive
     from systems.primitives import Status
@@ -450,6 +449,7 @@ def test_a_move_after_a_centre_waits_for_clearance_without_centring_again():
     wait[0] = False
     update(9.0)
     assert run.waiting == "primitive" and run.primitive == Primitive.CENTRE and run.centring
+
 
 def test_a_move_of_a_robot_yawed_off_the_task_heading_turns_back_first():
     from maxq.domains.usar.interface import Primitive as TaskPrimitive
