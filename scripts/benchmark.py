@@ -21,6 +21,8 @@ import sys
 import time
 from pathlib import Path
 
+from diagrams.results_report import markdown_table, write_report
+
 HERE = Path(__file__).resolve().parent
 FORMAT_VERSION = 1
 
@@ -45,10 +47,25 @@ def python_reference_s(repeats: int = 3) -> float:
     return round(best, 3)
 
 
+def report_markdown(results: dict) -> str:
+    """The ``--report`` body: the machine, then one table per section of ``benchmark.json``.
+    Unlike the other reports these numbers are timings: a rerun differs in every one of them."""
+    m = results["machine"]
+    lines = [f"Timings: a rerun gives other numbers. Machine: {m['cpus']} cpus, python "
+             f"{m['python']}, python_reference_s {m['python_reference_s']} (a fixed "
+             "pure-Python loop; lower is faster)."]
+    for name, numbers in results["sections"].items():
+        lines += ["", f"## {name}", "", markdown_table(("quantity", "value"),
+                                                        list(numbers.items()))]
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True, type=Path, help="output directory")
     parser.add_argument("--only", default="", help="comma-separated sections (default: all)")
+    parser.add_argument("--report", type=Path,
+                        help="also write the numbers as stamped Markdown (docs/results/NAME.md)")
     args = parser.parse_args(argv)
     sections = available_sections()
     chosen = [s for s in args.only.split(",") if s] or sections
@@ -79,6 +96,9 @@ def main(argv: list[str] | None = None) -> int:
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps(results, indent=2) + "\n")
     os.replace(tmp, path)
+    if args.report:
+        write_report(args.report, title="Speed benchmarks", body=report_markdown(results),
+                     script=__file__, argv=argv)
     print(f"wrote {path}")
     return 0
 

@@ -38,6 +38,7 @@ from tqdm import tqdm
 
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
+from diagrams.results_report import markdown_table, write_report
 from diagrams.scenario import Scenario, load_scenario
 from systems.ins import wrap_angle
 from systems.primitives import Primitive, Status
@@ -277,6 +278,32 @@ def print_summary(s: dict, label: str = "") -> None:
           f"{100 * s['final_position_error_m']:.2f} cm at cell {s['end_cell']}")
 
 
+def report_markdown(summaries: list[dict]) -> str:
+    """The ``--report`` body: one row per run (wheel speed) of :func:`experiment`'s summary,
+    errors in cm and deg, simulated time only (no wall time: the report repeats exactly)."""
+    header = ("wheel speeds (rad/s)", "rubble seed", "movements", "stuck",
+              "flat mean error (cm)", "bound (cm)", "rubble peak (cm, movement)",
+              "back below bound after", "turn peak (cm)", "back below bound after",
+              "max heading error (deg)", "final error (cm)", "simulated (s)")
+    rows = [(f"{s['forward_speed']:g} / {s['rotate_speed']:g}", s["world_seed"],
+             s["movements"], s["stuck_movements"],
+             f"{100 * s['flat_mean_position_error_m']:.2f}", f"{100 * s['bound_m']:.2f}",
+             f"{100 * s['rubble_peak_position_error_m']:.2f} ({s['rubble_peak_movement']})",
+             s["rubble_recovery_movements"], f"{100 * s['turn_peak_position_error_m']:.2f}",
+             s["turn_recovery_movements"], f"{math.degrees(s['max_heading_error_rad']):.2f}",
+             f"{100 * s['final_position_error_m']:.2f}", f"{s['sim_time_s']:.1f}")
+            for s in summaries]
+    return (f"{NUM_MOVEMENTS} movements, rubble entered at movement {RUBBLE_MOVEMENT}, right "
+            f"turn at {TURN_MOVEMENT}; errors of the ground-truth pose against each "
+            f"movement's target.\n\n" + markdown_table(header, rows) + "\n")
+
+
+def _write_report(path: Path | None, summaries: list[dict], argv) -> None:
+    if path is not None:
+        write_report(path, title="Figure 13: error self-correction after rubble",
+                     body=report_markdown(summaries), script=__file__, argv=argv)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True, type=Path, help="output directory")
@@ -288,6 +315,8 @@ def main(argv=None) -> int:
     parser.add_argument("--scenario-text", default="{}",
                         help="YAML overrides of the scenario, e.g. '{random_seed: 3}'")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    parser.add_argument("--report", type=Path,
+                        help="also write the summary as stamped Markdown (docs/results/NAME.md)")
     args = parser.parse_args(argv)
     from pydrake.common.yaml import yaml_load_typed
 
@@ -295,6 +324,7 @@ def main(argv=None) -> int:
     if not args.speeds:
         s = experiment(base, args.out, progress=not args.no_progress)
         print_summary(s)
+        _write_report(args.report, [s], argv)
         print(f"wrote {args.out / 'error_convergence.csv'} and "
               f"{args.out / 'error_convergence.png'}")
         return 0
@@ -307,17 +337,20 @@ def main(argv=None) -> int:
     table = io.StringIO()
     writer = csv.writer(table, lineterminator="\n")
     writer.writerow(SPEED_COLUMNS)
+    summaries = []
     for v in speeds:
         scenario = yaml_load_typed(
             data=f"{{move: {{forward_speed: {v!r}, rotate_speed: {v!r}}}}}", defaults=base)
         s = experiment(scenario, args.out / f"speed_{v:g}", progress=not args.no_progress)
         print_summary(s, label=f"[{v:g} rad/s] ")
+        summaries.append(s)
         writer.writerow([v, s["flat_mean_position_error_m"], s["rubble_peak_position_error_m"],
                          s["max_position_error_m"],
                          s["final_position_error_m"], s["flat_mean_heading_error_rad"],
                          s["max_heading_error_rad"], s["rubble_recovery_movements"],
                          s["stuck_movements"], s["sim_time_s"], s["wall_time_s"]])
     write_atomic(args.out / "error_vs_speed.csv", table.getvalue())
+    _write_report(args.report, summaries, argv)
     print(table.getvalue(), end="")
     print(f"wrote {args.out / 'error_vs_speed.csv'}")
     return 0

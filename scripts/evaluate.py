@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from diagrams.results_report import markdown_table, write_report
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.baselines import GreedyFrontier
 from maxq.domains.usar.domain import DomainConfig
@@ -62,6 +63,40 @@ def plot_learning_curves(path: Path, files: list[Path], k: int = 25) -> None:
     plt.close(fig)
 
 
+REPORT_COLUMNS = (("explored", "explored_fraction", ".3f"),
+                  ("victims identified", "victims_identified", ".3f"),
+                  ("false tags", "false_tags", ".2f"), ("collisions", "collisions", ".2f"),
+                  ("incapacitations", "incapacitations", ".2f"),
+                  ("human requests", "human_requests", ".2f"),
+                  ("time to 90 % (s)", "time_to_90_s", ".0f"),
+                  ("mission (s)", "sim_time_s", ".0f"))
+
+
+def summary_markdown(summary: dict) -> str:
+    """The ``--report`` body: per method, control mode and team size the means of
+    ``summary.json`` (no wall times), then the paired maxq - frontier differences."""
+    rows = []
+    for key, s in summary["results"].items():
+        method, mode, robots = key.split("/")
+        rows.append([method, mode, robots] + [format(s[k], f) for _, k, f in REPORT_COLUMNS]
+                    + [f"{s['missions_reaching_90']}/{s['missions']}"])
+    header = ["method", "control mode", "robots"] + [n for n, _, _ in REPORT_COLUMNS] + [
+        "missions reaching 90 %"]
+    lines = [f"{summary['scenes']} scenes ({summary['worlds']}), stuck probability "
+             f"{summary['stuck_probability']:g}, frontier tag llr "
+             f"{summary['frontier_tag_llr']:g}; means per mission.", "",
+             markdown_table(header, rows)]
+    if summary["paired"]:
+        lines += ["", "Paired, maxq minus frontier mission by mission (mean +- standard error, "
+                  "over the missions where both reach 90 %):", ""]
+    for key, pair in summary["paired"].items():
+        t, f = pair["time_to_90_s"], pair["explored_fraction"]
+        lines.append(f"- {key}: time to 90 % {t['mean']:+.1f} +- {t['standard_error']:.1f} s "
+                     f"({t['missions']} missions); explored {f['mean']:+.4f} +- "
+                     f"{f['standard_error']:.4f}")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--policy", type=Path, help="MAXQ policy file (for maxq, maxq-frozen)")
@@ -80,6 +115,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--curves", nargs="*", type=Path, default=[],
                    help="training curves (<policy>.curve.csv) to plot side by side")
+    p.add_argument("--report", type=Path,
+                   help="also write the summary as stamped Markdown (docs/results/NAME.md)")
     args = p.parse_args(argv)
     methods = args.methods or [m for m in E.METHODS
                                if (m.startswith("maxq") and args.policy)
@@ -146,6 +183,9 @@ def main(argv: list[str] | None = None) -> int:
                       f"{t['missions']} missions both reach 90 %)")
     E._write_csv(args.out / "missions.csv", rows)
     E.write_json(args.out / "summary.json", summary)
+    if args.report:
+        write_report(args.report, title="USAR evaluation: MAXQ against the baselines",
+                     body=summary_markdown(summary), script=__file__, argv=argv)
     # Coverage plots: per control mode and team size, all methods.
     for mode in args.control_modes:
         for robots in args.robots:

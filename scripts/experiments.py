@@ -105,6 +105,7 @@ from pathlib import Path
 
 from diagrams.mission_batch import run_jobs, write_atomic
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
+from diagrams.results_report import write_report
 from systems.mission_monitor import read_timeseries
 
 FORMAT_VERSION = 1
@@ -362,6 +363,16 @@ def markdown(rows: list[dict], claims: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def report_markdown(doc: dict) -> str:
+    """The ``--report`` body: how many missions, the seeds and worlds, then
+    :func:`markdown`'s table and claims (nothing of wall time)."""
+    st = doc["settings"]
+    worlds = "; ".join(f"{kind} {' '.join(map(str, ws))}" for kind, ws in st["worlds"].items())
+    return (f"{st['missions_done']} of {st['missions']} missions, seeds 0-{st['seeds'] - 1}, "
+            f"at most {st['max_sim_time_s']:g} simulated s each, policy {st['policy']} "
+            f"learning online; worlds: {worlds}.\n\n" + markdown(doc["table"], doc["claims"]))
+
+
 def write_results(trials: list[dict], out: Path, *, settings: dict) -> dict:
     """Writes ``experiments.csv``, ``.md`` and ``.json`` into ``out`` (atomically); returns the
     JSON document."""
@@ -399,6 +410,9 @@ def main(argv=None) -> int:
                    help="run nothing: rebuild the tables from the missions already in --out")
     p.add_argument("--resume", action="store_true",
                    help="run only the missions without a metrics.json in --out")
+    p.add_argument("--report", type=Path,
+                   help="also write the table and claims as stamped Markdown "
+                        "(docs/results/NAME.md)")
     args = p.parse_args(argv)
     if args.seeds < 1:
         p.error(f"--seeds must be >= 1, got {args.seeds}")
@@ -438,6 +452,9 @@ def main(argv=None) -> int:
                  on_result=lambda k, row: partial(todo[k], row))
         trials = [done[k] for k in sorted(done)]
     doc = write_results(trials, args.out, settings={**settings, "missions_done": len(trials)})
+    if args.report:
+        write_report(args.report, title="Section 6.1: the four experiments as 3D missions",
+                     body=report_markdown(doc), script=__file__, argv=argv)
     print((args.out / "experiments.md").read_text())
     for c in doc["claims"]:
         verdict = {True: "HOLDS", False: "DOES NOT HOLD", None: "NOT RUN"}[c["holds"]]

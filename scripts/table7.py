@@ -172,6 +172,7 @@ from pathlib import Path
 
 from diagrams.mission_batch import run_jobs, write_atomic
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
+from diagrams.results_report import write_report
 from systems.mission_monitor import read_timeseries
 
 # Thesis Table 7: teleoperated time (s) and explored fraction per world (each fraction is one of
@@ -192,7 +193,19 @@ def run_one(world: str, config: str, policy, seed: int, max_sim_time: float, out
     result = run_mission(MissionOptions(world=world, robots=robots, mode=mode, policy=policy,
                                         seed=seed, max_sim_time=max_sim_time, out=folder,
                                         progress=False))
-    m = result.metrics
+    return table_row(world, config, seed, result.metrics)
+
+
+def load_row(world: str, config: str, seed: int, out: Path) -> dict | None:
+    """The row of a mission already written under ``out`` (its ``<world>_<config>/metrics.json``),
+    None if there is none: ``--summarize-only`` rebuilds the tables from these."""
+    path = out / f"{world}_{config}" / "metrics.json"
+    return table_row(world, config, seed, json.loads(path.read_text())) if path.is_file() else None
+
+
+def table_row(world: str, config: str, seed: int, m: dict) -> dict:
+    """A row of :data:`COLUMNS` from a mission's metrics (``metrics.json``)."""
+    robots, mode = CONFIGS[config]
     teleop_t, teleop_f = THESIS_TELEOP.get(world, (None, None))
     reach = (m["time_to_coverage_s"][f"{teleop_f:g}"] if teleop_f is not None else None)
     return {"world": world, "config": config, "seed": seed, "robots": robots, "mode": mode,
@@ -213,17 +226,38 @@ def write_table(rows: list[dict], out: Path) -> None:
     w.writeheader()
     w.writerows(rows)
     write_atomic(out / "table7.csv", text.getvalue())
+    write_atomic(out / "table7.md", table_markdown(rows))
+
+
+def table_markdown(rows: list[dict], *, real_time_factor: bool = True) -> str:
+    """``table7.md``: one line per mission; without the real-time factor (a wall-time figure)
+    for ``--report``, whose text repeats exactly."""
     lines = ["| world | config | explored % | mission time (s) | time to thesis coverage (s) | "
              "thesis teleop (s, %) | beats teleop | victims | false tags | collisions | "
-             "human requests | RTF |", "|" + "---|" * 12]
+             "human requests |" + (" RTF |" if real_time_factor else ""),
+             "|" + "---|" * (12 if real_time_factor else 11)]
     for r in rows:
         lines.append(
             f"| {r['world']} | {r['config']} | {r['explored_pct']} | {r['sim_time_s']}"
             f"{'' if r['finished'] else ' (limit)'} | {r['time_to_thesis_coverage_s']} | "
             f"{r['thesis_teleop_time_s']}, {r['thesis_coverage_pct']} | {r['beats_teleop']} | "
             f"{r['victims_found']}/{r['victims_total']} | {r['false_tags']} | {r['collisions']} "
-            f"| {r['human_requests']} | {r['real_time_factor']} |")
-    write_atomic(out / "table7.md", "\n".join(lines) + "\n")
+            f"| {r['human_requests']} |" + (f" {r['real_time_factor']} |" if real_time_factor
+                                             else ""))
+    return "\n".join(lines) + "\n"
+
+
+def report_markdown(rows: list[dict]) -> str:
+    """The ``--report`` body: the table of every seed (no real-time factor), then, with several
+    seeds, the team ratios of ``table7_seeds.md``."""
+    seeds = sorted({r["seed"] for r in rows})
+    parts = []
+    for s in seeds:
+        parts += [f"Seed {s}:", "", table_markdown([r for r in rows if r["seed"] == s],
+                                                   real_time_factor=False)]
+    if len(seeds) > 1:
+        parts.append(seed_summary_markdown(rows))
+    return "\n".join(parts)
 
 
 def _coverage_times(rows: list[dict]) -> dict:
@@ -246,10 +280,8 @@ def team_ratios(rows: list[dict], team: str = "3-auto", one: str = "1-auto") -> 
     return out
 
 
-def write_seed_summary(rows: list[dict], out: Path, *, bound: float = 0.5) -> None:
-    """``DIR/table7_seeds.csv`` and ``.md``: every row's time to the thesis's coverage per
-    world and seed, and the team ratios of :func:`team_ratios` with their mean, largest value
-    and how many are at most ``bound``."""
+def _seed_table(rows: list[dict]) -> tuple[list, list, list, dict]:
+    """(configurations present, fields, one dict per world and seed, team ratios)."""
     configs = [c for c in CONFIGS if any(r["config"] == c for r in rows)]
     ratios = {(x["world"], x["seed"]): x["ratio"] for x in team_ratios(rows)}
     times = _coverage_times(rows)
@@ -257,11 +289,25 @@ def write_seed_summary(rows: list[dict], out: Path, *, bound: float = 0.5) -> No
     fields = ["world", "seed"] + [f"{c}_s" for c in configs] + ["ratio"]
     table = [dict(zip(fields, [w, s] + [times.get((w, s, c)) for c in configs]
                       + [ratios.get((w, s))])) for w, s in keys]
+    return configs, fields, table, ratios
+
+
+def write_seed_summary(rows: list[dict], out: Path, *, bound: float = 0.5) -> None:
+    """``DIR/table7_seeds.csv`` and ``.md``: every row's time to the thesis's coverage per
+    world and seed, and the team ratios of :func:`team_ratios` with their mean, largest value
+    and how many are at most ``bound``."""
+    _, fields, table, _ = _seed_table(rows)
     text = io.StringIO()
     writer = csv.DictWriter(text, fieldnames=fields, lineterminator="\n")
     writer.writeheader()
     writer.writerows(table)
     write_atomic(out / "table7_seeds.csv", text.getvalue())
+    write_atomic(out / "table7_seeds.md", seed_summary_markdown(rows, bound=bound))
+
+
+def seed_summary_markdown(rows: list[dict], *, bound: float = 0.5) -> str:
+    """``table7_seeds.md`` (see :func:`write_seed_summary`)."""
+    _, fields, table, ratios = _seed_table(rows)
     lines = ["Time to the thesis's coverage (simulated s) per seed; ratio = 3-auto / 1-auto.", "",
              "| " + " | ".join(fields) + " |", "|" + "---|" * len(fields)]
     lines += ["| " + " | ".join("" if row[f] is None else str(row[f]) for f in fields) + " |"
@@ -278,7 +324,7 @@ def write_seed_summary(rows: list[dict], out: Path, *, bound: float = 0.5) -> No
                      f"of {len(values)} seeds"
                      + (f" ({len(values) - len(known)} without a time)"
                         if len(known) < len(values) else ""))
-    write_atomic(out / "table7_seeds.md", "\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"
 
 
 def plot(rows: list[dict], out: Path) -> Path:
@@ -323,6 +369,10 @@ def main(argv=None) -> int:
     p.add_argument("--max-sim-time", type=float, default=2500.0)
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--summarize-only", action="store_true",
+                   help="run nothing: rebuild the tables from the missions already in --out")
+    p.add_argument("--report", type=Path,
+                   help="also write the tables as stamped Markdown (docs/results/NAME.md)")
     args = p.parse_args(argv)
     if len(set(args.seeds)) != len(args.seeds):
         p.error(f"--seeds has a seed twice: {args.seeds}")
@@ -345,10 +395,19 @@ def main(argv=None) -> int:
         done[i] = row
         tables([done[j] for j in sorted(done)])
 
-    ordered = run_jobs(run_one, [(w, c, args.policy, s, args.max_sim_time, folders[s])
-                                 for w, c, s in jobs], jobs=max(1, args.jobs), desc="table 7",
-                       on_result=partial)
+    if args.summarize_only:
+        ordered = [r for r in (load_row(w, c, s, folders[s]) for w, c, s in jobs) if r]
+        if not ordered:
+            p.error(f"--summarize-only: no mission metrics.json under {args.out}")
+    else:
+        ordered = run_jobs(run_one, [(w, c, args.policy, s, args.max_sim_time, folders[s])
+                                     for w, c, s in jobs], jobs=max(1, args.jobs),
+                           desc="table 7", on_result=partial)
     tables(ordered)
+    if args.report:
+        write_report(args.report, title="Table 7: MAXQ-driven 3D missions beside the "
+                     "teleoperated runs", body=report_markdown(ordered), script=__file__,
+                     argv=argv)
     wrote = []
     for s, folder in folders.items():
         plot([r for r in ordered if r["seed"] == s], folder)

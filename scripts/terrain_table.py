@@ -100,6 +100,7 @@ from pathlib import Path
 
 import numpy as np
 
+from diagrams.results_report import write_report
 from systems.scan_assembler import KinematicScanRig
 from systems.terrain_categorizer import (
     CategorizerConfig,
@@ -272,6 +273,8 @@ def main(argv=None) -> int:
                         help="average over this many object layouts (seeds 0..N-1)")
     parser.add_argument("--compare-fits", action="store_true",
                         help="also measure the table with the other plane fits of FITS")
+    parser.add_argument("--report", type=Path,
+                        help="also write the table as stamped Markdown (docs/results/NAME.md)")
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error("--seeds must be >= 1")
@@ -309,6 +312,9 @@ def main(argv=None) -> int:
     tmp = args.out / "terrain_table_vs_thesis.md.tmp"
     tmp.write_text("\n".join(lines) + "\n")
     os.replace(tmp, args.out / "terrain_table_vs_thesis.md")
+    if args.report:
+        write_report(args.report, title="Table 5: plane-fit slope and roughness per terrain",
+                     body="\n".join(lines), script=__file__, argv=argv)
     print("\n".join(lines))
     print(f"wrote {args.out / 'terrain_table.csv'}")
     return 0

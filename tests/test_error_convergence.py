@@ -87,6 +87,10 @@ def test_csv_has_the_exact_columns_and_is_bit_identical_for_a_seed(tmp_path):
     assert text_a != text_c
     assert a["sim_time_s"] == b["sim_time_s"]
     assert c["rows"][0]["target_x"] == a["rows"][0]["target_x"]  # same targets, other noise
+    # The --report body repeats exactly (no wall time in it) and differs with the noise seed.
+    assert ec.report_markdown([a]) == ec.report_markdown([b]) != ec.report_markdown([c])
+    assert "wall" not in ec.report_markdown([a])
+    assert f"| 3 / 1.5 | {a['world_seed']} | {SHORT_PLAN['total']} |" in ec.report_markdown([a])
 
 
 def test_fig13_world_file_is_the_generated_corridor():

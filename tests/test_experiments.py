@@ -244,3 +244,31 @@ def test_run_jobs_keeps_the_order_in_and_out_of_process(tmp_path):
         run_jobs(_square, args, jobs=0)
     path = write_atomic(tmp_path / "x.txt", "hello")
     assert path.read_text() == "hello" and not (tmp_path / "x.txt.tmp").exists()
+
+
+def test_the_report_holds_the_table_and_claims_and_repeats_exactly(ex, tmp_path):
+    out = tmp_path / "out"
+    argv = ["--out", str(out), "--worlds-structured", "world1", "--worlds-unstructured",
+            "world3", "--summarize-only", "--seeds", "1", "--configs", "1-auto-struct",
+            "3-auto-struct", "--report", str(tmp_path / "exp.md")]
+    reports = []
+    for rtf in (3.0, 8.0):  # a wall-time figure: it must not reach the report
+        for config, time in (("1-auto-struct", 583.0), ("3-auto-struct", 261.0)):
+            folder = ex.trial_folder(out, config, "world1", 0)
+            folder.mkdir(parents=True, exist_ok=True)
+            (folder / "metrics.json").write_text(json.dumps({
+                "world": "world1", "finished": True, "sim_time_s": time,
+                "explored_fraction": 1.0, "victims_found": 0, "victims_total": 0,
+                "false_tags": 0, "collisions": 1, "incapacitations": 0,
+                "human_requests_necessary": 0, "human_requests_unnecessary": 0,
+                "real_time_factor": rtf, "time_to_coverage_s": {"0.9": time - 10}}))
+            (folder / "timeseries.csv").write_text(
+                f"time_s,explored_fraction\n0,0\n{time - 1},1\n")
+        assert ex.main(argv) == 0
+        reports.append((tmp_path / "exp.md").read_text())
+    assert reports[0] == reports[1]
+    text = reports[0]
+    assert "2 of 2 missions, seeds 0-0" in text
+    assert "| 3-auto-struct | 3 | 3 | autonomous | world1 | 1 (1) | 261.0 | 251 |" in text
+    assert "| 3-auto-struct vs 1-auto-struct | yes |" in text
+    assert "real_time" not in text and "8.0" not in text

@@ -3,6 +3,7 @@ coverage over one robot's) and the folders and files of a run over several seeds
 replaced by recorded rows: a real Table 7 mission takes minutes)."""
 
 import csv
+import json
 import importlib.util
 import sys
 from pathlib import Path
@@ -93,3 +94,44 @@ def test_several_seeds_write_each_seed_and_the_summary(t7, tmp_path, monkeypatch
     assert (one / "table7.csv").exists() and not (one / "table7_seeds.md").exists()
     with pytest.raises(SystemExit):
         t7.main(["--seeds", "1", "1", "--out", str(tmp_path / "twice")])
+
+
+def _metrics(reach, rtf):
+    return {"explored_fraction": 1.0, "sim_time_s": 700.0, "finished": True,
+            "time_to_coverage_s": {"0.925": reach, "0.938": reach, "1": reach},
+            "victims_found": 3, "victims_total": 3, "false_tags": 0, "collisions": 2,
+            "incapacitations": 0, "human_requests": 0, "real_time_factor": rtf}
+
+
+def test_summarize_only_rebuilds_the_tables_and_the_report_repeats_exactly(t7, tmp_path,
+                                                                          monkeypatch):
+    def no_run(*args):
+        raise AssertionError(f"--summarize-only ran {args}")
+
+    monkeypatch.setattr(t7, "run_one", no_run)
+    out = tmp_path / "t7"
+    argv = ["--worlds", "world3", "world4", "--configs", "1-auto", "3-auto", "--seeds", "0",
+            "--summarize-only", "--out", str(out), "--report", str(tmp_path / "t7.md")]
+    reports = []
+    for rtf in (5.0, 9.0):  # a wall-time figure: it must not reach the report
+        for world, config, reach in (("world3", "1-auto", 362.0), ("world3", "3-auto", 181.0),
+                                     ("world4", "1-auto", 486.0)):
+            folder = out / f"{world}_{config}"
+            folder.mkdir(parents=True, exist_ok=True)
+            (folder / "metrics.json").write_text(json.dumps(_metrics(reach, rtf)))
+            (folder / "timeseries.csv").write_text("time_s,explored_fraction\n0,0\n9,1\n")
+        assert t7.main(argv) == 0
+        reports.append((tmp_path / "t7.md").read_text())
+    assert reports[0] == reports[1]
+    with open(out / "table7.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["world"], r["config"], r["time_to_thesis_coverage_s"], r["real_time_factor"])
+            for r in rows] == [("world3", "1-auto", "362.0", "9.0"),
+                               ("world3", "3-auto", "181.0", "9.0"),
+                               ("world4", "1-auto", "486.0", "9.0")]
+    assert "| world3 | 3-auto | 100.0 | 700.0 | 181.0 | 920.0, 93.8 | True | 3/3 | 0 | 2 | 0 |" \
+        in reports[0]
+    assert "RTF" not in reports[0] and "RTF" in (out / "table7.md").read_text()
+    assert "--summarize-only" in reports[0].splitlines()[3]
+    with pytest.raises(SystemExit):
+        t7.main(["--summarize-only", "--out", str(tmp_path / "empty")])

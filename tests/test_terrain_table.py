@@ -126,7 +126,11 @@ def test_equation_6_as_printed_misfits_the_wall(module):
 
 
 def test_script_writes_the_tables(module, tmp_path):
-    assert module.main(["--out", str(tmp_path)]) == 0
+    assert module.main(["--out", str(tmp_path), "--report", str(tmp_path / "t5.md")]) == 0
+    report = (tmp_path / "t5.md").read_text()
+    assert f"- command: `python scripts/terrain_table.py --out {tmp_path} --report " \
+           f"{tmp_path / 't5.md'}`" in report
+    assert "holds: slope highest for the wall and the chair [1/1]" in report
     lines = (tmp_path / "terrain_table.csv").read_text().splitlines()
     assert lines[0].split(",") == list(module.FIELDS)
     assert len(lines) == 1 + len(module.SCENES)
