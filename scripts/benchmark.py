@@ -5,8 +5,12 @@ script runs the requested sections (all by default), prints their numbers and me
 one JSON file (written atomically, with a format version). Machines are noisy: compare the
 ratios printed within one run, not absolute numbers across machines.
 
+``--report FILE.md`` also writes the numbers as stamped Markdown (:mod:`diagrams.results_report`);
+unlike the other reports it cannot repeat exactly: every number in it is a timing.
+
 Usage:
     python scripts/benchmark.py --out DIR [--only physics,sensors,maxq,usar,mission]
+        [--report FILE.md]
 """
 
 from __future__ import annotations
@@ -35,8 +39,7 @@ def python_reference_s(repeats: int = 3) -> float:
     """Best of ``repeats`` timings of a fixed pure-Python loop (3 million additions), in
     seconds: the machine's speed, printed beside every run so that real-time factors measured
     on different machines can be related (the mission is mostly Python and single-threaded;
-    the machine of 2026-12-21 took 0.58-0.99 s here and ran the World 4 mission at 3.1; that
-    of 2026-12-16, not timed so, ran the same code at 8.9)."""
+    ``docs/results/recorded/benchmark_mission.md`` relates a few)."""
     best = float("inf")
     for _ in range(repeats):
         start = time.perf_counter()

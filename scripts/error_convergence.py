@@ -12,16 +12,15 @@ heading):
 
 Usage:
     python scripts/error_convergence.py --out DIR [--speeds 0.3,1.5,3,6] [--scenario NAME]
-        [--scenario-text YAML]
+        [--scenario-text YAML] [--report FILE.md]
 
 Default settings (scenario ``Fig13`` of ``diagrams/scenarios.yaml``): plant step 10 ms (lagged
 contact approximation), the ``default`` speed profile (3 rad/s straight, 1.5 rad/s turning,
 0.33 m/s), controller and INS at 50 Hz, rubble pile of world seed 4. The 100 movements take about
-four simulated minutes, about 16 s of wall time here (25 s at the former 5 ms step). Measured
-2026-12-21 at 10 ms: none stuck, flat floor mean 0.18 cm (bound 1.08 cm), the rubble's peak
-8.8 cm at movement 34, back below the bound after 2 movements; at 5 ms 20.4 cm and 3. ``--speeds`` sets both the straight and the
-turning wheel speed of each run (Table 4 uses 0.3 rad/s for both; 0.3 rad/s takes ~35 simulated
-minutes per run).
+four simulated minutes. ``--speeds`` sets both the straight and the turning wheel speed of each
+run (Table 4 uses 0.3 rad/s for both; 0.3 rad/s takes ~35 simulated minutes per run).
+``--report FILE.md`` also writes the summary (errors and recovery per run, no wall time) as
+stamped Markdown (:mod:`diagrams.results_report`), as ``docs/results/figure13.md`` is.
 """
 
 import argparse

@@ -53,43 +53,13 @@ them from the missions' ``metrics.json`` without running anything, and ``--resum
 the missions that have none yet. The table and the claims,
 with their numbers, are printed.
 
-Missions run ``--jobs`` at a time in separate processes (2 on this 2-core machine). The default
-is eight seeds because the semi-autonomous claim rests on rare events: autonomous control is now
-incapacitated about once in 32 missions, so one seed (12 missions) shows 0 against 0, which is not
-"fewer". The 96 missions took 2.9 hours on a slow 2-core machine (``machine.python_reference_s``
-of ``scripts/benchmark.py`` about 0.8 s).
+``--report FILE.md`` also writes the table and the claims as stamped Markdown
+(:mod:`diagrams.results_report`; no wall-time figure in it).
 
-Measured (2026-12-21, seeds 0-7: ``python scripts/experiments.py --out DIR --jobs 2 --seeds 8
---resume`` over the seeds 0-3 below): every claim holds. Semi-autonomous control explores at
-least as much (one robot 99.9 % against 99.3 %: at World 4 seed 7 the autonomous robot ended at
-91.7 % with the south-west office unexplored, the semi-autonomous one asked for help and reached
-100 %; the team 100 % against 100 %) with fewer incapacitations, 0 against 1 (the same one as at
-four seeds: seeds 4-7 added none in either mode); stuck at the end, not judged: 3 against 2. A
-team finishes sooner: structured 261 s against 583 s to the single robot's coverage; autonomous
-unstructured 257 s against 535 s; semi-autonomous 259 s against 560 s (every one of the 16 pairs
-each). That was before two rules of 2026-12-21 that change 3D missions: a SCAN whose turn to
-the sweep's start jams sweeps from there (``systems.move_controller``), and a move waits while
-a teammate drives into the same cell (``systems.maxq_executive``), and before the plant's step
-went from 5 ms to 10 ms (``diagrams.scenario``). The eight seeds were not run again after them
-(2.9 hours on this machine at 5 ms). At 10 ms, World 4 seed 7's autonomous robot reaches 100 %
-(92.5 % at 683 s; ``scripts/run_mission.py --world world4 --seed 7``): its trajectory changed,
-no rule fixed the shuttle that stranded it at 5 ms.
-
-Measured before (2026-12-21, with hard turns: a rotation the executive could not make tells the
-task, whose plans then avoid turning in that cell; seeds 0-3: ``python scripts/experiments.py --out
-DIR --jobs 2 --seeds 4 --configs 1-auto-struct 1-semi-unstruct 3-auto-struct 3-semi-unstruct``
-plus the autonomous unstructured missions of ``scripts/table7.py`` runs at the same commit, the
-same missions; their metrics of format 2 reclassified exactly into format 3, stuck runs open at
-the end being ``stuck_at_end``): every claim holds. Semi-autonomous control explores as much (100
-% against 100 %) with fewer incapacitations, 0 against 1 (one robot 0 against 0; the team 0
-against 1, World 4 seed 2's robot 1 stuck from 50 s on), a thin margin; stuck at the end, not
-judged: 2 against 1 (robots whose missions were over). A team finishes sooner: structured, 261
-s against 584 s to the single robot's coverage; autonomous unstructured, 258 s against 549 s
-(all eight pairs, World 3 seed 3 included); semi-autonomous, 267 s against 559 s. Before
-(2026-12-16, far walls, the old stuck rule): semi-autonomous incapacitations 3 against 9, and
-World 3 seed 3's autonomous team never reached the single robot's 100 % (90.1 %: it looped on
-the rubble at (6, 7), flipped into the hole at (7, 8)), so the team claim failed at four seeds.
-Under the old rule this run's incapacitations are 2 against 2 (the semi claim would fail).
+Missions run ``--jobs`` at a time in separate processes (2 on a 2-core machine). The default is
+eight seeds because the semi-autonomous claim rests on rare events
+(``docs/decisions/eight-seeds-for-section-6-1.md``); the 96 missions take hours on a 2-core
+machine. Earlier measurements: ``docs/results/recorded/experiments.md``.
 """
 
 from __future__ import annotations

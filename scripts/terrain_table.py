@@ -12,6 +12,8 @@ and leave the cell blocked with no plane to fit. Writes
   gradient magnitude sqrt(A^2 + B^2) = tan(tilt)), tilt angle (deg), roughness R (Eq. 7, m), mean
   residual (m per voxel), points, voxels, class;
 * ``DIR/terrain_table_vs_thesis.csv`` and ``.md``: our slope and R next to the thesis's;
+* with ``--report FILE.md``, that Markdown and the orderings, stamped with the command and the
+  commit (:mod:`diagrams.results_report`);
 
 and prints whether the thesis's orderings hold (:func:`check_orderings`: roughness highest for
 the rubble piles and lowest for the flat plane; slope lowest for the flat plane and highest for
@@ -25,67 +27,13 @@ x, y) and without the voxel grid, and writes ``DIR/terrain_fit_comparison.csv``:
 the categorizer's choice (principal-axes plane of a 4 cm voxel grid; see
 ``systems/terrain_categorizer.py``).
 
-What holds (``--seeds 5``): every class; roughness lowest for the flat plane and, as in the
-thesis, low for the wall (its cell is one planar face: 0.17 m against the flat plane's 0.008 m
-and the rubble's 0.8-1.1 m); the rubble piles rougher than the wall and the flat plane; slope
-lowest for the flat plane and highest for the wall (tilt 89.8 deg) and the chair (87.1 deg).
-That last one is narrow: the large rubble's cell is mostly the near face of its core block,
-nearly vertical too (84.1 deg on average), and for single layouts it holds in 7 of seeds 0-7
-(seed 7: block face 89.5 deg, chair 85.7 deg). Our wall's slope (tan of 89.8 deg, in the
-hundreds) is far above the thesis's 4.54 (77.6 deg): its plane is the vertical face itself.
-It is also weaker than it looks for the chair: the scan sees each cell through a wedge only
-+-10 deg wide (the rotating scan), so a tall, non-planar point cloud spreads least *across* the
-view, and the chair's principal-axes plane is that vertical sheet along the view (normal
-|n_x| > 0.98 in the cell frame; |A| 13-57 against |B| 0.1-6.8 for seeds 0-4): its 87 deg tilt
-is mostly the lateral slope A of the sheet, not the slope B the robot faces. A throwaway probe
-that fits with the normal held in the vertical plane of the view (2-D total least squares in
-(y, z)) gave the chair 79.8 deg on average, below the large rubble's block face (83.9 deg), so
-with a fit that cannot choose the sheet this ordering would fail too. (Left as it is: the
-classes do not depend on it; the chair is non-climbable by its height.)
-
-What does not hold: roughness highest for the rubble piles. The chair's R is the highest (8.6 m
-for seeds 0-4, 7.3-11.2 m for single seeds 0-7; small rubble 0.69-1.06 m, large rubble 0.47-1.77
-m). Equation (7) is the misfit of one plane, and our chair (five-leg base, column, seat,
-backrest up to 0.92 m) has surfaces decimetres away from any plane, while the rubble's
-unevenness is centimetres. The candidate fixes, measured (seeds 0-4 unless said):
-
-* Rougher small rubble. Real small rubble is many irregular pieces with decimetre relief, but
-  it must stay climbable (top <= ``climb_height`` = 0.107 m; P3AT wheels r 0.11 m, 0.10 m
-  clearance), and that caps R: the total-least-squares plane has a squared misfit no larger
-  than the horizontal plane through the centroid's, so by Cauchy-Schwarz R <= sqrt(n sum
-  (z_i - mean z)^2) <= n h / 2 for n voxels with heights in [0, h]. The pile's cell gives
-  n = 57-69 voxels for seeds 0-7 (the wedge of floor the scan sees; 63-71 on average for the
-  rougher piles below), so any climbable pile has R <= 3.0-3.8 m, below the chair's smallest R
-  (7.3 m) by a factor of two. Measured with rubble generators swapped in by a probe (not
-  shipped; the shipped pile gives 0.82 m): 6-8 bricks 0.06-0.20 x 0.05-0.12 x 0.03-0.07 m
-  tilted up to 20 deg, top 0.06 m, R 1.24 m; 14-20 such bricks tilted up to 29 deg, top
-  0.06 m, R 0.96 m; top 0.08 m, R 1.21 m; top 0.10 m (34 deg tilts), R 1.40 m (seed maximum
-  1.46 m); 25-35 bricks, top 0.10 m, R 1.26 m, 68 voxels. So the rubble was left as it is.
-* The chair. Ours has an office chair's proportions (seat top 0.49 m against about 0.45 m,
-  back to 0.92 m against about 0.9 m; its base, 0.50 m across, is if anything small), and it
-  stands inside the cell's fitted square (0.48 m after the 0.06 m edge margin) but for a
-  centimetre or two of caster and backrest corner. Split by height (seeds 0-4, voxels and
-  their share of R): floor seen between the legs 40-49 voxels / 1.7-3.3 m, base 33-46 /
-  1.7-2.5 m, column 13 / 0.1-0.2 m, seat rim 49-56 / 2.6-3.2 m, backrest 0-48 / 0-1.8 m.
-  Fitted alone, the part of the cell below 0.20 m (a "lower chair": only the
-  legs, casters and the floor between them) still gives R 3.2-5.1 m (seeds 0-7), above the
-  bound of any climbable pile, and the part below 0.50 m (no backrest) 6.8-8.5 m. No honest
-  lower or partial chair brings it under the rubble; the thesis's 1.65 (with its flat plane at
-  0.54 and small rubble at 2.72, ratios of 3 and 5) suggests its chair was seen far more
-  smoothly than its geometry (we cannot tell how from the thesis).
-* Like-for-like sums. Equation (7) sums over points, and the chair's cell holds 2.8 times the
-  small rubble's voxels (171 against 61: its surfaces rise into the wedge, the rubble's lie on
-  its floor footprint), but per voxel (the ``mean_residual`` column) the chair is still 3.8
-  times rougher (0.050 against 0.013 m); with raw points it is 25.3 m against 3.7 m (620 against
-  280 points), and with a 4 cm height field (the other reading of "the heights of the points in
-  the voxel grid": one top height per column, Eq. 6 as printed; a probe) 11.0 m against 0.65
-  m. None of the four fits of ``--compare-fits`` ranks the chair below the rubble either.
-
-So the ordering is not forced. The categorizer does not need it: it classifies with the
-heights above the floor, the tilt and the mean residual.
+Every class and every ordering of the thesis holds except "roughness highest for the rubble
+piles": our office chair's Equation (7) roughness is the highest, and no climbable rubble pile
+can reach it (``docs/decisions/table5-roughness-ordering.md``). The measured table:
+``docs/results/table5.md``, written by ``--report``.
 
 Usage:
-    python scripts/terrain_table.py --out DIR [--seeds 1] [--compare-fits]
+    python scripts/terrain_table.py --out DIR [--seeds 1] [--compare-fits] [--report FILE.md]
 """
 
 from __future__ import annotations

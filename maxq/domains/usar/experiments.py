@@ -18,84 +18,11 @@ Methods compared (``METHODS``):
 Scenes: training maps are ``random_world_spec(seed)`` for seeds ``train_seed .. +maps``; held-out
 maps use seeds from ``HELD_OUT_SEED`` on, which no training run uses.
 
-Measured (2-core machine, 2026-12-14; durations calibrated on the 3D P3AT,
-``maxq.domains.usar.domain.Durations``: SCAN 3.18 s, quarter turn 3.25 s, move 2.45 s). Training:
-``python scripts/train_maxq.py --maps 100 --trials 500 --robots 1 --seed 0 --control-mode
-semi-autonomous --out policies/usar_maxq.npz``: 87,785 primitive steps in 50 s (1,767 steps/s);
-flat-q (``--method flat-q``): about 80 s.
-
-Held-out maps (``python scripts/evaluate.py --policy policies/usar_maxq.npz --flat-policy
-policies/usar_flat_q.npz --maps 100 --seed 0 --out out/usar_eval``, 2026-12-16, since the
-categorizer reports far walls (``Observation.far_walls``) and the policies were retrained with
-them, same commands), semi-autonomous / autonomous: maxq explored 1.000 / 0.918, victims
-identified 1.000 / 0.920, false tags per mission 0.04 / 0.04, collisions 0.13 / 0.11, time to
-90 % 472 / 452 s (100 / 83 missions reach 90 %), mission 624 / 504 s; frontier 0.999 / 0.918,
-1.000 / 0.930, 0.11 / 0.09, 0.16 / 0.14, 465 / 439 s (100 / 82), 628 / 498 s; maxq-frozen
-1.000 / 0.922, collisions 2.19 / 1.86 against the learning policy's 0.13 / 0.11 (not traced),
-473 / 451 s. Paired (``paired`` in ``summary.json``),
-maxq minus frontier to 90 %: +6.7 +- 9.9 s semi-autonomously (100 maps), +9.0 +- 5.1 s
-autonomously (72 maps): MAXQ is no longer ahead. flat-q collapsed: 0.198 / 0.195 explored,
-0.095 victims, no mission reaching 90 %; its greedy policy repeats ``dismiss`` (a no-op without
-a candidate, all flat actions are always available) in states its exploring training trials
-did not teach it, until the mission's step limit. Before the far walls (the 2026-12-16 policies
-of session 5): maxq 0.999 / 0.910 explored, 522 / 498 s to 90 %, frontier 526 / 488 s (paired
--4.9 +- 9.8 and +2.3 +- 7.9 s), flat-q 0.921 / 0.897 explored, collisions 0.51 / 0.50.
-Training seeds 1 and 2 (same command, ``--seed``, before the ramp cost): semi-autonomous time
-to 90 % 546 and 525 s.
-
-The frontier baseline tags from the hierarchy's evidence standard (``GreedyFrontier.tag_llr``
-= 3, since 2026-12-16). With the 2 it had before, which tags on a single decoy false alarm
-(``--frontier-tag-llr 2``), frontier reached 90 % in 513 s (99 maps; a paired 8 +- 10 s ahead
-of MAXQ) with 0.14 false tags per mission, 0.16 collisions, 0.932 explored autonomously: it
-bought its 9 s with seven times MAXQ's false tags.
-
-Where MAXQ loses: nowhere on the must-show metrics at an equal evidence standard, but its
-lead is within the noise. Per mission up to 90 % (``python scripts/usar_misses.py --policy
-policies/usar_maxq.npz --maps 100 --mode semi-autonomous --out DIR``, 2026-12-16, frontier at
-tag_llr 2): MAXQ drives as far as frontier (84 moves, 206 s, 34 revisits against 34), turns
-as much (115 s) and sweeps as often (55 map SCANs) and waits as long for the operator (18
-against 17 s); it re-scans candidates 2.6 times against 0.5 (8 against 1 s). Its learned
-victim identification scans once more even at llr >= 5 with no scan of its own yet (83 of its
-rescans): two map-sweep false alarms of a decoy at high certainty also reach 5.5, so the tag
-there is worth 10.6 to it against 11.9 for one more look. That gives it
-fewer false tags (0.02 against 0.14). The reclaim rule closed most of the gap: with a claim
-kept until it is more than 8 moves farther than a free sub-scene, MAXQ was 8 % slower (549
-against 510 s), the extra driving being the order the claimed 3 x 3 sub-scenes impose; with 0
-(the claim always moves to the nearest free sub-scene, as explore_lite re-picks its goal) its
-driving is frontier's. Tried before and not kept: claim slots ranked by explore_lite's cost
-(3 x distance - frontier cells) instead of distance, each cone's target chosen by that cost,
-and bigger sub-scenes (6 cells; one sub-scene for the whole 9 x 9 map). Autonomously there is
-no operator to reopen a map closed by a misread cell or to free a robot from rubble. MAXQ beats
-frontier on false tags and flat Q on victims, false tags, collisions and time.
-
-Before the task rules of 2026-12-14 (issue 5's gaps, with the 7.97 s SCAN: maxq 0.960 / 0.893
-explored, victims 0.975 / 0.925, 926 s to 90 % against frontier's 817 s) every one of the 5
-victims MAXQ missed semi-autonomously lay behind a frontier the mission ended with, blacklisted
-when a sub-scene was given up (traced on one map: the learned Navigate shuttled F/B between a
-floor cell and a rubble cell, +1 toward the frontier and -1 + 2 for climbing back onto the
-rubble, until the direction stalled; half the moves before 90 % were revisits, 49.5 of
-100.5 against frontier's 32 of 83); frontier's 7 were 4 behind a misread cell (the mission
-ended after the operator's first drive), 2 behind blacklisted frontiers, 1 dismissed victim. None was enclosed or
-undetectable in the ground truth. The rules that closed them: the climb reward is paid only
-onto rubble not visited before; Navigate's F and B go through Forward/Backward(D_E), offered
-along the planned path or into unvisited open floor (:mod:`maxq.domains.usar.hierarchy`); a
-blacklisted frontier is retried once nothing else is left and the map has grown; open victim
-candidates are navigation targets until tagged or dismissed; a semi-autonomous mission ends
-when the operator hands the robot straight back, not after a drive that has not shown it a
-frontier yet; a lone robot's claim sends no radio message; a claim moves to a free sub-scene
-whose nearest target is nearer (:mod:`maxq.domains.usar.task`).
-
-Teams on Worlds 3 and 4 (``python scripts/evaluate.py --policy policies/usar_maxq.npz --world
-world3 world4 --methods maxq frontier --robots 1 2 3 --repeats 5 --control-modes autonomous
-semi-autonomous --out out/usar_teams``, 2026-12-16, with far walls; coverage over time and over
-team steps in the PNGs there), autonomous, mean time to 90 % with 1 / 2 / 3 robots (10 missions
-each, all reaching 90 %): maxq 419 / 254 / 190 s (two robots 0.61, three 0.45 of one robot's
-time), frontier 466 / 245 / 173 s; semi-autonomously maxq 419 / 263 / 209 s, frontier 466 /
-247 / 195 s. Victims identified 0.97-1.00 by both. A robot with nothing left in its map stands
-by while a teammate explores (:meth:`maxq.domains.usar.task.UsarTeam.stand_by`): before that
-rule robots boxed in by their teammates at the start ended their missions at 10 s. The
-teleoperated times of Table 7 (World 3 920 s at 93.8 %, World 4 1226 s at 92.5 %) are well
-beaten by one robot with these durations.
+Reads policy files (``.npz``, :mod:`maxq.persistence`) and world specs; writes only what the
+scripts ask for (policy ``.npz`` files, learning curves and mission rows as CSV, ``summary.json``,
+coverage PNGs). Measured results: ``docs/results/usar_evaluation.md`` (written by
+``scripts/evaluate.py --report``) and, from earlier runs, ``docs/results/recorded/``; the task
+rules they led to: ``docs/decisions/``.
 """
 
 from __future__ import annotations
