@@ -14,6 +14,8 @@ names of DESIGN.md; ``paired`` holds maxq minus frontier, mission by mission, fo
 and the explored fraction) and coverage plots (explored fraction against mission time, and
 against team primitive steps). ``--frontier-tag-llr`` sets the frontier baseline's evidence for
 a tag (default the hierarchy's high certainty, 3; see :mod:`maxq.domains.usar.baselines`).
+``--report FILE.md`` also writes the summary's means and paired differences (no wall time) as
+stamped Markdown (:mod:`diagrams.results_report`), as ``docs/results/usar_evaluation.md`` is.
 """
 
 from __future__ import annotations

@@ -85,3 +85,27 @@ def test_the_same_evaluation_writes_the_same_report(tmp_path):
     assert f"- command: `python scripts/evaluate.py {' '.join(argv)}`" in text
     assert f"- commit: `{rr.commit_stamp()}`" in text
     assert "| frontier | autonomous | 1 |" in text and "wall" not in text
+
+
+def test_every_checked_in_report_carries_its_stamp():
+    reports = sorted(p for p in (REPO / "docs" / "results").glob("*.md") if p.name != "README.md")
+    assert reports, "docs/results/ holds no report"
+    for path in reports:
+        lines = path.read_text().splitlines()
+        assert lines[0].startswith("<!-- Written by scripts/"), path
+        assert lines[3].startswith("- command: `python scripts/"), path
+        assert f"--report docs/results/{path.name}" in lines[3], path
+        assert lines[4].startswith("- commit: `"), path
+
+
+def test_the_benchmark_report_lists_every_section_and_says_it_is_timings():
+    spec = importlib.util.spec_from_file_location("benchmark_for_report",
+                                                  REPO / "scripts" / "benchmark.py")
+    benchmark = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(benchmark)
+    text = benchmark.report_markdown({
+        "machine": {"cpus": 2, "python": "3.11.7", "python_reference_s": 0.111},
+        "sections": {"maxq": {"steps_per_s": 900.0}, "mission": {"real_time_factor": 11.2}}})
+    assert text.startswith("Timings: a rerun gives other numbers.")
+    assert "## maxq" in text and "| steps_per_s | 900.0 |" in text
+    assert "## mission" in text and "| real_time_factor | 11.2 |" in text
