@@ -33,7 +33,7 @@ from systems.frontier_map import FrontierMap, FrontierMapConfig
 from maxq.domains.usar.task import TaskConfig
 from systems.command_arbiter import AUTONOMY, CommandArbiter, encode_seq
 from systems.human_operator import HumanOperator, HumanOperatorConfig
-from systems.maxq_executive import MaxqExecutive, MaxqExecutiveConfig
+from systems.executive import MaxqExecutive, MaxqExecutiveConfig
 from systems.map_visualizer import MapVisualizer, MapVisualizerConfig
 from systems.mission_monitor import MissionMonitor, MissionMonitorConfig, collision_labels
 

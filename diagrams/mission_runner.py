@@ -32,7 +32,7 @@ from diagrams.scenario import RobotConfig, Scenario
 from maxq.domains.usar.task import CONTROL_MODES, TaskConfig
 from systems.human_operator import HumanOperatorConfig
 from worlds.spec import load_world_spec
-from systems.maxq_executive import MaxqExecutiveConfig, SUMMARY_FIELDS
+from systems.executive import SUMMARY_FIELDS, MaxqExecutiveConfig
 
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "policies" / "usar_maxq.npz"
 

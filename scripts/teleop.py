@@ -105,7 +105,7 @@ def main(argv=None) -> dict:
     if semi:
         from diagrams.mission_runner import load_mission_learner
         from maxq.domains.usar.task import TaskConfig
-        from systems.maxq_executive import MaxqExecutiveConfig
+        from systems.executive import MaxqExecutiveConfig
 
         policy = None if args.untrained else (args.policy or DEFAULT_POLICY)
         if policy is not None and not Path(policy).is_file():

@@ -18,7 +18,10 @@ of the task logic:
 
 Before each pass the robot's pose, clock and flags are reset to those at the step's start
 (:meth:`ReplayRescue.begin_pass`), so every pass sees the same primitives in the same order.
-Everything here is plain data (deep-copied with the executive's Context state).
+A robot's primitives before its first step (:meth:`ReplayRescue.begin_step`) are not run: the
+first scans that :class:`UsarTeam`'s constructor makes find the robot disabled and change
+nothing, and run for real as each robot's first step. :func:`replay_team` builds a team that
+way. Everything here is plain data (deep-copied with the executive's Context state).
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ import dataclasses
 import math
 
 from maxq.domains.usar.interface import Detection, Observation, Outcome, Primitive
+from maxq.domains.usar.task import TaskConfig, UsarTeam
+from systems.terrain_categorizer import cell_of
 from worlds.spec import WorldSpec
 
 
@@ -120,13 +125,15 @@ class ReplayRescue:
         self._start: list[_RobotView | None] = [None] * self.num_robots
         self._handover_scans: list[list[PrimitiveRecord]] = [[] for _ in starts]
         self.tags: list[tuple[int, int, int, bool]] = []  # (robot, row, col, correct)
-        self.bootstrapping = False  # while True, execute() does nothing (UsarTeam's constructor)
+        # Per robot: its first step has begun (before it, execute() and spend() do nothing).
+        self._begun = [False] * self.num_robots
 
     # ---- executive side ------------------------------------------------------------------------
     def begin_step(self, robot: int) -> None:
         """A new step of ``robot`` starts from its current view with an empty log."""
         self._start[robot] = dataclasses.replace(self._views[robot])
         self._log[robot] = []
+        self._begun[robot] = True
 
     def begin_pass(self, robot: int) -> None:
         """Rewinds ``robot`` to the start of its step (before re-running it)."""
@@ -177,7 +184,7 @@ class ReplayRescue:
 
     def execute(self, robot: int, primitive: Primitive) -> Outcome:
         primitive = Primitive(primitive)
-        if self.bootstrapping:
+        if not self._begun[robot]:
             return Outcome.DISABLED
         if self._handover_scans[robot]:  # the operator's scans, merged after a hand-over
             if primitive != Primitive.SCAN:
@@ -221,7 +228,7 @@ class ReplayRescue:
         return self.spec
 
     def spend(self, robot: int, duration_s: float) -> None:
-        if self.bootstrapping or duration_s <= 0:
+        if not self._begun[robot] or duration_s <= 0:
             return
         if self._next(robot, WAIT) is None:
             raise NeedWait(robot, duration_s)
@@ -277,12 +284,22 @@ class RemoteOperator:
 
 def snap_pose(x: float, y: float, yaw: float, *, cell_size: float, num_rows: int):
     """(row, col, heading id) of a metric pose: the cell under (x, y), the nearest quarter turn."""
-    from systems.terrain_categorizer import cell_of
-
     row, col = cell_of(x, y, cell_size, num_rows)
     heading = int(round(yaw / (math.pi / 2))) % 4
     return row, col, heading
 
 
+def replay_team(spec: WorldSpec, starts, *, config: TaskConfig) -> UsarTeam:
+    """A :class:`UsarTeam` on ``spec`` over a new :class:`ReplayRescue` (``starts``: each
+    robot's (row, col, heading id)), with ``config``; every robot's first step has begun (its
+    first scan, which the constructor could not run, is the step's first primitive). The
+    interface is ``team.iface``."""
+    iface = ReplayRescue(spec, starts)
+    team = UsarTeam(spec, num_robots=len(starts), config=config, interface=iface)
+    for k in range(len(starts)):
+        iface.begin_step(k)
+    return team
+
+
 __all__ = ["HAND_OVER", "NeedHandOver", "NeedPrimitive", "NeedWait", "PrimitiveRecord",
-           "RemoteOperator", "ReplayRescue", "WAIT", "snap_pose"]
+           "RemoteOperator", "ReplayRescue", "WAIT", "replay_team", "snap_pose"]

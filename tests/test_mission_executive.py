@@ -196,20 +196,21 @@ def test_a_robot_that_cannot_turn_rocks_backward_and_forward_into_known_floor():
 
     from maxq.domains.usar.interface import Primitive as TaskPrimitive
     from maxq.domains.usar.team_map import TeamMap
-    from systems.maxq_executive import MaxqExecutive
+    from systems.executive.config import MaxqExecutiveConfig
+    from systems.executive.geometry import ExecutiveGrid
+    from systems.executive.recovery import Recovery
+    from systems.primitives import Primitive
 
     def drive(method, poses, known, *args):
         team_map = TeamMap(len(poses), [p[:2] for p in poses])
         for cell in known:
             team_map.record_class(0, *cell, 0)
         team = SimpleNamespace(map=team_map, iface=SimpleNamespace(pose=lambda j: poses[j]))
-        executive = SimpleNamespace(_robots=[f"robot{j + 1}" for j in range(len(poses))],
-                                    _move_target=MaxqExecutive._move_target)
-        executive._free_drives = lambda *a: MaxqExecutive._free_drives(executive, *a)
-        return method(executive, SimpleNamespace(team=team), 0, poses[0], *args)
+        recovery = Recovery(MaxqExecutiveConfig(), ExecutiveGrid(0.6, 1), len(poses))
+        return getattr(recovery, method)(SimpleNamespace(team=team), 0, poses[0], *args)
 
     def recovery(poses, known, attempt):
-        return drive(MaxqExecutive._recovery_move, poses, known, attempt)
+        return drive("recovery_move", poses, known, attempt)
 
     corridor = [(0, 0), (0, 1), (0, 2)]
     east = (0, 1, 0)  # robot 0 in the middle of the corridor, facing east
@@ -220,11 +221,10 @@ def test_a_robot_that_cannot_turn_rocks_backward_and_forward_into_known_floor():
         TaskPrimitive.BACKWARD] * 2
     assert recovery([east], [(0, 1), (0, 2)], 0) == TaskPrimitive.FORWARD
     assert recovery([east], [(0, 1)], 0) is None
-    # A blocked FORWARD backs off BACKWARD and vice versa, only into known floor, free.
-    from systems.primitives import Primitive
 
+    # A blocked FORWARD backs off BACKWARD and vice versa, only into known floor, free.
     def back_off(poses, known, blocked):
-        return drive(MaxqExecutive._back_off, poses, known, blocked)
+        return drive("back_off", poses, known, blocked)
 
     assert back_off([east], corridor, Primitive.FORWARD) == TaskPrimitive.BACKWARD
     assert back_off([east], corridor, Primitive.BACKWARD) == TaskPrimitive.FORWARD

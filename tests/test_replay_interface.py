@@ -8,7 +8,8 @@ import pytest
 
 from maxq.domains.usar.experiments import make_learner
 from maxq.domains.usar.interface import Observation, Outcome, Primitive as TaskPrimitive
-from systems.maxq_executive import MaxqExecutive, MaxqExecutiveConfig, RobotRun
+from systems.executive import Detour, Lead, MaxqExecutive, MaxqExecutiveConfig, Phase, RobotRun
+from systems.executive.traffic import TrafficRules
 from systems.primitives import Primitive
 from systems.replay_interface import (
     WAIT,
@@ -16,6 +17,7 @@ from systems.replay_interface import (
     NeedWait,
     PrimitiveRecord,
     ReplayRescue,
+    replay_team,
     snap_pose,
 )
 from systems.terrain_categorizer import OBS_FIELDS, OBS_HEADER, OBS_SIZE
@@ -109,7 +111,7 @@ def _obs_vector(cells):
 def test_blocked_edges_become_walls_unless_the_cell_behind_was_seen(executive):
     cells = [dict(row=0, col=1, terrain=0), dict(row=-1, col=0, terrain=2, blocked=1, n_points=3),
              dict(row=0, col=-1, terrain=2, blocked=1, n_points=40), dict(row=1, col=0, terrain=-1)]
-    obs = executive.observation_of(_obs_vector(cells))
+    obs = executive.machine.parts.outcomes.observation_of(_obs_vector(cells))
     assert obs.walls == (False, True, False, False)
     assert obs.classes == (0, -1, 2, -1)
     assert obs.far_walls == (False,) * 4
@@ -119,21 +121,21 @@ def test_far_walls_are_read_across_unblocked_edges_only(executive):
     cells = [dict(row=0, col=1, terrain=0, far_wall=1),
              dict(row=-1, col=0, terrain=2, blocked=1, n_points=3, far_wall=1),
              dict(row=0, col=-1, terrain=0), dict(row=1, col=0, terrain=0, far_wall=1)]
-    obs = executive.observation_of(_obs_vector(cells))
+    obs = executive.machine.parts.outcomes.observation_of(_obs_vector(cells))
     assert obs.far_walls == (True, False, False, True)
 
 
 def test_outcomes_from_the_ins(executive):
     flat = np.zeros(6)
-    moved = executive.outcome_of(Primitive.FORWARD, flat, flat, 0.01, True)
-    climbed = executive.outcome_of(Primitive.FORWARD, flat, flat, 0.3, True)
-    blocked = executive.outcome_of(Primitive.BACKWARD, flat, flat, 0.0, False)
-    fell = executive.outcome_of(Primitive.FORWARD, flat, np.array([0, 0, -0.3, 0, 0.4, 0]),
+    moved = executive.machine.parts.outcomes.outcome_of(Primitive.FORWARD, flat, flat, 0.01, True)
+    climbed = executive.machine.parts.outcomes.outcome_of(Primitive.FORWARD, flat, flat, 0.3, True)
+    blocked = executive.machine.parts.outcomes.outcome_of(Primitive.BACKWARD, flat, flat, 0.0, False)
+    fell = executive.machine.parts.outcomes.outcome_of(Primitive.FORWARD, flat, np.array([0, 0, -0.3, 0, 0.4, 0]),
                                 0.4, True)
     assert (moved, climbed, blocked, fell) == (Outcome.MOVED, Outcome.CLIMBED, Outcome.BLOCKED,
                                                Outcome.FELL)
-    assert executive.outcome_of(Primitive.SCAN, flat, flat, 0.0, False) == Outcome.SCANNED
-    assert executive.outcome_of(Primitive.ROTATE_LEFT, flat, flat, 0.0, False) == \
+    assert executive.machine.parts.outcomes.outcome_of(Primitive.SCAN, flat, flat, 0.0, False) == Outcome.SCANNED
+    assert executive.machine.parts.outcomes.outcome_of(Primitive.ROTATE_LEFT, flat, flat, 0.0, False) == \
         Outcome.ROTATED
 
 
@@ -141,7 +143,8 @@ def test_a_sweep_reports_cells_seen_in_half_of_its_updates(executive):
     run = RobotRun()
     run.detection_updates = 6
     run.detections = {(1, 1): (6, 6 * 0.8), (1, 2): (1, 0.55), (0, 2): (3, 3 * 0.3)}
-    reports = {(d.row, d.col): d.high_certainty for d in executive._detections(run)}
+    reports = {(d.row, d.col): d.high_certainty
+               for d in run.reports(repeat_fraction=0.5, high_certainty=0.6, height=2, width=3)}
     assert reports == {(1, 1): True, (0, 2): False}
 
 
@@ -184,35 +187,33 @@ def _centre(row, col, dx=0.0, dy=0.0):
 def test_a_robot_pushed_well_into_another_cell_continues_from_there(pair):
     exe, _ = pair
     # A rotation that ended with the INS well inside the cell south of the task's: relocalized.
-    assert exe._task_pose((0, 1, 0), _centre(1, 1, dy=0.1), Primitive.ROTATE_LEFT)[:2] == (1, 1)
+    assert exe.machine.parts.outcomes.task_pose((0, 1, 0), _centre(1, 1, dy=0.1), Primitive.ROTATE_LEFT)[:2] == (1, 1)
     # Just over the edge (within relocalize_depth): INS drift, the task's cell stands.
-    assert exe._task_pose((0, 1, 0), _centre(1, 1, dy=0.25), Primitive.SCAN)[:2] == (0, 1)
+    assert exe.machine.parts.outcomes.task_pose((0, 1, 0), _centre(1, 1, dy=0.25), Primitive.SCAN)[:2] == (0, 1)
     # A move pushed sideways into a third cell ends there; a plain move ends ahead.
-    assert exe._task_pose((0, 1, 0), _centre(1, 2), Primitive.FORWARD)[:2] == (1, 2)
-    assert exe._task_pose((0, 1, 0), _centre(0, 2, dy=0.2), Primitive.FORWARD)[:2] == (0, 2)
+    assert exe.machine.parts.outcomes.task_pose((0, 1, 0), _centre(1, 2), Primitive.FORWARD)[:2] == (1, 2)
+    assert exe.machine.parts.outcomes.task_pose((0, 1, 0), _centre(0, 2, dy=0.2), Primitive.FORWARD)[:2] == (0, 2)
 
 
 def test_a_move_blocked_near_a_teammate_yields(pair):
     exe, context = pair
     exe.input("robot1", "ins_pose").FixValue(context, _centre(0, 0))
     exe.input("robot2", "ins_pose").FixValue(context, _centre(0, 1, dx=0.2))
-    assert exe._teammate_blocking(context, 0, (0, 0, 0), Primitive.FORWARD)
-    assert not exe._teammate_blocking(context, 0, (0, 0, 3), Primitive.FORWARD)  # south
+    assert exe.machine.parts.traffic.teammate_blocking(exe.readings(context), 0, (0, 0, 0), Primitive.FORWARD)
+    assert not exe.machine.parts.traffic.teammate_blocking(exe.readings(context), 0, (0, 0, 3), Primitive.FORWARD)  # south
     exe.input("robot2", "ins_pose").FixValue(context, _centre(1, 3))
-    assert not exe._teammate_blocking(context, 0, (0, 0, 0), Primitive.FORWARD)
+    assert not exe.machine.parts.traffic.teammate_blocking(exe.readings(context), 0, (0, 0, 0), Primitive.FORWARD)
     # A teammate touching the robot (centres 0.5 m apart) blocks whatever the target.
     exe.input("robot2", "ins_pose").FixValue(context, _centre(0, 0, dx=0.5))
-    assert exe._teammate_blocking(context, 0, (0, 0, 3), Primitive.FORWARD)
+    assert exe.machine.parts.traffic.teammate_blocking(exe.readings(context), 0, (0, 0, 3), Primitive.FORWARD)
 
 
 def test_a_move_a_teammate_blocked_teaches_the_map_no_obstacle():
-    from maxq.domains.usar.task import TaskConfig, UsarTeam
+    from maxq.domains.usar.task import TaskConfig
 
-    iface = ReplayRescue(PAIR, [(0, 0, 0), (1, 3, 0)])
-    iface.bootstrapping = True  # as the executive builds its team: no first scans
-    team = UsarTeam(PAIR, num_robots=2, interface=iface,
-                    config=TaskConfig(bump_marks="edge"))  # as the executive sets it
-    iface.bootstrapping = False
+    team = replay_team(PAIR, [(0, 0, 0), (1, 3, 0)],
+                       config=TaskConfig(bump_marks="edge"))  # as the executive sets it
+    iface = team.iface
     for blocked_by_robot, wall in ((True, False), (False, True)):
         iface.begin_step(0)
         iface.begin_pass(0)
@@ -233,14 +234,14 @@ def test_a_robot_with_nothing_reachable_stands_by_while_a_teammate_explores():
         return NS(fallen=False, disabled=False, **kw)
 
     s = NS(team=NS(states=[state(), state()]), runs=[RobotRun(), RobotRun()])
-    assert MaxqExecutive._stands_by(s, 0)  # robot 2 still explores
-    s.runs[1].waiting = "standby"
-    assert not MaxqExecutive._stands_by(s, 0)  # nobody explores: the mission is over
-    s.runs[1].waiting, s.runs[1].done = "", True
-    assert not MaxqExecutive._stands_by(s, 0)
-    s.runs[1].done = False
+    assert TrafficRules.stands_by(s, 0)  # robot 2 still explores
+    s.runs[1].phase = Phase.STANDBY
+    assert not TrafficRules.stands_by(s, 0)  # nobody explores: the mission is over
+    s.runs[1].phase = Phase.DONE
+    assert not TrafficRules.stands_by(s, 0)
+    s.runs[1].phase = Phase.IDLE
     s.team.states[0].fallen = True
-    assert not MaxqExecutive._stands_by(s, 0)  # a fallen robot does not wait
+    assert not TrafficRules.stands_by(s, 0)  # a fallen robot does not wait
 
 
 def test_a_rotation_waits_while_a_teammate_next_to_it_turns(pair):
@@ -249,30 +250,30 @@ def test_a_rotation_waits_while_a_teammate_next_to_it_turns(pair):
     exe, context = pair
     exe.input("robot1", "ins_pose").FixValue(context, _centre(0, 0))
     exe.input("robot2", "ins_pose").FixValue(context, _centre(0, 1))
-    s = NS(runs=[RobotRun(), RobotRun(waiting="primitive", primitive=Primitive.ROTATE_LEFT)])
-    assert exe._rotation_blocked(context, s, 0, 5.0)
+    s = NS(runs=[RobotRun(), RobotRun(phase=Phase.PRIMITIVE, primitive=Primitive.ROTATE_LEFT)])
+    assert exe.machine.parts.traffic.rotation_blocked(exe.readings(context), s.runs, 0, 5.0)
     s.runs[1].primitive = Primitive.FORWARD  # a teammate driving by is no reason to wait
-    assert not exe._rotation_blocked(context, s, 0, 5.0)
+    assert not exe.machine.parts.traffic.rotation_blocked(exe.readings(context), s.runs, 0, 5.0)
     # First come, first served: a teammate waiting for clearance since before robot 1 looked
     # turns first; one that began waiting later waits for robot 1.
-    s.runs[1] = RobotRun(waiting="clearance", started=3.0, primitive=Primitive.ROTATE_LEFT)
-    assert exe._rotation_blocked(context, s, 0, 5.0)
-    s.runs[0] = RobotRun(waiting="clearance", started=2.0, primitive=Primitive.SCAN)
-    assert not exe._rotation_blocked(context, s, 0, 5.0)
-    assert exe._rotation_blocked(context, s, 1, 5.0)
-    s.runs[0], s.runs[1] = RobotRun(), RobotRun(waiting="primitive",
+    s.runs[1] = RobotRun(phase=Phase.CLEARANCE, started=3.0, primitive=Primitive.ROTATE_LEFT)
+    assert exe.machine.parts.traffic.rotation_blocked(exe.readings(context), s.runs, 0, 5.0)
+    s.runs[0] = RobotRun(phase=Phase.CLEARANCE, started=2.0, primitive=Primitive.SCAN)
+    assert not exe.machine.parts.traffic.rotation_blocked(exe.readings(context), s.runs, 0, 5.0)
+    assert exe.machine.parts.traffic.rotation_blocked(exe.readings(context), s.runs, 1, 5.0)
+    s.runs[0], s.runs[1] = RobotRun(), RobotRun(phase=Phase.PRIMITIVE,
                                                 primitive=Primitive.ROTATE_BACK)
     exe.input("robot2", "ins_pose").FixValue(context, _centre(1, 1))  # diagonal: 0.85 m
-    assert not exe._rotation_blocked(context, s, 0, 5.0)
+    assert not exe.machine.parts.traffic.rotation_blocked(exe.readings(context), s.runs, 0, 5.0)
 
 
 def test_the_same_way_blocked_by_a_teammate_twice_is_an_ordinary_block(pair):
     exe, _ = pair
     run = RobotRun()
-    assert exe._first_block(run, (0, 1), 10.0)
-    assert not exe._first_block(run, (0, 1), 30.0)  # again within 60 s: go around
-    assert exe._first_block(run, (1, 0), 31.0)  # another way
-    assert exe._first_block(run, (0, 1), 100.0)  # long after
+    assert exe.machine.parts.traffic.first_block(run, (0, 1), 10.0)
+    assert not exe.machine.parts.traffic.first_block(run, (0, 1), 30.0)  # again within 60 s: go around
+    assert exe.machine.parts.traffic.first_block(run, (1, 0), 31.0)  # another way
+    assert exe.machine.parts.traffic.first_block(run, (0, 1), 100.0)  # long after
 
 
 def _single(mode="autonomous"):
@@ -292,7 +293,7 @@ def _finish(exe, context, s, primitive, state, seq, pose, t=4.0):
     run.seq, run.started, run.finished_at, run.start_pose = seq, 0.0, -1.0, tuple(pose)
     exe.input("robot1", "ins_pose").FixValue(context, pose)
     exe.input("robot1", "status").FixValue(context, [float(state), float(seq), 1.0])
-    return exe._poll_primitive(context, s, 0, t)
+    return exe.machine.runner.poll(exe.readings(context), s, 0, t)
 
 
 @pytest.mark.parametrize("mode", ["autonomous", "semi-autonomous"])
@@ -332,15 +333,15 @@ def test_a_robot_that_cannot_turn_drives_out_of_its_cell(yaw, drive, end):
     # Stuck turning twice in a row: a recovery drive (the other way is off the map), no record.
     assert _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 2, pose) is None
     run = s.runs[0]
-    assert run.primitive == drive and run.recovering
+    assert run.primitive == drive and run.detour == Detour.RECOVERY
     assert run.task_primitive == int(TaskPrimitive.ROTATE_LEFT)
     # The drive ends in the next cell: the task hears of its rotation from there, failed.
     exe.input("robot1", "ins_pose").FixValue(context, np.array([*end, 0.11, 0, 0, yaw]))
     exe.input("robot1", "status").FixValue(context, [float(Status.DONE), float(run.seq), 2.5])
-    rec = exe._poll_primitive(context, s, 0, 8.0)
+    rec = exe.machine.runner.poll(exe.readings(context), s, 0, 8.0)
     assert rec.primitive == TaskPrimitive.ROTATE_LEFT and rec.outcome == Outcome.ROTATED
     assert rec.pose == ((0, 1, 0) if yaw < 0.5 else (1, 0, 1))
-    assert rec.turn_failed and not run.recovering
+    assert rec.turn_failed and not run.detour == Detour.RECOVERY
     # Without a traversable cell behind or ahead there is no recovery drive.
     exe, context, s = _single()
     _finish(exe, context, s, Primitive.ROTATE_LEFT, Status.STUCK, 1, pose)
@@ -360,14 +361,14 @@ def test_a_move_blocked_twice_backs_off_and_maps_nothing_once_per_way():
     assert _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, 1, pose) is None  # retry
     assert _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, 2, pose) is None
     run = s.runs[0]
-    assert run.primitive == Primitive.BACKWARD and run.backing_off
+    assert run.primitive == Primitive.BACKWARD and run.detour == Detour.BACK_OFF
     assert run.task_primitive == int(TaskPrimitive.FORWARD)
     # It backs off into (0, 0): the task hears its FORWARD blocked, from there, no obstacle.
     exe.input("robot1", "ins_pose").FixValue(context, np.array([0.3, 0.9, 0.11, 0, 0, 0.0]))
     exe.input("robot1", "status").FixValue(context, [float(Status.DONE), float(run.seq), 2.5])
-    rec = exe._poll_primitive(context, s, 0, 8.0)
+    rec = exe.machine.runner.poll(exe.readings(context), s, 0, 8.0)
     assert rec.primitive == TaskPrimitive.FORWARD and rec.outcome == Outcome.BLOCKED
-    assert rec.pose[:2] == (0, 0) and rec.blocked_by_robot and not run.backing_off
+    assert rec.pose[:2] == (0, 0) and rec.blocked_by_robot and not run.detour == Detour.BACK_OFF
     # The same way blocked again soon after: an ordinary block (the map will learn it).
     s.team.iface._views[0].pose = (0, 1, 0)
     run.retries = 0  # (a new command)
@@ -387,22 +388,22 @@ def test_a_robot_off_its_cell_centre_re_centres_before_a_move_or_a_sweep():
 
     def command(task_primitive, x, y, t=1.0):
         exe.input("robot1", "ins_pose").FixValue(context, np.array([x, y, 0.11, 0, 0, 0.0]))
-        exe._command_primitive(context, s, run, 0, task_primitive, t)
+        exe.machine.runner.command(exe.readings(context), s, run, 0, task_primitive, t)
         return run.primitive
 
     # 0.15 m south of the row's centre line: CENTRE first, then the FORWARD.
-    assert command(TaskPrimitive.FORWARD, 0.3, 0.75) == Primitive.CENTRE and run.centring
+    assert command(TaskPrimitive.FORWARD, 0.3, 0.75) == Primitive.CENTRE and run.lead == Lead.CENTRE
     assert run.task_primitive == int(TaskPrimitive.FORWARD)
     exe.input("robot1", "ins_pose").FixValue(context, np.array([0.3, 0.9, 0.11, 0, 0, 0.0]))
     exe.input("robot1", "status").FixValue(context, [float(Status.DONE), float(run.seq), 5.0])
-    assert exe._poll_primitive(context, s, 0, 6.0) is None
-    assert run.primitive == Primitive.FORWARD and not run.centring
+    assert exe.machine.runner.poll(exe.readings(context), s, 0, 6.0) is None
+    assert run.primitive == Primitive.FORWARD and not run.lead == Lead.CENTRE
     assert run.outcomes == {"CENTRE:DONE": 1}
     # A CENTRE that ended STUCK is not a stuck report; the move follows all the same.
     command(TaskPrimitive.BACKWARD, 0.3, 1.05)
     assert run.primitive == Primitive.CENTRE
     exe.input("robot1", "status").FixValue(context, [float(Status.STUCK), float(run.seq), 5.0])
-    assert exe._poll_primitive(context, s, 0, 7.0) is None
+    assert exe.machine.runner.poll(exe.readings(context), s, 0, 7.0) is None
     assert run.primitive == Primitive.BACKWARD and run.stuck_reports == 0
     # Off-centre along the move only: no CENTRE (the move's target is the next cell's
     # centre); a sweep from there re-centres; near the centre nothing does.
@@ -424,31 +425,31 @@ def test_a_move_after_a_centre_waits_for_clearance_without_centring_again():
     off_centre = np.array([0.3, 0.75, 0.11, 0, 0, 0.0])  # 0.15 m south of the row's line
     exe.input("robot1", "ins_pose").FixValue(context, off_centre)
     wait = [False]
-    exe._must_wait = lambda *args: wait[0]
+    exe.machine.parts.traffic.must_wait = lambda *args: wait[0]
 
     def update(t):
         context.SetTime(t)
-        exe._update(context, context.get_mutable_state())
+        exe.machine.update(exe.readings(context), exe.get_state(context), t)
 
     # The CENTRE ends STUCK where it began; its FORWARD must wait for turning clearance.
-    exe._command_primitive(context, s, run, 0, TaskPrimitive.FORWARD, 1.0)
+    exe.machine.runner.command(exe.readings(context), s, run, 0, TaskPrimitive.FORWARD, 1.0)
     assert run.primitive == Primitive.CENTRE
     exe.input("robot1", "status").FixValue(context, [float(Status.STUCK), float(run.seq), 5.0])
     wait[0] = True
-    assert exe._poll_primitive(context, s, 0, 6.0) is None
-    assert run.waiting == "clearance" and run.primitive == Primitive.FORWARD
+    assert exe.machine.runner.poll(exe.readings(context), s, 0, 6.0) is None
+    assert run.phase == Phase.CLEARANCE and run.primitive == Primitive.FORWARD
     # Cleared: the FORWARD itself, not a second CENTRE from the same spot.
     wait[0] = False
     update(7.0)
-    assert run.waiting == "primitive" and run.primitive == Primitive.FORWARD
+    assert run.phase == Phase.PRIMITIVE and run.primitive == Primitive.FORWARD
     assert run.task_primitive == int(TaskPrimitive.FORWARD)
     # A CENTRE that waited for clearance itself is still a CENTRE once cleared.
     wait[0] = True
-    exe._command_primitive(context, s, run, 0, TaskPrimitive.SCAN, 8.0)
-    assert run.waiting == "clearance" and run.primitive == Primitive.CENTRE
+    exe.machine.runner.command(exe.readings(context), s, run, 0, TaskPrimitive.SCAN, 8.0)
+    assert run.phase == Phase.CLEARANCE and run.primitive == Primitive.CENTRE
     wait[0] = False
     update(9.0)
-    assert run.waiting == "primitive" and run.primitive == Primitive.CENTRE and run.centring
+    assert run.phase == Phase.PRIMITIVE and run.primitive == Primitive.CENTRE and run.lead == Lead.CENTRE
 
 
 def test_a_move_of_a_robot_yawed_off_the_task_heading_turns_back_first():
@@ -459,19 +460,19 @@ def test_a_move_of_a_robot_yawed_off_the_task_heading_turns_back_first():
     run = s.runs[0]
     yawed = np.array([0.3, 0.9, 0.11, 0.0, 0.0, -1.0])  # the task has it facing east
     exe.input("robot1", "ins_pose").FixValue(context, yawed)
-    exe._command_primitive(context, s, run, 0, TaskPrimitive.FORWARD, 1.0)
-    assert run.primitive == Primitive.ROTATE_FRONT and run.aligning
+    exe.machine.runner.command(exe.readings(context), s, run, 0, TaskPrimitive.FORWARD, 1.0)
+    assert run.primitive == Primitive.ROTATE_FRONT and run.lead == Lead.ALIGN
     # Turned back: the FORWARD follows.
     exe.input("robot1", "ins_pose").FixValue(context, np.array([0.3, 0.9, 0.11, 0, 0, 0.02]))
     exe.input("robot1", "status").FixValue(context, [float(Status.DONE), float(run.seq), 3.0])
-    assert exe._poll_primitive(context, s, 0, 4.0) is None
-    assert run.primitive == Primitive.FORWARD and not run.aligning
+    assert exe.machine.runner.poll(exe.readings(context), s, 0, 4.0) is None
+    assert run.primitive == Primitive.FORWARD and not run.lead == Lead.ALIGN
     # A robot that cannot turn back hears its move was blocked, with nothing mapped.
     exe.input("robot1", "ins_pose").FixValue(context, yawed)
-    exe._command_primitive(context, s, run, 0, TaskPrimitive.FORWARD, 6.0)
+    exe.machine.runner.command(exe.readings(context), s, run, 0, TaskPrimitive.FORWARD, 6.0)
     assert run.primitive == Primitive.ROTATE_FRONT
     exe.input("robot1", "status").FixValue(context, [float(Status.STUCK), float(run.seq), 3.0])
-    rec = exe._poll_primitive(context, s, 0, 9.0)
+    rec = exe.machine.runner.poll(exe.readings(context), s, 0, 9.0)
     assert rec.primitive == TaskPrimitive.FORWARD and rec.outcome == Outcome.BLOCKED
     assert rec.blocked_by_robot and rec.pose[:2] == (0, 0)
     # A blocked move's re-command turns back already from 25 deg off (a post caught it).
@@ -479,11 +480,11 @@ def test_a_move_of_a_robot_yawed_off_the_task_heading_turns_back_first():
     slewed = np.array([0.3, 0.9, 0.11, 0.0, 0.0, math.radians(25.0)])
     s.team.map.record_class(0, 0, 1, 0)
     assert _finish(exe, context, s, Primitive.FORWARD, Status.STUCK, 20, slewed, 12.0) is None
-    assert run.primitive == Primitive.ROTATE_FRONT and run.aligning
+    assert run.primitive == Primitive.ROTATE_FRONT and run.lead == Lead.ALIGN
     # Aligned already: no rotation first.
     exe.input("robot1", "ins_pose").FixValue(context, np.array([0.3, 0.9, 0.11, 0, 0, 0.5]))
-    exe._command_primitive(context, s, run, 0, TaskPrimitive.FORWARD, 10.0)
-    assert run.primitive == Primitive.FORWARD and not run.aligning
+    exe.machine.runner.command(exe.readings(context), s, run, 0, TaskPrimitive.FORWARD, 10.0)
+    assert run.primitive == Primitive.FORWARD and not run.lead == Lead.ALIGN
 
 
 def test_a_stall_against_a_teammate_is_not_counted_as_stuck():
@@ -518,18 +519,18 @@ def test_a_move_waits_while_a_teammate_drives_into_the_same_cell(pair):
     views = [NS(pose=(1, 0, 1)), NS(pose=(0, 1, 2))]
     s = NS(team=NS(iface=NS(view=lambda k: views[k])),
            runs=[RobotRun(primitive=Primitive.FORWARD),
-                 RobotRun(waiting="primitive", primitive=Primitive.FORWARD)])
-    assert exe._move_contested(context, s, 0, 5.0) and exe._must_wait(context, s, 0, 5.0)
+                 RobotRun(phase=Phase.PRIMITIVE, primitive=Primitive.FORWARD)])
+    assert exe.machine.parts.traffic.move_contested(s, 0, 5.0) and exe.machine.parts.traffic.must_wait(exe.readings(context), s, 0, 5.0)
     s.runs[1].primitive = Primitive.BACKWARD  # robot 2 backs into (0, 2): no conflict
-    assert not exe._move_contested(context, s, 0, 5.0)
-    s.runs[1] = RobotRun(waiting="yield", primitive=Primitive.FORWARD)  # retrying it soon
-    assert exe._move_contested(context, s, 0, 5.0)
+    assert not exe.machine.parts.traffic.move_contested(s, 0, 5.0)
+    s.runs[1] = RobotRun(phase=Phase.YIELD, primitive=Primitive.FORWARD)  # retrying it soon
+    assert exe.machine.parts.traffic.move_contested(s, 0, 5.0)
     # First come, first served between two waiting for the cell.
-    s.runs = [RobotRun(waiting="clearance", started=2.0, primitive=Primitive.FORWARD),
-              RobotRun(waiting="clearance", started=3.0, primitive=Primitive.FORWARD)]
-    assert not exe._move_contested(context, s, 0, 5.0)
-    assert exe._move_contested(context, s, 1, 5.0)
-    s.runs[1].done = True
-    assert not exe._move_contested(context, s, 0, 5.0) and not exe._move_contested(
-        context, NS(team=s.team, runs=[RobotRun(primitive=Primitive.FORWARD), s.runs[1]]), 0,
+    s.runs = [RobotRun(phase=Phase.CLEARANCE, started=2.0, primitive=Primitive.FORWARD),
+              RobotRun(phase=Phase.CLEARANCE, started=3.0, primitive=Primitive.FORWARD)]
+    assert not exe.machine.parts.traffic.move_contested(s, 0, 5.0)
+    assert exe.machine.parts.traffic.move_contested(s, 1, 5.0)
+    s.runs[1].phase = Phase.DONE
+    assert not exe.machine.parts.traffic.move_contested(s, 0, 5.0) and not exe.machine.parts.traffic.move_contested(
+        NS(team=s.team, runs=[RobotRun(primitive=Primitive.FORWARD), s.runs[1]]), 0,
         5.0)

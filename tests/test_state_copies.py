@@ -12,7 +12,7 @@ from maxq.domains import taxi
 from maxq.domains.usar.team_map import UNKNOWN, OccupancyGrid, TeamMap
 from maxq.maxq_q import MaxqLearner
 from maxq.random_stream import RandomStream
-from systems.maxq_executive import RobotRun
+from systems.executive import RobotRun
 from systems.mission_monitor import MonitorState, explored_fraction
 from worlds.spec import Terrain
 

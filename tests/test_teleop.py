@@ -103,7 +103,7 @@ def _executive_kwargs(mode: str) -> dict:
         return {}
     from diagrams.mission_runner import load_mission_learner
     from maxq.domains.usar.task import TaskConfig
-    from systems.maxq_executive import MaxqExecutiveConfig
+    from systems.executive import MaxqExecutiveConfig
 
     return dict(learner=load_mission_learner(None, mode), task=TaskConfig(control_mode=mode),
                 executive=MaxqExecutiveConfig(control_mode=mode))

@@ -1,0 +1,42 @@
+"""ExecutiveGrid: the world spec's cell grid as the executive reads the INS on it.
+
+Cells are (row, col), row 0 the north (+y) side; a task pose is (row, col, heading id), the
+heading id counting quarter turns from +x (:mod:`maxq.domains.usar.interface`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from maxq.domains.usar.interface import neighbour
+from systems.primitives import Primitive
+from systems.replay_interface import snap_pose
+
+
+@dataclasses.dataclass(frozen=True)
+class ExecutiveGrid:
+    """The grid: ``cell_size`` (in m) and ``num_rows`` (the spec's height)."""
+
+    cell_size: float
+    num_rows: int
+
+    def centre(self, cell) -> np.ndarray:
+        """World (x, y) of the centre of ``cell`` = (row, col) (in metres)."""
+        return np.array([(cell[1] + 0.5) * self.cell_size,
+                         (self.num_rows - cell[0] - 0.5) * self.cell_size])
+
+    def snapped(self, pose) -> tuple[int, int, int]:
+        """The task pose under an INS pose [x, y, z, roll, pitch, yaw]."""
+        return snap_pose(pose[0], pose[1], pose[5], cell_size=self.cell_size,
+                         num_rows=self.num_rows)
+
+
+def move_target(before, primitive: Primitive) -> tuple[int, tuple[int, int]]:
+    """(heading id, cell) a FORWARD/BACKWARD from task pose ``before`` goes to."""
+    move_h = before[2] if primitive == Primitive.FORWARD else (before[2] + 2) % 4
+    return move_h, neighbour(before[0], before[1], move_h)
+
+
+__all__ = ["ExecutiveGrid", "move_target"]

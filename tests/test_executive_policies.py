@@ -1,0 +1,93 @@
+"""The policy interface: the greedy frontier baseline and flat Q drive the 3D team through the
+same executive as the MAXQ learner (a short World 3 mission each), and a policy of one's own
+plugs in the same way."""
+
+import pytest
+
+from diagrams.mission_runner import MissionOptions, run_mission
+from maxq.domains.usar import task as T
+from maxq.domains.usar.experiments import load_policy, make_learner
+from systems.executive import (
+    FlatQPolicy,
+    FrontierPolicy,
+    MaxqExecutive,
+    MaxqPolicy,
+    TeamPolicy,
+    as_team_policy,
+)
+from worlds.spec import parse_world_spec
+
+FLAT_POLICY = "policies/usar_flat_q.npz"
+ROOM = parse_world_spec("""name: policy_room
+cell_size: 0.6
+wall_height: 1.0
+floor: |
+  #######
+  #1 . .#
+  #     #
+  #. . .#
+  #######
+""")
+
+
+def _mission(policy, seconds=90.0):
+    options = MissionOptions(world="world3", max_sim_time=seconds, out=None, progress=False,
+                             policy=None)
+    return run_mission(options, learner=policy).metrics
+
+
+@pytest.fixture(scope="module")
+def start_coverage():
+    """World 3's explored fraction after the first scan only (a policy that never moves)."""
+
+    class Scanner(TeamPolicy):
+        def act(self, team, robot):
+            return T.SCAN
+
+    return _mission(Scanner(), seconds=20.0)["explored_fraction"]
+
+
+@pytest.mark.parametrize("name", ["frontier", "flat-q"])
+def test_a_baseline_policy_drives_the_3d_robot_and_explores(name, start_coverage):
+    policy = FrontierPolicy(num_robots=1) if name == "frontier" else \
+        FlatQPolicy(load_policy(FLAT_POLICY, "flat-q")[0])
+    m = _mission(policy)
+    ex = m["executive"]["robot1"]
+    moved = ex["outcomes"].get("FORWARD:MOVED", 0) + ex["outcomes"].get("BACKWARD:MOVED", 0)
+    assert moved >= 3, ex["outcomes"]
+    assert ex["decisions"] >= 5 and ex["primitives"] >= 5
+    assert m["explored_fraction"] > start_coverage + 0.05
+    assert m["incapacitations"] == 0
+
+
+def test_a_learner_is_wrapped_in_the_maxq_policy_and_a_policy_passes_through():
+    learner = make_learner("maxq")
+    wrapped = as_team_policy(learner, num_robots=2, seed=3, learn=False)
+    assert isinstance(wrapped, MaxqPolicy) and wrapped.learner is learner
+    assert len(wrapped.executors) == 2 and not wrapped.executors[0].learn
+    frontier = FrontierPolicy(num_robots=2)
+    assert as_team_policy(frontier, num_robots=2) is frontier
+    assert frontier.robots[0] is not frontier.robots[1]
+
+
+def test_the_executive_holds_its_own_copy_of_the_policy():
+    policy = FrontierPolicy(num_robots=1)
+    exe = MaxqExecutive(ROOM, ["robot1"], policy, cell_size=0.6, num_rows=ROOM.height)
+    state = exe.get_state(exe.CreateDefaultContext())
+    assert isinstance(state.policy, FrontierPolicy) and state.policy is not policy
+    assert state.learner is None
+
+
+def test_the_flat_q_policy_claims_first_then_takes_its_greedy_action():
+    learner = load_policy(FLAT_POLICY, "flat-q")[0]
+    team = T.UsarTeam(ROOM, num_robots=1)
+    policy = FlatQPolicy(learner)
+    first = policy.act(team, 0)
+    s = team.states[0]
+    may_claim = not (s.mission_done or s.disabled or s.candidate is not None or
+                     s.claim is not None or s.claim_slots[0] is None)
+    assert (first == T.CLAIM_0) == may_claim
+    if may_claim:
+        team.step(0, first)
+    action = policy.act(team, 0)
+    assert action != T.CLAIM_0 and 0 <= action < len(T.ACTION_NAMES)
