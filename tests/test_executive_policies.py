@@ -2,6 +2,8 @@
 same executive as the MAXQ learner (a short World 3 mission each), and a policy of one's own
 plugs in the same way."""
 
+from pathlib import Path
+
 import pytest
 
 from diagrams.mission_runner import MissionOptions, run_mission
@@ -17,7 +19,7 @@ from systems.executive import (
 )
 from worlds.spec import parse_world_spec
 
-FLAT_POLICY = "policies/usar_flat_q.npz"
+FLAT_POLICY = Path(__file__).resolve().parents[1] / "policies" / "usar_flat_q.npz"
 ROOM = parse_world_spec("""name: policy_room
 cell_size: 0.6
 wall_height: 1.0

@@ -4,11 +4,16 @@ victim is tagged; a time limit still writes the metrics; the HTML replay renders
 
 import json
 from pathlib import Path
+from types import SimpleNamespace
 
-import numpy as np
 import pytest
 
 from diagrams.mission_runner import MissionOptions, run_mission
+from maxq.domains.usar.interface import Primitive as TaskPrimitive
+from maxq.domains.usar.team_map import TeamMap
+from systems.executive.config import MaxqExecutiveConfig
+from systems.executive.geometry import ExecutiveGrid
+from systems.executive.recovery import Recovery
 from systems.command_arbiter import AUTONOMY, decode_seq
 from systems.primitives import Primitive, Status
 from worlds.spec import parse_world_spec
@@ -192,15 +197,6 @@ def test_the_html_replay_renders_in_headless_chromium(short_run):
 
 
 def test_a_robot_that_cannot_turn_rocks_backward_and_forward_into_known_floor():
-    from types import SimpleNamespace
-
-    from maxq.domains.usar.interface import Primitive as TaskPrimitive
-    from maxq.domains.usar.team_map import TeamMap
-    from systems.executive.config import MaxqExecutiveConfig
-    from systems.executive.geometry import ExecutiveGrid
-    from systems.executive.recovery import Recovery
-    from systems.primitives import Primitive
-
     def drive(method, poses, known, *args):
         team_map = TeamMap(len(poses), [p[:2] for p in poses])
         for cell in known:

@@ -2,15 +2,17 @@
 MaxqExecutive's reading of the robot's sensors, without physics."""
 
 import math
+from types import SimpleNamespace as NS
 
 import numpy as np
 import pytest
 
 from maxq.domains.usar.experiments import make_learner
 from maxq.domains.usar.interface import Observation, Outcome, Primitive as TaskPrimitive
+from maxq.domains.usar.task import TaskConfig
 from systems.executive import Detour, Lead, MaxqExecutive, MaxqExecutiveConfig, Phase, RobotRun
 from systems.executive.traffic import TrafficRules
-from systems.primitives import Primitive
+from systems.primitives import Primitive, Status
 from systems.replay_interface import (
     WAIT,
     NeedPrimitive,
@@ -209,8 +211,6 @@ def test_a_move_blocked_near_a_teammate_yields(pair):
 
 
 def test_a_move_a_teammate_blocked_teaches_the_map_no_obstacle():
-    from maxq.domains.usar.task import TaskConfig
-
     team = replay_team(PAIR, [(0, 0, 0), (1, 3, 0)],
                        config=TaskConfig(bump_marks="edge"))  # as the executive sets it
     iface = team.iface
@@ -228,8 +228,6 @@ def test_a_move_a_teammate_blocked_teaches_the_map_no_obstacle():
 
 
 def test_a_robot_with_nothing_reachable_stands_by_while_a_teammate_explores():
-    from types import SimpleNamespace as NS
-
     def state(**kw):
         return NS(fallen=False, disabled=False, **kw)
 
@@ -245,8 +243,6 @@ def test_a_robot_with_nothing_reachable_stands_by_while_a_teammate_explores():
 
 
 def test_a_rotation_waits_while_a_teammate_next_to_it_turns(pair):
-    from types import SimpleNamespace as NS
-
     exe, context = pair
     exe.input("robot1", "ins_pose").FixValue(context, _centre(0, 0))
     exe.input("robot2", "ins_pose").FixValue(context, _centre(0, 1))
@@ -286,8 +282,6 @@ def _single(mode="autonomous"):
 
 def _finish(exe, context, s, primitive, state, seq, pose, t=4.0):
     """Robot 1's ``primitive`` (commanded with ``seq``) finished with ``state`` at ``pose``."""
-    from maxq.domains.usar.interface import Primitive as TaskPrimitive
-
     run = s.runs[0]
     run.primitive, run.task_primitive = primitive, int(TaskPrimitive[primitive.name])
     run.seq, run.started, run.finished_at, run.start_pose = seq, 0.0, -1.0, tuple(pose)
@@ -298,8 +292,6 @@ def _finish(exe, context, s, primitive, state, seq, pose, t=4.0):
 
 @pytest.mark.parametrize("mode", ["autonomous", "semi-autonomous"])
 def test_a_robot_stuck_three_times_in_a_row_asks_for_help_only_semi_autonomously(mode):
-    from systems.primitives import Status
-
     exe, context, s = _single(mode)
     pose = np.array([0.3, 0.9, 0.11, 0.0, 0.0, 0.0])  # cell (0, 0), facing east
 
@@ -322,8 +314,6 @@ def test_a_robot_that_cannot_turn_drives_out_of_its_cell(yaw, drive, end):
     # The recovery drive is judged from the heading the robot faces now (the move controller
     # drives along the grid heading nearest its yaw), and, no move of the task's, it is not
     # preceded by a turn back to the task's heading.
-    from maxq.domains.usar.interface import Primitive as TaskPrimitive
-    from systems.primitives import Status
 
     exe, context, s = _single()
     s.team.map.record_class(0, 0, 1, 0)  # the map holds (0, 1), east, and (1, 0), south, open
@@ -350,8 +340,6 @@ def test_a_robot_that_cannot_turn_drives_out_of_its_cell(yaw, drive, end):
 
 
 def test_a_move_blocked_twice_backs_off_and_maps_nothing_once_per_way():
-    from maxq.domains.usar.interface import Primitive as TaskPrimitive
-    from systems.primitives import Status
 
     exe, context, s = _single()
     for cell in ((0, 0), (0, 1), (0, 2)):
@@ -379,8 +367,6 @@ def test_a_move_blocked_twice_backs_off_and_maps_nothing_once_per_way():
 
 
 def test_a_robot_off_its_cell_centre_re_centres_before_a_move_or_a_sweep():
-    from maxq.domains.usar.interface import Primitive as TaskPrimitive
-    from systems.primitives import Status
 
     exe, context, s = _single()
     run = s.runs[0]
@@ -416,8 +402,6 @@ def test_a_robot_off_its_cell_centre_re_centres_before_a_move_or_a_sweep():
 
 
 def test_a_move_after_a_centre_waits_for_clearance_without_centring_again():
-    from maxq.domains.usar.interface import Primitive as TaskPrimitive
-    from systems.primitives import Status
 
     exe, context, s = _single()
     run = s.runs[0]
@@ -453,8 +437,6 @@ def test_a_move_after_a_centre_waits_for_clearance_without_centring_again():
 
 
 def test_a_move_of_a_robot_yawed_off_the_task_heading_turns_back_first():
-    from maxq.domains.usar.interface import Primitive as TaskPrimitive
-    from systems.primitives import Status
 
     exe, context, s = _single()
     run = s.runs[0]
@@ -488,8 +470,6 @@ def test_a_move_of_a_robot_yawed_off_the_task_heading_turns_back_first():
 
 
 def test_a_stall_against_a_teammate_is_not_counted_as_stuck():
-    from systems.primitives import Status
-
     exe = MaxqExecutive(PAIR, ["robot1", "robot2"], make_learner("maxq"), cell_size=0.6,
                         num_rows=PAIR.height,
                         config=MaxqExecutiveConfig(control_mode="semi-autonomous"))
@@ -511,8 +491,6 @@ def test_a_stall_against_a_teammate_is_not_counted_as_stuck():
 def test_a_move_waits_while_a_teammate_drives_into_the_same_cell(pair):
     """Robots 1 and 2 of World 3 seed 0 were commanded into one free cell half a second apart
     and wedged there; a move into the cell a teammate's move goes to waits for it."""
-    from types import SimpleNamespace as NS
-
     exe, context = pair
     # Robot 1 in (1, 0) facing north (heading 1), robot 2 in (0, 1) facing west (heading 2):
     # both FORWARDs go to (0, 0).

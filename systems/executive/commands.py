@@ -25,9 +25,9 @@ from maxq.domains.usar.interface import Outcome
 from maxq.domains.usar.interface import Primitive as TaskPrimitive
 from systems.executive.geometry import move_target
 from systems.executive.outcomes import MOVES
+from systems.executive.recovery import yaw_off
 from systems.executive.run import Detour, Lead, Phase, RobotRun
 from systems.executive.traffic import ROTATIONS
-from systems.executive.recovery import yaw_off
 from systems.primitives import Primitive, Status, primitive_by_name
 from systems.replay_interface import PrimitiveRecord
 

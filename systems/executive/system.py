@@ -38,7 +38,7 @@ from maxq.domains.usar.task import TaskConfig
 from systems.executive.config import MaxqExecutiveConfig
 from systems.executive.geometry import ExecutiveGrid
 from systems.executive.phases import ExecutiveParts, PhaseMachine
-from systems.executive.policy import TeamPolicy, as_team_policy
+from systems.executive.policy import as_team_policy
 from systems.executive.readings import Readings, RobotInputs
 from systems.executive.run import INIT_ACTION, Phase, RobotRun
 from systems.executive.state import Decision, ExecutiveState
@@ -238,4 +238,4 @@ class MaxqExecutive(LeafSystem):
         self._machine.update(self.readings(context), s, float(context.get_time()))
 
 
-__all__ = ["MaxqExecutive", "POSE_SIZE", "TeamPolicy"]
+__all__ = ["MaxqExecutive", "POSE_SIZE"]
