@@ -99,7 +99,9 @@ class FlatQPolicy(TeamPolicy):
     """The greedy policy of a trained :class:`maxq.flat_q.FlatQLearner` (``learner``, e.g. from
     :func:`maxq.domains.usar.experiments.load_policy` with ``"flat-q"``): a robot that may claim
     a sub-scene claims the nearest one (CLAIM_0, as :class:`FlatUsarMDP` does for the learner in
-    training), otherwise it takes the flat action of the highest Q."""
+    training), otherwise it takes the flat action of the highest Q. (All flat actions are
+    available in every state, as in training: the shipped policy, like its cell-level
+    evaluation, comes to repeat ``dismiss`` without a candidate until the step limit.)"""
 
     def __init__(self, learner):
         self.learner = learner
