@@ -30,7 +30,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from diagrams.rescue import MakeRescueDiagram, RescueDiagram
 from diagrams.scenario import Scenario
 from systems.frontier_map import FrontierMap, FrontierMapConfig
-from maxq.domains.usar.task import TaskConfig
+from maxq.domains.usar.task_config import TaskConfig
 from systems.command_arbiter import AUTONOMY, CommandArbiter, encode_seq
 from systems.human_operator import HumanOperator, HumanOperatorConfig
 from systems.maxq_executive import MaxqExecutive, MaxqExecutiveConfig

@@ -29,7 +29,7 @@ from diagrams.mission import MakeMissionDiagram
 from diagrams.mission_batch import write_atomic
 from diagrams.rescue import MakeSimulator, resolve_world
 from diagrams.scenario import RobotConfig, Scenario
-from maxq.domains.usar.task import CONTROL_MODES, TaskConfig
+from maxq.domains.usar.task_config import CONTROL_MODES, TaskConfig
 from systems.human_operator import HumanOperatorConfig
 from worlds.spec import load_world_spec
 from systems.maxq_executive import MaxqExecutiveConfig, SUMMARY_FIELDS

@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from maxq.domains.usar.hierarchy import build_hierarchy, draw_hierarchy
-from maxq.domains.usar.task import CONTROL_MODES
+from maxq.domains.usar.task_config import CONTROL_MODES
 
 
 def main(argv: list[str] | None = None) -> int:

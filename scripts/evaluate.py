@@ -28,7 +28,7 @@ from tqdm import tqdm
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.baselines import GreedyFrontier
 from maxq.domains.usar.domain import DomainConfig
-from maxq.domains.usar.task import CONTROL_MODES
+from maxq.domains.usar.task_config import CONTROL_MODES
 from worlds.spec import load_world_spec
 
 

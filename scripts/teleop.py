@@ -104,7 +104,7 @@ def main(argv=None) -> dict:
     mission_kwargs = {}
     if semi:
         from diagrams.mission_runner import load_mission_learner
-        from maxq.domains.usar.task import TaskConfig
+        from maxq.domains.usar.task_config import TaskConfig
         from systems.maxq_executive import MaxqExecutiveConfig
 
         policy = None if args.untrained else (args.policy or DEFAULT_POLICY)

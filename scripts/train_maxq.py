@@ -22,7 +22,7 @@ import numpy as np
 
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.domain import DomainConfig
-from maxq.domains.usar.task import CONTROL_MODES
+from maxq.domains.usar.task_config import CONTROL_MODES
 
 
 def plot_curve(path: Path, curve: list[dict], label: str) -> None:

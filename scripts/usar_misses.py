@@ -13,7 +13,7 @@ from pathlib import Path
 
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.diagnosis import diagnose
-from maxq.domains.usar.task import CONTROL_MODES
+from maxq.domains.usar.task_config import CONTROL_MODES
 
 
 def main(argv=None) -> int:

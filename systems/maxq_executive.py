@@ -96,13 +96,10 @@ from maxq.domains.usar.interface import Detection, Observation, Outcome, neighbo
 from maxq.domains.usar.interface import Primitive as TaskPrimitive
 from maxq.domains.usar.operator import ScriptedOperator
 from maxq.domains.usar.team_map import TRAVERSABLE
-from maxq.domains.usar.task import (
-    ACTION_NAMES,
-    CONTROL_MODES,
-    TaskConfig,
-    UsarTeam,
-    mission_over,
-)
+from maxq.domains.usar.actions import ACTION_NAMES
+from maxq.domains.usar.features import mission_over
+from maxq.domains.usar.task_config import CONTROL_MODES, TaskConfig
+from maxq.domains.usar.team import UsarTeam
 from systems.command_arbiter import HelpReason
 from systems.primitives import COMMAND_SIZE, STATUS_SIZE, Primitive, Status, primitive_by_name
 from systems.replay_interface import (
@@ -980,7 +977,7 @@ class MaxqExecutive(LeafSystem):
         team, run, iface = s.team, s.runs[k], s.team.iface
         for _ in range(self._config.max_instant_decisions):
             if run.action is None:
-                team.states[k] = team.analyse(k)  # teammates changed the map meanwhile
+                team.refresh_state(k)  # teammates changed the map meanwhile
                 if mission_over(team.states[k], self._config.control_mode):
                     if self._stands_by(s, k):
                         self._stand_by(run, t)
@@ -996,8 +993,8 @@ class MaxqExecutive(LeafSystem):
             iface.begin_pass(k)
             try:
                 if run.action == _INIT:
-                    team._sense(k)
-                    team.states[k] = team.analyse(k)
+                    team.sense(k)
+                    team.refresh_state(k)
                     reward, term, trunc = None, False, False
                 else:
                     reward, term, trunc = team.step(k, run.action)

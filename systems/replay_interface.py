@@ -271,7 +271,7 @@ class RemoteOperator:
     def take_control(self, team, robot: int) -> int:
         n = team.iface.hand_over(robot)
         for _ in range(n):
-            team._sense(robot)
+            team.sense(robot)
         return n
 
 

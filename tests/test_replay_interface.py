@@ -206,7 +206,8 @@ def test_a_move_blocked_near_a_teammate_yields(pair):
 
 
 def test_a_move_a_teammate_blocked_teaches_the_map_no_obstacle():
-    from maxq.domains.usar.task import TaskConfig, UsarTeam
+    from maxq.domains.usar.task_config import TaskConfig
+    from maxq.domains.usar.team import UsarTeam
 
     iface = ReplayRescue(PAIR, [(0, 0, 0), (1, 3, 0)])
     iface.bootstrapping = True  # as the executive builds its team: no first scans
@@ -220,7 +221,7 @@ def test_a_move_a_teammate_blocked_teaches_the_map_no_obstacle():
                                         pose=(0, 0, 0), clock=3.4,
                                         blocked_by_robot=blocked_by_robot))
         iface.begin_pass(0)
-        s = team.analyse(0)
+        s = team.refresh_state(0)
         team._move(0, s, 0, forward=True)
         assert iface.blocked_by_robot(0) == blocked_by_robot
         assert team.map.view(0).wall_at(0, 0, 0) == wall

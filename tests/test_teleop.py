@@ -102,7 +102,7 @@ def _executive_kwargs(mode: str) -> dict:
     if mode != "semi-autonomous":
         return {}
     from diagrams.mission_runner import load_mission_learner
-    from maxq.domains.usar.task import TaskConfig
+    from maxq.domains.usar.task_config import TaskConfig
     from systems.maxq_executive import MaxqExecutiveConfig
 
     return dict(learner=load_mission_learner(None, mode), task=TaskConfig(control_mode=mode),

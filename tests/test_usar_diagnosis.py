@@ -5,8 +5,9 @@ import pytest
 
 from maxq.domains.usar import diagnosis as Dg
 from maxq.domains.usar import experiments as E
-from maxq.domains.usar import task as T
+from maxq.domains.usar import team as Tm
 from maxq.domains.usar.domain import UsarDomain
+from maxq.domains.usar.team import UsarTeam
 from worlds.spec import parse_world_spec
 
 
@@ -23,7 +24,7 @@ def test_recording_leaves_missions_unchanged_and_accounts_for_all_time():
     plain = E.mission_team("frontier", spec, seed=0, control_mode="semi-autonomous")
     with Dg.recording():
         team = E.mission_team("frontier", spec, seed=0, control_mode="semi-autonomous")
-    assert T.UsarDomain is UsarDomain  # patched back
+    assert Tm.UsarDomain is UsarDomain  # patched back
     assert team.metrics() == plain.metrics()
     tb = Dg.time_breakdown(team)
     assert sum(tb["all"]["seconds"].values()) == pytest.approx(team.iface.clock(0))
@@ -44,9 +45,9 @@ def test_diagnose_counts_every_missed_victim(trained):
 
 def test_miss_causes_on_hand_made_worlds():
     far = parse_world_spec("name: t\nfloor: |\n  #########\n  #1 . . v#\n  #########\n")
-    team = T.UsarTeam(far, seed=0)  # one scan at the start: (0, 2) is still a frontier
+    team = UsarTeam(far, seed=0)  # one scan at the start: (0, 2) is still a frontier
     assert Dg.classify_miss(team, (0, 3)) == "frontier_left"
     team.iface.fallen[0] = True
     assert Dg.classify_miss(team, (0, 3)) == "incapacitated"
     walled = parse_world_spec("name: t\nfloor: |\n  #######\n  #1 .#v#\n  #######\n")
-    assert Dg.classify_miss(T.UsarTeam(walled, seed=0), (0, 2)) == "enclosed"
+    assert Dg.classify_miss(UsarTeam(walled, seed=0), (0, 2)) == "enclosed"

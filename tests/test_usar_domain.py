@@ -5,7 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from maxq.domains.usar import task as T
+from maxq.domains.usar.actions import CLAIM_0, DISMISS, NAV_FORWARD, SCAN, TAG, nav_action
+from maxq.domains.usar.features import HIGH_CERTAINTY_BUCKET, VI_SCAN_BUCKETS
+from maxq.domains.usar.task_config import Rewards, TaskConfig
+from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.baselines import GreedyFrontier, run_policy_mission
 from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig, UsarDomain
 from maxq.domains.usar.interface import Outcome, Primitive
@@ -119,7 +122,7 @@ def test_far_walls_are_seen_across_a_neighbour_and_close_the_frontier_beyond():
     assert hidden.observe_neighbours(0).far_walls == (False,) * 4
     # The task writes them into the map (its first scan, at the start): no frontier north of
     # row 0, south of row 2 or west of (1, 1) is left; east of (1, 3) the row is a frontier.
-    team = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    team = UsarTeam(world, domain_config=PERFECT, seed=0)
     grid = team.map.view(0)
     assert grid.wall_at(1, 1, 2) and grid.wall_at(0, 2, NORTH) and grid.wall_at(2, 2, SOUTH)
     frontier = {cell for cluster in frontier_clusters(grid) for cell in cluster.cells}
@@ -254,29 +257,29 @@ OPEN3 = spec("""
 
 
 def team_on(world, **kw):
-    cfg = kw.pop("config", T.TaskConfig())
-    return T.UsarTeam(world, config=cfg, domain_config=kw.pop("domain_config", PERFECT), seed=0)
+    cfg = kw.pop("config", TaskConfig())
+    return UsarTeam(world, config=cfg, domain_config=kw.pop("domain_config", PERFECT), seed=0)
 
 
 def test_reward_move_into_unvisited_in_desired_direction_and_collision():
     team = team_on(OPEN3)
     rw = team.config.rewards
-    team.step(0, T.CLAIM_0)
+    team.step(0, CLAIM_0)
     s = team.states[0]
     assert s.claim is not None
     d = int(np.argmin(s.cones))
     assert s.nav[d] >= 0 and s.desired_heading[d] >= 0
     turn = (s.desired_heading[d] - team.iface.pose(0)[2]) % 4
     if turn:
-        reward, _, _ = team.step(0, T.nav_action(d, turn - 1))  # rotate: a step cost
+        reward, _, _ = team.step(0, nav_action(d, turn - 1))  # rotate: a step cost
         assert reward == rw.step
-    reward, _, _ = team.step(0, T.nav_action(d, T.NAV_FORWARD))
+    reward, _, _ = team.step(0, nav_action(d, NAV_FORWARD))
     assert reward == rw.move_unvisited_desired
     # Collide: face the victim (south of the start) and drive.
     team2 = team_on(OPEN3)
     team2.iface.execute(0, Primitive.ROTATE_RIGHT)
-    team2.states[0] = team2.analyse(0)
-    reward, _, _ = team2.step(0, T.nav_action(0, T.NAV_FORWARD))
+    team2.refresh_state(0)
+    reward, _, _ = team2.step(0, nav_action(0, NAV_FORWARD))
     assert reward == rw.collision
 
 
@@ -286,19 +289,19 @@ def test_reward_tags_and_dismissals():
 #1 v x#
 #######
 """)
-    rw = T.Rewards()
+    rw = Rewards()
     team = team_on(world, domain_config=DomainConfig(confusion=PERFECT_CONFUSION, detect_p1=1.0,
                                                      victim_high_certainty=1.0))
     s = team.states[0]
     assert s.candidate == (0, 1)
-    team.step(0, T.SCAN)  # a second high-certainty report: the evidence is high
-    reward, terminated, _ = team.step(0, T.TAG)
+    team.step(0, SCAN)  # a second high-certainty report: the evidence is high
+    reward, terminated, _ = team.step(0, TAG)
     # Tagging the last candidate with nothing left to explore also completes the mission.
     assert terminated
     assert reward == rw.tag_correct + rw.tag_high_certainty + rw.mission_complete
     assert team.iface.victims_found() == 1 and team.iface.false_tags() == 0
     team2 = team_on(world, domain_config=DomainConfig(confusion=PERFECT_CONFUSION, detect_p1=1.0))
-    reward, _, _ = team2.step(0, T.DISMISS)
+    reward, _, _ = team2.step(0, DISMISS)
     assert reward == rw.dismiss_victim + rw.mission_complete
 
 
@@ -312,11 +315,11 @@ def test_mission_completion_reward_and_termination():
     rw = team.config.rewards
     # Both cells are known, but the edges around the east cell are not: it is a frontier spot.
     assert team.explored_fraction() == 1.0 and not team.states[0].mission_done
-    team.step(0, T.CLAIM_0)
+    team.step(0, CLAIM_0)
     s = team.states[0]
     d = int(np.argmin(s.cones))
     assert (s.desired_heading[d] - team.iface.pose(0)[2]) % 4 == 0  # already facing east
-    reward, terminated, truncated = team.step(0, T.nav_action(d, T.NAV_FORWARD))
+    reward, terminated, truncated = team.step(0, nav_action(d, NAV_FORWARD))
     assert terminated and not truncated and team.states[0].mission_done
     assert reward == (rw.move_unvisited_desired + rw.subscene_explored
                       + rw.unvisited_regions_explored + rw.mission_complete)
@@ -332,7 +335,7 @@ def test_greedy_frontier_explores_a_hand_made_scene():
 #. . v#. R .#
 #############
 """)
-    team = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    team = UsarTeam(world, domain_config=PERFECT, seed=0)
     g = GreedyFrontier()
     m = run_policy_mission(team, [g.act])
     assert m["explored_fraction"] == 1.0
@@ -355,7 +358,7 @@ def test_weak_report_from_afar_waits_until_the_robot_is_next_to_the_candidate():
     grid = team.map.view(0)
     assert float(grid.victim_llr[grid.index(0, 2)]) > 0  # reported, weakly
     assert team.states[0].candidate is None and team.states[0].vi == -1
-    team.step(0, T.nav_action(0, T.NAV_FORWARD))
+    team.step(0, nav_action(0, NAV_FORWARD))
     s = team.states[0]
     assert team.iface.pose(0)[:2] == (0, 1)
     assert s.candidate == (0, 2) and s.vi >= 0
@@ -363,6 +366,6 @@ def test_weak_report_from_afar_waits_until_the_robot_is_next_to_the_candidate():
     far = team_on(world, domain_config=DomainConfig(confusion=PERFECT_CONFUSION, detect_p1=1.0,
                                                     detect_decay=100.0,
                                                     victim_high_certainty=1.0))
-    far.step(0, T.SCAN)
+    far.step(0, SCAN)
     assert far.states[0].candidate == (0, 2)
-    assert far.states[0].vi // T.VI_SCAN_BUCKETS >= T.HIGH_CERTAINTY_BUCKET
+    assert far.states[0].vi // VI_SCAN_BUCKETS >= HIGH_CERTAINTY_BUCKET

@@ -5,7 +5,10 @@ import math
 
 import pytest
 
-from maxq.domains.usar import task as T
+from maxq.domains.usar.actions import CLAIM_0, NAV_BACKWARD, NAV_FORWARD, NAV_TURN_LEFT, nav_action
+from maxq.domains.usar.features import HIGH_CERTAINTY_LLR, VI_SCAN_BUCKETS, evidence_bucket
+from maxq.domains.usar.task_config import TaskConfig
+from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig, Durations, UsarDomain
 from maxq.domains.usar.hierarchy import build_hierarchy, off_axis
 from maxq.domains.usar.interface import Primitive
@@ -79,9 +82,9 @@ def test_durations_match_the_3d_robot():
 
 
 def test_no_scan_after_a_move_onto_a_cell_whose_neighbours_are_all_known():
-    team = T.UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)
+    team = UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)
     scans = count_scans(team)
-    fwd, back = T.nav_action(0, T.NAV_FORWARD), T.nav_action(0, T.NAV_BACKWARD)
+    fwd, back = nav_action(0, NAV_FORWARD), nav_action(0, NAV_BACKWARD)
     team.step(0, fwd)  # onto (0, 1): (0, 2) is unknown -> SCAN
     assert scans["scans"] == 1
     team.step(0, fwd)  # onto (0, 2): (0, 3) unknown -> SCAN
@@ -90,7 +93,7 @@ def test_no_scan_after_a_move_onto_a_cell_whose_neighbours_are_all_known():
     assert team.iface.pose(0)[:2] == (0, 1)
     assert scans["scans"] == 2
     # The old rule scans after every move.
-    always = T.UsarTeam(CORRIDOR, config=T.TaskConfig(scan_after_move="always"),
+    always = UsarTeam(CORRIDOR, config=TaskConfig(scan_after_move="always"),
                         domain_config=PERFECT, seed=0)
     scans = count_scans(always)
     for a in (fwd, fwd, back):
@@ -99,8 +102,8 @@ def test_no_scan_after_a_move_onto_a_cell_whose_neighbours_are_all_known():
 
 
 def test_scan_after_a_move_when_a_victim_candidate_is_in_range():
-    team = T.UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)
-    fwd, back = T.nav_action(0, T.NAV_FORWARD), T.nav_action(0, T.NAV_BACKWARD)
+    team = UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)
+    fwd, back = nav_action(0, NAV_FORWARD), nav_action(0, NAV_BACKWARD)
     team.step(0, fwd)
     team.step(0, fwd)
     # Weak evidence of a victim at (0, 3) (known open here, but the sensor may know better).
@@ -112,7 +115,7 @@ def test_scan_after_a_move_when_a_victim_candidate_is_in_range():
 
 def test_scan_rule_is_validated():
     with pytest.raises(ValueError, match="scan_after_move"):
-        T.TaskConfig(scan_after_move="sometimes").validate()
+        TaskConfig(scan_after_move="sometimes").validate()
 
 
 def open_grid(n: int = 4) -> OccupancyGrid:
@@ -162,19 +165,19 @@ def test_a_route_through_a_hard_turn_cell_arrives_along_the_axis_it_leaves_on():
 
 
 def test_a_back_and_forth_cycle_stalls_the_direction():
-    team = T.UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)
-    team.step(0, T.CLAIM_0)
-    fwd, back = T.nav_action(0, T.NAV_FORWARD), T.nav_action(0, T.NAV_BACKWARD)
+    team = UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)
+    team.step(0, CLAIM_0)
+    fwd, back = nav_action(0, NAV_FORWARD), nav_action(0, NAV_BACKWARD)
     team.step(0, fwd)  # new cells: progress
     for k in range(2 * team.config.navigate_budget + 4):
         if k % 2 == 1:
             assert team.states[0].desired_heading[EAST] == EAST  # FORWARD follows the plan
         team.step(0, back if k % 2 == 0 else fwd)
-        if EAST in team.stalled[0]:
+        if EAST in team.robots[0].stalled:
             break
     # Each FORWARD is along the plan but starts as far from the frontier as the last one: no
     # progress, so the budget runs out (the old rule reset it on every step along the plan).
-    assert EAST in team.stalled[0]
+    assert EAST in team.robots[0].stalled
     assert team.states[0].nav[EAST] < 0
 
 
@@ -186,11 +189,11 @@ def test_turn_is_offered_only_across_the_planned_axis_and_there_is_no_half_turn(
     assert names["Backward(East)"].children == ("B(East)",)
     assert names["Turn(East)"].children == ("RotateLeft(East)", "RotateRight(East)")
     assert "RotateBack(East)" not in names
-    team = T.UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)
-    team.step(0, T.CLAIM_0)
+    team = UsarTeam(CORRIDOR, domain_config=PERFECT, seed=0)
+    team.step(0, CLAIM_0)
     s = team.states[0]
     assert s.nav[EAST] >= 0 and not off_axis(s, EAST)  # facing east along the corridor
-    team.step(0, T.nav_action(EAST, T.NAV_TURN_LEFT))  # now facing north, across the axis
+    team.step(0, nav_action(EAST, NAV_TURN_LEFT))  # now facing north, across the axis
     assert team.iface.pose(0)[2] == NORTH
     assert off_axis(team.states[0], EAST)
 
@@ -201,8 +204,8 @@ def test_victim_identification_never_acts_against_its_evidence():
     from maxq.domains.usar.hierarchy import dismiss_supported, tag_supported
 
     def state(llr, scans):
-        bucket = T._evidence_bucket(llr)
-        return SimpleNamespace(vi=bucket * T.VI_SCAN_BUCKETS + min(scans, T.VI_SCAN_BUCKETS - 1),
+        bucket = evidence_bucket(llr)
+        return SimpleNamespace(vi=bucket * VI_SCAN_BUCKETS + min(scans, VI_SCAN_BUCKETS - 1),
                                candidate_llr=llr)
 
     # One high-certainty report (what a decoy's false alarm gives too) is not enough to tag.
@@ -218,7 +221,7 @@ def test_victim_identification_never_acts_against_its_evidence():
     assert not tag_supported(SimpleNamespace(vi=-1, candidate_llr=0.0))
     # The frontier baseline tags from the same evidence: not on one false alarm either.
     from maxq.domains.usar.baselines import GreedyFrontier
-    assert GreedyFrontier().tag_llr == T.HIGH_CERTAINTY_LLR == 3.0
+    assert GreedyFrontier().tag_llr == HIGH_CERTAINTY_LLR == 3.0
     assert single_high < GreedyFrontier().tag_llr <= 3.5
     names = {n.name: n for n in build_hierarchy("autonomous").nodes}
     assert names["VictimIdentification"].children == ("TagCandidate", "Scan",
@@ -231,9 +234,9 @@ def test_an_obstacle_read_by_one_sweep_gets_a_second_look():
 #1 . R .#
 #########
 """)
-    team = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    team = UsarTeam(world, domain_config=PERFECT, seed=0)
     scans = count_scans(team)
-    fwd, back = T.nav_action(0, T.NAV_FORWARD), T.nav_action(0, T.NAV_BACKWARD)
+    fwd, back = nav_action(0, NAV_FORWARD), nav_action(0, NAV_BACKWARD)
     team.step(0, fwd)  # onto (0, 1): (0, 2) unknown -> SCAN, it reads large rubble
     assert team.map.merged.class_at(0, 2) == Terrain.NON_CLIMBABLE and scans["scans"] == 1
     team.step(0, back)  # (0, 0): swept, nothing new -> no SCAN

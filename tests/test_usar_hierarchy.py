@@ -5,7 +5,11 @@ import numpy as np
 import pytest
 
 from maxq.domains.usar import experiments as E
-from maxq.domains.usar import task as T
+from maxq.domains.usar.actions import CLAIM_0, NAV_FORWARD, REQUEST_HUMAN, nav_action
+from maxq.domains.usar.features import RobotState
+from maxq.domains.usar.robot_mdp import UsarRobotMDP
+from maxq.domains.usar.task_config import Rewards, TaskConfig
+from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.baselines import GreedyFrontier, run_policy_mission
 from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig
 from maxq.domains.usar.gym_env import UsarGymEnv
@@ -15,14 +19,14 @@ from worlds.random_scene import random_world_spec
 from worlds.spec import load_world_spec, parse_world_spec
 
 
-def state(**kw) -> T.RobotState:
+def state(**kw) -> RobotState:
     base = dict(robot=0, step=0, disabled=False, fallen=False, nav=(-1, 5, -1, -1),
                 nav_rotation=(0, 1, 0, 0), desired_heading=(-1, 1, -1, -1),
                 front_blocked=(False,) * 4, behind=(3,) * 4, ntu=0, root=0, ss=0, vi=-1, candidate=None,
                 claim=(0, 0), claim_slots=((0, 0), None), cones=(np.inf, 2.0, np.inf, np.inf),
                 mission_done=False, served=False, frontier_cells=3, moved=False)
     base.update(kw)
-    return T.RobotState(**base)
+    return RobotState(**base)
 
 
 @pytest.fixture(scope="module")
@@ -76,7 +80,7 @@ def test_subtask_terminations(hierarchy):
 
 
 def test_pseudo_rewards_are_table_2_exits(hierarchy):
-    rw = T.Rewards()
+    rw = Rewards()
     assert hierarchy.node("SearchSubscene").non_goal_pseudo_reward == rw.subscene_left_unexplored
     assert hierarchy.node("NavigateToUnvisitedRegions").non_goal_pseudo_reward == \
         rw.unvisited_regions_left
@@ -139,19 +143,19 @@ def test_team_shares_the_map_claims_different_subscenes_and_explores_faster():
     spec = load_world_spec("world3")
     times = {}
     for robots in (1, 3):
-        team = T.UsarTeam(spec, num_robots=robots, domain_config=DomainConfig(
+        team = UsarTeam(spec, num_robots=robots, domain_config=DomainConfig(
             confusion=PERFECT_CONFUSION, stuck_probability=0.0), seed=0)
         m = run_policy_mission(team, [GreedyFrontier().act for _ in range(robots)])
         times[robots] = m["time_to_90_s"]
         assert m["explored_fraction"] > 0.9
     assert times[3] < 0.7 * times[1]
     # Claims: two robots never hold the same sub-scene.
-    team = T.UsarTeam(spec, num_robots=2, seed=0)
-    team.step(0, T.CLAIM_0)
-    team.states[1] = team.analyse(1)
-    team.step(1, T.CLAIM_0)
-    assert team.claims[0] is not None and team.claims[1] is not None
-    assert team.claims[0] != team.claims[1]
+    team = UsarTeam(spec, num_robots=2, seed=0)
+    team.step(0, CLAIM_0)
+    team.refresh_state(1)
+    team.step(1, CLAIM_0)
+    assert team.robots[0].claim is not None and team.robots[1].claim is not None
+    assert team.robots[0].claim != team.robots[1].claim
 
 
 def test_maxq_team_mission_runs_with_shared_tables():
@@ -163,16 +167,16 @@ def test_maxq_team_mission_runs_with_shared_tables():
 
 def test_operator_requests_necessary_only_when_stuck_or_out_of_frontiers():
     world = parse_world_spec("name: t\nfloor: |\n  #######\n  #1 r .#\n  #######\n")
-    team = T.UsarTeam(world, config=T.TaskConfig(control_mode="semi-autonomous"),
+    team = UsarTeam(world, config=TaskConfig(control_mode="semi-autonomous"),
                       domain_config=DomainConfig(confusion=PERFECT_CONFUSION,
                                                  stuck_probability=1.0), seed=0)
     assert not team.operator.is_necessary(team, 0)
     rw = team.config.rewards
-    reward, _, _ = team.step(0, T.REQUEST_HUMAN)
+    reward, _, _ = team.step(0, REQUEST_HUMAN)
     assert reward == rw.human_unnecessary and team.log.human_unnecessary == 1
-    team.step(0, T.nav_action(0, T.NAV_FORWARD))  # onto the rubble: stuck
+    team.step(0, nav_action(0, NAV_FORWARD))  # onto the rubble: stuck
     assert team.iface.is_disabled(0) and team.operator.is_necessary(team, 0)
-    reward, _, _ = team.step(0, T.REQUEST_HUMAN)
+    reward, _, _ = team.step(0, REQUEST_HUMAN)
     assert reward == rw.human_necessary and not team.iface.is_disabled(0)
 
 
@@ -202,7 +206,7 @@ def test_team_training_shares_tables_and_map():
     # Robot 0 learned into the tables the teammates read (StackExecutor): some entry moved.
     assert any(np.any(v != 0) for k, v in result.learner.tables().items() if k != "cooling_counts")
     with pytest.raises(ValueError, match="teammates"):
-        T.UsarRobotMDP(E.training_scenes(1, robots=2), num_robots=2)
+        UsarRobotMDP(E.training_scenes(1, robots=2), num_robots=2)
 
 
 def test_stack_executor_learns_exactly_as_run_episode():
@@ -213,13 +217,13 @@ def test_stack_executor_learns_exactly_as_run_episode():
 
     spec = random_world_spec(3)
     ref = E.make_learner("maxq", control_mode="semi-autonomous")
-    mdp = T.UsarRobotMDP([spec], config=T.TaskConfig(control_mode="semi-autonomous"),
+    mdp = UsarRobotMDP([spec], config=TaskConfig(control_mode="semi-autonomous"),
                          gamma=ref.gamma)
     res = ref.run_episode(mdp, RandomStream(5))
     learner = E.make_learner("maxq", control_mode="semi-autonomous")
     stream = RandomStream(5)
     stream.integer(1)  # the MDP's scene draw
-    team = T.UsarTeam(spec, config=T.TaskConfig(control_mode="semi-autonomous"),
+    team = UsarTeam(spec, config=TaskConfig(control_mode="semi-autonomous"),
                       seed=stream.seed_for_child())
     robot = StackExecutor(learner, learn=True, stream=stream)
     while True:
@@ -236,7 +240,7 @@ def test_stack_executor_learns_exactly_as_run_episode():
     # A non-learning executor leaves the tables alone.
     frozen = {k: v.copy() for k, v in learner.tables().items()}
     greedy = StackExecutor(learner, seed=3, learn=False)
-    team2 = T.UsarTeam(spec, seed=1)
+    team2 = UsarTeam(spec, seed=1)
     for _ in range(20):
         r, term_, trunc = team2.step(0, greedy(team2, 0))
         greedy.observe(team2, 0, r, term_, trunc)

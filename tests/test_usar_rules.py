@@ -9,7 +9,21 @@ from types import SimpleNamespace
 
 import pytest
 
-from maxq.domains.usar import task as T
+from maxq.domains.usar.actions import (
+    CLAIM_0,
+    DISMISS,
+    NAV_BACKWARD,
+    NAV_FORWARD,
+    REQUEST_HUMAN,
+    SCAN,
+    TAG,
+    nav_action,
+)
+from maxq.domains.usar.features import BLOCKED, FREE_NEW, FREE_SEEN, NAV_SIZE, RISKY, mission_over
+from maxq.domains.usar.robot_mdp import UsarRobotMDP
+from maxq.domains.usar.task_config import TaskConfig
+from maxq.domains.usar.team import UsarTeam
+from maxq.domains.usar.team_map import frontier_mask
 from maxq.domains.usar.baselines import GreedyFrontier, run_policy_mission
 from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig
 from maxq.domains.usar.hierarchy import backward_offered, build_hierarchy, forward_offered
@@ -17,7 +31,7 @@ from maxq.random_stream import RandomStream
 from worlds.spec import NORTH, Terrain, parse_world_spec
 
 PERFECT = DomainConfig(confusion=PERFECT_CONFUSION, stuck_probability=0.0)
-STRIDE = T.NAV_SIZE // 4
+STRIDE = NAV_SIZE // 4
 
 
 def spec(plan: str):
@@ -31,12 +45,12 @@ def nav_state(rel: int, ahead: int, behind: int):
 
 
 @pytest.mark.parametrize("rel,ahead,behind,fwd,back", [
-    (0, T.FREE_SEEN, T.FREE_SEEN, True, False),  # facing the path: F follows it
-    (0, T.FREE_NEW, T.FREE_NEW, True, True),  # B into an unvisited cell explores
-    (2, T.FREE_SEEN, T.FREE_SEEN, False, True),  # facing away: B follows the path
-    (1, T.FREE_SEEN, T.FREE_SEEN, False, False),  # across the axis: revisits off the path
-    (3, T.FREE_NEW, T.RISKY, True, False),  # rubble off the path: the planner weighs it
-    (1, T.BLOCKED, T.FREE_SEEN, True, False),  # a bump stays the learner's choice (-20)
+    (0, FREE_SEEN, FREE_SEEN, True, False),  # facing the path: F follows it
+    (0, FREE_NEW, FREE_NEW, True, True),  # B into an unvisited cell explores
+    (2, FREE_SEEN, FREE_SEEN, False, True),  # facing away: B follows the path
+    (1, FREE_SEEN, FREE_SEEN, False, False),  # across the axis: revisits off the path
+    (3, FREE_NEW, RISKY, True, False),  # rubble off the path: the planner weighs it
+    (1, BLOCKED, FREE_SEEN, True, False),  # a bump stays the learner's choice (-20)
 ], ids=["front-seen", "front-new", "back-seen", "left-seen", "right-new", "left-blocked"])
 def test_moves_are_offered_along_the_path_or_into_unvisited_cells(rel, ahead, behind, fwd, back):
     s = nav_state(rel, ahead, behind)
@@ -45,12 +59,12 @@ def test_moves_are_offered_along_the_path_or_into_unvisited_cells(rel, ahead, be
 
 
 def test_no_move_without_a_target_and_navigate_always_has_a_child():
-    s = SimpleNamespace(nav=(-1, -1, -1, -1), ahead=T.FREE_NEW, behind=(T.FREE_NEW,) * 4)
+    s = SimpleNamespace(nav=(-1, -1, -1, -1), ahead=FREE_NEW, behind=(FREE_NEW,) * 4)
     assert not forward_offered(s, 0) and not backward_offered(s, 0)
     names = {n.name: n for n in build_hierarchy("autonomous").nodes}
     turn = names["Turn(East)"].available
     for rel in range(4):  # worst case: both neighbours along the axis visited
-        s = nav_state(rel, T.FREE_SEEN, T.FREE_SEEN)
+        s = nav_state(rel, FREE_SEEN, FREE_SEEN)
         assert forward_offered(s, 0) or backward_offered(s, 0) or turn(s)
 
 
@@ -60,10 +74,10 @@ def test_climb_pays_only_onto_rubble_not_visited_before():
 #1 r . . . . . .#
 #################
 """)
-    team = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    team = UsarTeam(world, domain_config=PERFECT, seed=0)
     rw = team.config.rewards
-    team.step(0, T.CLAIM_0)
-    fwd, back = T.nav_action(0, T.NAV_FORWARD), T.nav_action(0, T.NAV_BACKWARD)
+    team.step(0, CLAIM_0)
+    fwd, back = nav_action(0, NAV_FORWARD), nav_action(0, NAV_BACKWARD)
     first, _, _ = team.step(0, fwd)  # onto the rubble, new, along the path
     assert first == rw.move_unvisited_desired + rw.climb
     team.step(0, back)  # back to the start
@@ -77,23 +91,23 @@ def test_a_blacklisted_frontier_is_retried_once_per_map_growth():
 #1 . . . . . . .#
 #################
 """)
-    team = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    team = UsarTeam(world, domain_config=PERFECT, seed=0)
     s = team.states[0]
     assert s.frontier_cells > 0
     cells = set()
     grid = team.map.view(0)
     for r in range(-2, 3):
         for c in range(-2, 10):
-            if grid.contains(r, c) and T.frontier_mask(grid)[grid.index(r, c)]:
+            if grid.contains(r, c) and frontier_mask(grid)[grid.index(r, c)]:
                 cells.add((r, c))
-    team.blacklist[0].update(cells)
-    s = team.analyse(0)  # nothing else left: the given-up frontier is tried again
-    assert s.frontier_cells == len(cells) and not s.mission_done and not team.blacklist[0]
-    team.blacklist[0].update(cells)
-    s = team.analyse(0)  # the map has not grown since that retry: the mission may end
+    team.robots[0].blacklist.update(cells)
+    s = team.refresh_state(0)  # nothing else left: the given-up frontier is tried again
+    assert s.frontier_cells == len(cells) and not s.mission_done and not team.robots[0].blacklist
+    team.robots[0].blacklist.update(cells)
+    s = team.refresh_state(0)  # the map has not grown since that retry: the mission may end
     assert s.frontier_cells == 0 and s.mission_done
     team.map.record_class(0, 0, 2, 0)  # the map grows (a cell is read)
-    s = team.analyse(0)
+    s = team.refresh_state(0)
     assert s.frontier_cells > 0 and not s.mission_done
 
 
@@ -104,7 +118,7 @@ def closed_corridor(config=None):
 #1 . .#
 #######
 """)
-    team = T.UsarTeam(world, config=config, domain_config=PERFECT, seed=0)
+    team = UsarTeam(world, config=config, domain_config=PERFECT, seed=0)
     for c in range(3):
         team.map.record_class(0, 0, c, 0)
         for h in (1, 3):
@@ -116,13 +130,13 @@ def closed_corridor(config=None):
 
 def test_an_open_victim_candidate_out_of_reach_keeps_the_mission_open():
     team = closed_corridor()
-    assert team.analyse(0).mission_done
+    assert team.refresh_state(0).mission_done
     team.map.record_victim_evidence(0, 0, 2, 1.0)  # a weak report two cells away
-    s = team.analyse(0)
+    s = team.refresh_state(0)
     assert s.candidate is None  # not identifiable from here: the robot must go next to it
     assert not s.mission_done and s.frontier_cells == 1
     team.map.record_victim_state(0, 0, 2, 2)  # dismissed
-    assert team.analyse(0).mission_done
+    assert team.refresh_state(0).mission_done
 
 
 def test_greedy_frontier_drives_to_an_open_candidate_when_nothing_else_is_left():
@@ -130,16 +144,16 @@ def test_greedy_frontier_drives_to_an_open_candidate_when_nothing_else_is_left()
 
     team = closed_corridor()
     team.map.record_victim_evidence(0, 0, 2, 1.0)
-    team.states[0] = team.analyse(0)
-    assert GreedyFrontier().act(team, 0) == T.nav_action(0, T.NAV_FORWARD)  # facing east
+    team.refresh_state(0)
+    assert GreedyFrontier().act(team, 0) == nav_action(0, NAV_FORWARD)  # facing east
 
 
-@pytest.mark.parametrize("llr,action", [(2.75, T.SCAN), (3.2, T.TAG), (-2.5, T.DISMISS)],
+@pytest.mark.parametrize("llr,action", [(2.75, SCAN), (3.2, TAG), (-2.5, DISMISS)],
                          ids=["one-false-alarm-scans", "high-certainty-tags", "dismisses"])
 def test_greedy_frontier_tags_only_on_the_hierarchys_high_certainty(llr, action):
     team = closed_corridor()
     team.map.record_victim_evidence(0, 0, 1, llr)
-    team.states[0] = team.analyse(0)
+    team.refresh_state(0)
     assert team.states[0].candidate == (0, 1)
     assert GreedyFrontier().act(team, 0) == action
 
@@ -169,11 +183,11 @@ class StubOperator:
 
 @pytest.mark.parametrize("driven,over", [(0, True), (3, False)], ids=["handed-back", "drove"])
 def test_semi_autonomous_mission_ends_only_when_the_operator_hands_straight_back(driven, over):
-    team = closed_corridor(T.TaskConfig(control_mode="semi-autonomous"))
-    team.states[0] = team.analyse(0)
+    team = closed_corridor(TaskConfig(control_mode="semi-autonomous"))
+    team.refresh_state(0)
     assert team.states[0].mission_done
     team.operator = StubOperator(driven)
-    _, terminated, _ = team.step(0, T.REQUEST_HUMAN)
+    _, terminated, _ = team.step(0, REQUEST_HUMAN)
     assert terminated is over
 
 
@@ -183,13 +197,13 @@ def test_a_claim_takes_radio_time_only_in_a_team():
 #1 . . 2#
 #########
 """)
-    alone = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    alone = UsarTeam(world, domain_config=PERFECT, seed=0)
     t0 = alone.iface.clock(0)
-    alone.step(0, T.CLAIM_0)
+    alone.step(0, CLAIM_0)
     assert alone.iface.clock(0) == t0
-    team = T.UsarTeam(world, num_robots=2, domain_config=PERFECT, seed=0)
+    team = UsarTeam(world, num_robots=2, domain_config=PERFECT, seed=0)
     t0 = team.iface.clock(0)
-    team.step(0, T.CLAIM_0)
+    team.step(0, CLAIM_0)
     assert team.iface.clock(0) == pytest.approx(t0 + team.config.claim_s)
 
 
@@ -198,7 +212,7 @@ def test_a_claim_moves_to_a_much_nearer_free_subscene():
     world = spec("#" * (2 * width + 1) + "\n#1" + " ." * (width - 1) + "#\n"
                  + "#" * (2 * width + 1))
     for margin, moves in ((8.0, True), (None, False)):
-        team = T.UsarTeam(world, config=T.TaskConfig(reclaim_margin=margin),
+        team = UsarTeam(world, config=TaskConfig(reclaim_margin=margin),
                           domain_config=PERFECT, seed=0)
         # The map knows the corridor up to cell 15, so (0, 16) is the claimed sub-scene's
         # target 15 moves away; the south wall of cell 2 is not known, so (1, 2) is a target
@@ -209,11 +223,11 @@ def test_a_claim_moves_to_a_much_nearer_free_subscene():
             if c != 2:
                 team.map.record_wall(0, 0, c, 3)
         team.map.record_wall(0, 0, 0, 2)
-        team.claims[0] = team.tile_of(0, 16)
-        s = team.analyse(0)
+        team.robots[0].claim = team.tile_of(0, 16)
+        s = team.refresh_state(0)
         assert s.claim == (team.tile_of(1, 2) if moves else team.tile_of(0, 16))
     with pytest.raises(ValueError, match="reclaim_margin"):
-        T.UsarTeam(world, config=T.TaskConfig(reclaim_margin=-1.0))
+        UsarTeam(world, config=TaskConfig(reclaim_margin=-1.0))
 
 
 # Robot 0 starts boxed in: a wall south, robot 1 east; robot 1 can go east or south.
@@ -228,37 +242,37 @@ BOXED_IN = """
 
 def test_a_robot_boxed_in_by_a_teammate_stands_by_and_then_explores():
     world = spec(BOXED_IN)
-    team = T.UsarTeam(world, num_robots=2, domain_config=PERFECT, seed=0)
+    team = UsarTeam(world, num_robots=2, domain_config=PERFECT, seed=0)
     assert team.states[0].mission_done and not team.states[1].mission_done
     t0 = team.iface.clock(0)
     assert team.stand_by(0, [False, False])  # robot 1 explores: robot 0 waits and looks again
     assert team.iface.clock(0) == pytest.approx(t0 + team.config.standby_s)
     assert not team.stand_by(0, [False, True])  # nobody explores any more: its mission is over
-    alone = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    alone = UsarTeam(world, domain_config=PERFECT, seed=0)
     assert not alone.stand_by(0, [False])
     # As robot 0 of the learning MDP: the reset returns once robot 1 has made way.
-    mdp = T.UsarRobotMDP([world], num_robots=2, domain_config=PERFECT,
+    mdp = UsarRobotMDP([world], num_robots=2, domain_config=PERFECT,
                          teammates=lambda seed: GreedyFrontier().act)
     s = mdp.reset(RandomStream(0))
-    assert not T.mission_over(s, "autonomous") and mdp.team.steps[1] >= 1
+    assert not mission_over(s, "autonomous") and mdp.team.robots[1].steps >= 1
     assert mdp.team.iface.clock(0) >= team.config.standby_s
     greedy, term, trunc = GreedyFrontier(), False, False
     while not (term or trunc):
         s, _, term, trunc = mdp.step(greedy.act(mdp.team, 0))
-    assert mdp.team.explored_fraction() == 1.0 and mdp.team.steps[0] >= 3
+    assert mdp.team.explored_fraction() == 1.0 and mdp.team.robots[0].steps >= 3
 
 
 def test_a_greedy_team_waits_for_a_boxed_in_teammate():
     # The same world with the robots swapped: robot 1 is the boxed-in one.
     world = spec(BOXED_IN.replace("1 2", "2 1"))
-    team = T.UsarTeam(world, num_robots=2, domain_config=PERFECT, seed=0)
+    team = UsarTeam(world, num_robots=2, domain_config=PERFECT, seed=0)
     assert team.states[1].mission_done
     team.iface.spend(0, 3.0)  # robot 1 decides first, boxed in
     m = run_policy_mission(team, [GreedyFrontier().act, GreedyFrontier().act])
     assert m["explored_fraction"] == 1.0
-    assert team.steps[1] >= 3  # it left its start cell once robot 0 made way
+    assert team.robots[1].steps >= 3  # it left its start cell once robot 0 made way
     with pytest.raises(ValueError, match="standby_s"):
-        T.UsarTeam(world, config=T.TaskConfig(standby_s=0.0))
+        UsarTeam(world, config=TaskConfig(standby_s=0.0))
 
 
 def test_bump_edges_are_opened_again_when_nothing_else_is_reachable():
@@ -267,23 +281,23 @@ def test_bump_edges_are_opened_again_when_nothing_else_is_reachable():
 #1 . . . .#
 ###########
 """)
-    team = T.UsarTeam(world, config=T.TaskConfig(bump_marks="edge"), domain_config=PERFECT,
+    team = UsarTeam(world, config=TaskConfig(bump_marks="edge"), domain_config=PERFECT,
                       seed=0)
-    assert not team.analyse(0).mission_done
+    assert not team.refresh_state(0).mission_done
     # A blocked move east marked the edge (a teammate or a door post stopped the 3D robot).
     team.map.record_wall(0, 0, 0, 0)
-    team.bump_walls.add((0, 0, 0))
-    s = team.analyse(0)
+    team.bumps.walls.add((0, 0, 0))
+    s = team.refresh_state(0)
     assert not s.mission_done and not team.map.view(0).wall_at(0, 0, 0)  # opened again
     # Blocked again with no new cell known since: the edge stays closed, the mission is over.
     team.map.record_wall(0, 0, 0, 0)
-    team.bump_walls.add((0, 0, 0))
-    assert team.analyse(0).mission_done and team.map.view(0).wall_at(0, 0, 0)
+    team.bumps.walls.add((0, 0, 0))
+    assert team.refresh_state(0).mission_done and team.map.view(0).wall_at(0, 0, 0)
     # A wall a sweep saw is not forgiven.
-    scanned = T.UsarTeam(world, config=T.TaskConfig(bump_marks="edge"), domain_config=PERFECT,
+    scanned = UsarTeam(world, config=TaskConfig(bump_marks="edge"), domain_config=PERFECT,
                          seed=0)
     scanned.map.record_wall(0, 0, 0, 0)
-    assert scanned.analyse(0).mission_done
+    assert scanned.refresh_state(0).mission_done
 
 
 def test_a_new_bump_edge_is_forgiven_though_the_map_has_not_grown():
@@ -294,14 +308,14 @@ def test_a_new_bump_edge_is_forgiven_though_the_map_has_not_grown():
 #. . . . .#
 ###########
 """)
-    team = T.UsarTeam(world, config=T.TaskConfig(bump_marks="edge"), domain_config=PERFECT,
+    team = UsarTeam(world, config=TaskConfig(bump_marks="edge"), domain_config=PERFECT,
                       seed=0)
 
     def bump(*edges):
         for edge in edges:
             team.map.record_wall(0, *edge)
-            team.bump_walls.add(edge)
-        return team.analyse(0), team.map.view(0)
+            team.bumps.walls.add(edge)
+        return team.refresh_state(0), team.map.view(0)
 
     east, south, elsewhere = (0, 0, 0), (0, 0, 3), (0, 1, 3)
     s, grid = bump(east, south)  # both ways out closed by blocked moves: opened again
@@ -328,14 +342,14 @@ def test_a_failed_turn_makes_the_plan_avoid_turning_in_that_cell():
 #. . . .#
 #########
 """)
-    team = T.UsarTeam(world, domain_config=PERFECT, seed=0)
+    team = UsarTeam(world, domain_config=PERFECT, seed=0)
     iface = team.iface
     for r in range(3):
         for c in range(4):
             team.map.record_class(0, r, c, int(Terrain.OPEN))
     failed = []
     iface.turn_failed = lambda robot: bool(failed)
-    team.step(0, T.nav_action(0, 0))  # a quarter turn left, to north; the domain's succeed
+    team.step(0, nav_action(0, 0))  # a quarter turn left, to north; the domain's succeed
     assert team.hard_turns == set() and iface.pose(0) == (1, 0, NORTH)
 
     def first_cell(target):
@@ -343,10 +357,10 @@ def test_a_failed_turn_makes_the_plan_avoid_turning_in_that_cell():
 
     assert first_cell((1, 2)) == (1, 1)  # turn east where it stands
     failed.append(True)
-    team.step(0, T.nav_action(0, 0))  # (the domain turns it west; the 3D robot could not)
+    team.step(0, nav_action(0, 0))  # (the domain turns it west; the 3D robot could not)
     assert team.hard_turns == {(1, 0)}
-    team.step(0, T.nav_action(0, 2))  # back to north, failed again: nothing new
+    team.step(0, nav_action(0, 2))  # back to north, failed again: nothing new
     assert team.hard_turns == {(1, 0)} and iface.pose(0) == (1, 0, NORTH)
     assert first_cell((1, 2)) in ((0, 0), (2, 0))  # turn in the next cell instead
     with pytest.raises(ValueError, match="hard_turn_cost"):
-        T.TaskConfig(hard_turn_cost=-1).validate()
+        TaskConfig(hard_turn_cost=-1).validate()

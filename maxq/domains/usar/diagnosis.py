@@ -34,7 +34,7 @@ import numpy as np
 from maxq.domains.usar import domain as D
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar import operator as O
-from maxq.domains.usar import task as T
+from maxq.domains.usar import team as Tm
 from maxq.domains.usar.interface import HEADING_STEPS, Outcome, Primitive
 from maxq.domains.usar.planning import distance_map
 from maxq.domains.usar.team_map import TRAVERSABLE, UNKNOWN, VICTIM_DISMISSED, frontier_mask
@@ -89,8 +89,8 @@ class RecordingDomain(D.UsarDomain):
 @contextlib.contextmanager
 def recording():
     """Patches the task to build :class:`RecordingDomain` and tag operator / VI-scan work."""
-    orig_domain, orig_take, orig_sense = T.UsarDomain, O.ScriptedOperator.take_control, \
-        T.UsarTeam._sense
+    orig_domain, orig_take, orig_sense = Tm.UsarDomain, O.ScriptedOperator.take_control, \
+        Tm.UsarTeam.sense
 
     def take_control(self, team, robot):
         iface = team.iface
@@ -110,12 +110,12 @@ def recording():
             if prev is not None:
                 self.iface.scan_kind = "map"
 
-    T.UsarDomain, O.ScriptedOperator.take_control, T.UsarTeam._sense = \
+    Tm.UsarDomain, O.ScriptedOperator.take_control, Tm.UsarTeam.sense = \
         RecordingDomain, take_control, sense
     try:
         yield
     finally:
-        T.UsarDomain, O.ScriptedOperator.take_control, T.UsarTeam._sense = \
+        Tm.UsarDomain, O.ScriptedOperator.take_control, Tm.UsarTeam.sense = \
             orig_domain, orig_take, orig_sense
 
 
@@ -143,7 +143,7 @@ def _gt_path_cells(spec, start, goal_cells) -> list[tuple[int, int]]:
     return []
 
 
-def classify_miss(team: T.UsarTeam, victim, robot: int = 0) -> str:
+def classify_miss(team: Tm.UsarTeam, victim, robot: int = 0) -> str:
     spec = team.spec
     iface = team.iface
     start = spec.starts[1]
@@ -151,7 +151,7 @@ def classify_miss(team: T.UsarTeam, victim, robot: int = 0) -> str:
         return "enclosed"
     if getattr(iface, "fallen", [False])[robot] or iface.is_disabled(robot):
         return "incapacitated"
-    if team.steps[robot] >= team.max_primitives:
+    if team.robots[robot].steps >= team.max_primitives:
         return "truncated"
     grid = team.map.view(robot)
     vr, vc = victim
@@ -184,7 +184,7 @@ def classify_miss(team: T.UsarTeam, victim, robot: int = 0) -> str:
     return "other"
 
 
-def time_breakdown(team: T.UsarTeam, robot: int = 0) -> dict:
+def time_breakdown(team: Tm.UsarTeam, robot: int = 0) -> dict:
     """Per kind: count and seconds up to 90 % coverage and to the end; cells driven, revisits."""
     t90 = team.time_to_coverage(0.9)
     out: dict = {"t90": t90}

@@ -12,11 +12,11 @@ of every composite on the stack whose child ended, popping terminated subtasks, 
 own experience into the one set of tables (the thesis: robots learn from other members'
 experience). The state a robot's step ends in is the state it next decides in (teammates may
 have changed the shared map meanwhile; that is part of the environment, as it is for robot 0
-in :class:`~maxq.domains.usar.task.UsarRobotMDP`). With ``explore=True`` children are chosen
+in :class:`~maxq.domains.usar.robot_mdp.UsarRobotMDP`). With ``explore=True`` children are chosen
 by the learner's exploration policy from the executor's own seeded stream; otherwise greedily
 by the inner values (as ``run_episode(explore=False)``).
 
-Protocol (what :class:`~maxq.domains.usar.task.UsarRobotMDP` calls): ``act(team, robot)`` ->
+Protocol (what :class:`~maxq.domains.usar.robot_mdp.UsarRobotMDP` calls): ``act(team, robot)`` ->
 action; after the team ran it, ``observe(team, robot, reward, terminated, truncated)``; when the
 robot's mission ends without another decision, ``end(team, robot)``.
 """
@@ -58,7 +58,7 @@ class StackExecutor:
 
     def __deepcopy__(self, memo):
         """A copy with its own stack, stream and (through ``memo``) learner. The states on the
-        stack are shared: a state (a :class:`~maxq.domains.usar.task.RobotState`) is made fresh
+        stack are shared: a state (a :class:`~maxq.domains.usar.features.RobotState`) is made fresh
         after every step and never changed, and the level lists holding them are copied. (A
         Drake Context holding the executor is cloned whenever the executive's decisions change,
         and the root level's list grows with every step of the mission.)"""

@@ -83,7 +83,7 @@ blacklisted frontier is retried once nothing else is left and the map has grown;
 candidates are navigation targets until tagged or dismissed; a semi-autonomous mission ends
 when the operator hands the robot straight back, not after a drive that has not shown it a
 frontier yet; a lone robot's claim sends no radio message; a claim moves to a free sub-scene
-whose nearest target is nearer (:mod:`maxq.domains.usar.task`).
+whose nearest target is nearer (:mod:`maxq.domains.usar.claims`).
 
 Teams on Worlds 3 and 4 (``python scripts/evaluate.py --policy policies/usar_maxq.npz --world
 world3 world4 --methods maxq frontier --robots 1 2 3 --repeats 5 --control-modes autonomous
@@ -92,7 +92,7 @@ team steps in the PNGs there), autonomous, mean time to 90 % with 1 / 2 / 3 robo
 each, all reaching 90 %): maxq 419 / 254 / 190 s (two robots 0.61, three 0.45 of one robot's
 time), frontier 466 / 245 / 173 s; semi-autonomously maxq 419 / 263 / 209 s, frontier 466 /
 247 / 195 s. Victims identified 0.97-1.00 by both. A robot with nothing left in its map stands
-by while a teammate explores (:meth:`maxq.domains.usar.task.UsarTeam.stand_by`): before that
+by while a teammate explores (:meth:`maxq.domains.usar.team.UsarTeam.stand_by`): before that
 rule robots boxed in by their teammates at the start ended their missions at 10 s. The
 teleoperated times of Table 7 (World 3 920 s at 93.8 %, World 4 1226 s at 92.5 %) are well
 beaten by one robot with these durations.
@@ -111,7 +111,9 @@ from pathlib import Path
 
 import numpy as np
 
-from maxq.domains.usar import task as T
+from maxq.domains.usar.robot_mdp import UsarRobotMDP
+from maxq.domains.usar.task_config import TaskConfig
+from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.baselines import FlatUsarMDP, GreedyFrontier, run_policy_mission
 from maxq.domains.usar.domain import DomainConfig
 from maxq.domains.usar.executor import StackExecutor
@@ -171,12 +173,12 @@ def make_learner(method: str, *, control_mode: str = "autonomous",
     """A fresh learner for ``method`` (``maxq`` or ``flat-q``)."""
     if method == "maxq":
         hierarchy = build_hierarchy(control_mode)
-        mdp_info = info or T.UsarRobotMDP([random_world_spec(0)], gamma=settings.gamma).info
+        mdp_info = info or UsarRobotMDP([random_world_spec(0)], gamma=settings.gamma).info
         return MaxqLearner(hierarchy, mdp_info, exploration=EpsilonGreedy(
             ExponentialDecay(settings.epsilon, settings.epsilon_rate, settings.epsilon_min)),
             learning_rate=settings.learning_rate)
     if method == "flat-q":
-        cfg = T.TaskConfig(control_mode=control_mode)
+        cfg = TaskConfig(control_mode=control_mode)
         mdp_info = info or FlatUsarMDP([random_world_spec(0)], config=cfg,
                                        gamma=settings.gamma).info
         return FlatQLearner(mdp_info, exploration=EpsilonGreedy(
@@ -188,11 +190,11 @@ def make_learner(method: str, *, control_mode: str = "autonomous",
 def make_mdp(method: str, scenes, *, robots: int = 1, control_mode: str = "autonomous",
              domain_config: DomainConfig | None = None, learner=None,
              settings: LearningSettings = LearningSettings()):
-    cfg = T.TaskConfig(control_mode=control_mode)
+    cfg = TaskConfig(control_mode=control_mode)
     if method == "maxq":
         teammates = ((lambda seed: StackExecutor(learner, seed=seed, learn=True))
                      if robots > 1 else None)
-        return T.UsarRobotMDP(scenes, num_robots=robots, config=cfg, domain_config=domain_config,
+        return UsarRobotMDP(scenes, num_robots=robots, config=cfg, domain_config=domain_config,
                               gamma=settings.gamma, teammates=teammates)
     if method == "flat-q":
         if robots > 1:
@@ -243,7 +245,7 @@ def train(method: str, *, maps: int = 100, trials: int = 500, robots: int = 1, s
                disable=not progress, initial=start_trial, total=trials)
     for trial in bar:
         res = learner.run_episode(mdp, stream)
-        steps += res.steps + sum(mdp.team.steps[1:])  # teammates' primitives are learned too
+        steps += res.steps + sum(rec.steps for rec in mdp.team.robots[1:])  # teammates' primitives are learned too
         m = mdp.team.metrics()
         curve.append({"trial": trial + 1, "explored_fraction": m["explored_fraction"],
                       "victims_found": m["victims_found"], "victims_total": m["victims_total"],
@@ -310,15 +312,15 @@ def run_mission(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0,
 def mission_team(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0,
                  control_mode: str = "autonomous", domain_config: DomainConfig | None = None,
                  learner=None, trained_tables=None,
-                 frontier: GreedyFrontier | None = None) -> T.UsarTeam:
+                 frontier: GreedyFrontier | None = None) -> UsarTeam:
     """Runs one mission of ``method`` on ``spec`` (as :func:`run_mission`) and returns the team
     at its end (map, interface, log), for diagnosis. ``frontier``: the settings of the
     ``frontier`` method's robots (each robot gets a copy; default ``GreedyFrontier()``)."""
-    cfg = T.TaskConfig(control_mode=control_mode)
+    cfg = TaskConfig(control_mode=control_mode)
     if method in ("maxq", "maxq-frozen"):
         if trained_tables is not None:
             learner.set_tables(trained_tables)
-        mdp = T.UsarRobotMDP([spec], num_robots=robots, config=cfg, domain_config=domain_config,
+        mdp = UsarRobotMDP([spec], num_robots=robots, config=cfg, domain_config=domain_config,
                              gamma=learner.gamma,
                              teammates=(lambda seed: StackExecutor(
                                  learner, seed=seed, learn=(method == "maxq"), explore=False))
@@ -334,7 +336,7 @@ def mission_team(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0
     elif method == "frontier":
         stream = RandomStream(seed)
         stream.integer(1)  # same draw as the MDPs' scene choice, so the domain seed matches
-        team = T.UsarTeam(spec, num_robots=robots, config=cfg, domain_config=domain_config,
+        team = UsarTeam(spec, num_robots=robots, config=cfg, domain_config=domain_config,
                           seed=stream.seed_for_child())
         template = frontier if frontier is not None else GreedyFrontier()
         policies = [dataclasses.replace(template).act for _ in range(robots)]

@@ -2,7 +2,7 @@
 
 Description:
     One robot explores a random scene (or given specs) with the team map of
-    :mod:`maxq.domains.usar.task`; the high-level choices (sub-scene claims) follow the
+    :mod:`maxq.domains.usar.team`; the high-level choices (sub-scene claims) follow the
     nearest-sub-scene rule, as for the flat-Q baseline.
 
 Action space:
@@ -19,7 +19,7 @@ Starting state:
     A scene drawn with the reset seed; the robot on its start cell after one scan.
 
 Rewards:
-    Table 2 / Table 6 (:class:`maxq.domains.usar.task.Rewards`).
+    Table 2 / Table 6 (:class:`maxq.domains.usar.task_config.Rewards`).
 
 Episode end:
     terminated: mission complete, or the robot is out; truncated: ``max_primitives``.
@@ -35,7 +35,7 @@ import gymnasium as gym
 from gymnasium import spaces
 
 from maxq.domains.usar import baselines as B
-from maxq.domains.usar.task import TaskConfig
+from maxq.domains.usar.task_config import TaskConfig
 from maxq.random_stream import RandomStream
 
 

@@ -1,6 +1,6 @@
 """The MAXQ task hierarchy of the USAR team (thesis sections 2.2.3.1 and 4), on :mod:`maxq`.
 
-The graph (Max nodes; primitive actions of :mod:`maxq.domains.usar.task` in brackets)::
+The graph (Max nodes; primitive actions of :mod:`maxq.domains.usar.actions` in brackets)::
 
     Root                      S(V, S_s, M): claim? disabled? + two candidate sub-scene slots
     |-- SearchSubscene        S(V_i, L_R, M_i): victim candidate in range? disabled?
@@ -88,11 +88,38 @@ small enough to learn in 500 trials.
 
 from __future__ import annotations
 
-from maxq.domains.usar import task as T
+from maxq.domains.usar.actions import (
+    CLAIM_0,
+    CLAIM_1,
+    DIRECTIONS,
+    DISMISS,
+    NAV_BACKWARD,
+    NAV_FORWARD,
+    NAV_TURN_LEFT,
+    NAV_TURN_RIGHT,
+    N_ACTIONS,
+    REQUEST_HUMAN,
+    SCAN,
+    TAG,
+    nav_action,
+)
+from maxq.domains.usar.features import (
+    BLOCKED,
+    FREE_NEW,
+    HIGH_CERTAINTY_BUCKET,
+    NAV_SIZE,
+    NTU_SIZE,
+    ROOT_SIZE,
+    SS_SIZE,
+    VI_SCAN_BUCKETS,
+    VI_SIZE,
+    mission_over,
+)
+from maxq.domains.usar.task_config import CONTROL_MODES, Rewards
 from maxq.hierarchy import Abstraction, Hierarchy, MaxNode
 
 NAV_PRIMITIVE_NAMES = ("RotateLeft", "RotateBack", "RotateRight", "F", "B")
-_NAV_HEADING_STRIDE = T.NAV_SIZE // 4  # nav index = heading in the D_E frame * stride + codes
+_NAV_HEADING_STRIDE = NAV_SIZE // 4  # nav index = heading in the D_E frame * stride + codes
 
 
 def off_axis(s, d: int) -> bool:
@@ -109,7 +136,7 @@ def heading_in_frame(s, d: int) -> int:
     return x // _NAV_HEADING_STRIDE if x >= 0 else -1
 
 
-_OFF_PATH_OFFERED = (T.FREE_NEW, T.BLOCKED)
+_OFF_PATH_OFFERED = (FREE_NEW, BLOCKED)
 
 
 def forward_offered(s, d: int) -> bool:
@@ -136,26 +163,26 @@ def _backward_abstraction(d: int) -> Abstraction:
     """B's V table also reads the cell behind the robot (where B drives)."""
     def index(s) -> int:
         x = s.nav[d]
-        return (x if x >= 0 else T.NAV_SIZE) * 4 + s.behind[d]
-    return Abstraction.function(index, (T.NAV_SIZE + 1) * 4, "D_E kind,heading,C_j,behind")
+        return (x if x >= 0 else NAV_SIZE) * 4 + s.behind[d]
+    return Abstraction.function(index, (NAV_SIZE + 1) * 4, "D_E kind,heading,C_j,behind")
 
 
 def _nav_abstraction(d: int) -> Abstraction:
     def index(s) -> int:
         x = s.nav[d]
-        return x if x >= 0 else T.NAV_SIZE
-    return Abstraction.function(index, T.NAV_SIZE + 1, "D_E kind,heading,C_j")
+        return x if x >= 0 else NAV_SIZE
+    return Abstraction.function(index, NAV_SIZE + 1, "D_E kind,heading,C_j")
 
 
 def _vi_index(s) -> int:
-    return s.vi if s.vi >= 0 else T.VI_SIZE
+    return s.vi if s.vi >= 0 else VI_SIZE
 
 
 def _human_index(s) -> int:
     return int(s.disabled) * 2 + int(s.frontier_cells == 0)
 
 
-DECIDE_AFTER_SCANS = T.VI_SCAN_BUCKETS - 1  # scans of a candidate after which either sign decides
+DECIDE_AFTER_SCANS = VI_SCAN_BUCKETS - 1  # scans of a candidate after which either sign decides
 
 
 def tag_supported(s) -> bool:
@@ -165,8 +192,8 @@ def tag_supported(s) -> bool:
     is positive."""
     if s.vi < 0:
         return False
-    bucket, scans = divmod(s.vi, T.VI_SCAN_BUCKETS)
-    return bucket >= T.HIGH_CERTAINTY_BUCKET or (scans >= DECIDE_AFTER_SCANS
+    bucket, scans = divmod(s.vi, VI_SCAN_BUCKETS)
+    return bucket >= HIGH_CERTAINTY_BUCKET or (scans >= DECIDE_AFTER_SCANS
                                                  and s.candidate_llr > 0)
 
 
@@ -174,19 +201,19 @@ def dismiss_supported(s) -> bool:
     """The evidence supports dismissing the candidate (llr < -1, or scanned enough and <= 0)."""
     if s.vi < 0:
         return False
-    bucket, scans = divmod(s.vi, T.VI_SCAN_BUCKETS)
+    bucket, scans = divmod(s.vi, VI_SCAN_BUCKETS)
     return bucket <= 1 or (scans >= DECIDE_AFTER_SCANS and s.candidate_llr <= 0)
 
 
 def build_hierarchy(control_mode: str = "autonomous") -> Hierarchy:
     """The USAR MAXQ graph for a control mode (``"autonomous"``: Human Control never runs)."""
-    if control_mode not in T.CONTROL_MODES:
-        raise ValueError(f"control_mode must be one of {T.CONTROL_MODES}, got {control_mode!r}")
+    if control_mode not in CONTROL_MODES:
+        raise ValueError(f"control_mode must be one of {CONTROL_MODES}, got {control_mode!r}")
     auto = control_mode == "autonomous"
-    vi_abs = Abstraction.function(_vi_index, T.VI_SIZE + 1, "evidence,scans")
-    root_abs = Abstraction.function(lambda s: s.root, T.ROOT_SIZE, "claim,disabled,slots")
-    ntu_abs = Abstraction.function(lambda s: s.ntu, T.NTU_SIZE, "cones")
-    ss_abs = Abstraction.function(lambda s: s.ss, T.SS_SIZE, "candidate,disabled")
+    vi_abs = Abstraction.function(_vi_index, VI_SIZE + 1, "evidence,scans")
+    root_abs = Abstraction.function(lambda s: s.root, ROOT_SIZE, "claim,disabled,slots")
+    ntu_abs = Abstraction.function(lambda s: s.ntu, NTU_SIZE, "cones")
+    ss_abs = Abstraction.function(lambda s: s.ss, SS_SIZE, "candidate,disabled")
     human_abs = Abstraction.function(_human_index, 4, "disabled,no_frontier")
 
     def out(s) -> bool:
@@ -206,20 +233,20 @@ def build_hierarchy(control_mode: str = "autonomous") -> Hierarchy:
         MaxNode.composite(
             "Root", children=("SearchSubscene", "ClaimSubscene(0)", "ClaimSubscene(1)",
                               "HumanControl"),
-            terminated=lambda s: T.mission_over(s, control_mode), abstraction=root_abs),
+            terminated=lambda s: mission_over(s, control_mode), abstraction=root_abs),
         MaxNode.composite(
             "SearchSubscene",
             children=("NavigateToUnvisitedRegions", "VictimIdentification", "HumanControl"),
             terminated=lambda s: s.candidate is None and (
                 s.claim is None or out(s) or (nothing_to_navigate(s) and not s.disabled)),
             goal=lambda s: s.claim is None, abstraction=ss_abs,
-            non_goal_pseudo_reward=T.Rewards().subscene_left_unexplored),
+            non_goal_pseudo_reward=Rewards().subscene_left_unexplored),
         MaxNode.composite(
-            "NavigateToUnvisitedRegions", children=tuple(f"Navigate({d})" for d in T.DIRECTIONS),
+            "NavigateToUnvisitedRegions", children=tuple(f"Navigate({d})" for d in DIRECTIONS),
             terminated=lambda s: (s.claim is None or s.candidate is not None or s.disabled
                                   or nothing_to_navigate(s)),
             goal=lambda s: s.claim is None, abstraction=ntu_abs,
-            non_goal_pseudo_reward=T.Rewards().unvisited_regions_left),
+            non_goal_pseudo_reward=Rewards().unvisited_regions_left),
         MaxNode.composite(
             "VictimIdentification", children=("TagCandidate", "Scan", "DismissCandidate"),
             terminated=lambda s: s.candidate is None or s.disabled, abstraction=vi_abs),
@@ -236,23 +263,23 @@ def build_hierarchy(control_mode: str = "autonomous") -> Hierarchy:
                 lambda s: s.fallen or (s.served and not s.disabled)
                 or (not s.disabled and s.frontier_cells > 0)),
             abstraction=Abstraction.constant()),
-        MaxNode.primitive("RequestHuman", action=T.REQUEST_HUMAN, abstraction=human_abs),
-        MaxNode.primitive("Tag", action=T.TAG, abstraction=vi_abs),
-        MaxNode.primitive("Scan", action=T.SCAN, abstraction=vi_abs),
-        MaxNode.primitive("Dismiss", action=T.DISMISS, abstraction=vi_abs),
-        MaxNode.primitive("Claim(0)", action=T.CLAIM_0, abstraction=root_abs),
-        MaxNode.primitive("Claim(1)", action=T.CLAIM_1, abstraction=root_abs),
+        MaxNode.primitive("RequestHuman", action=REQUEST_HUMAN, abstraction=human_abs),
+        MaxNode.primitive("Tag", action=TAG, abstraction=vi_abs),
+        MaxNode.primitive("Scan", action=SCAN, abstraction=vi_abs),
+        MaxNode.primitive("Dismiss", action=DISMISS, abstraction=vi_abs),
+        MaxNode.primitive("Claim(0)", action=CLAIM_0, abstraction=root_abs),
+        MaxNode.primitive("Claim(1)", action=CLAIM_1, abstraction=root_abs),
     ]
-    for d, dname in enumerate(T.DIRECTIONS):
+    for d, dname in enumerate(DIRECTIONS):
         nav_abs = _nav_abstraction(d)
         names = {q: f"{p}({dname})" for q, p in enumerate(NAV_PRIMITIVE_NAMES)}
         turn = f"Turn({dname})"
         fwd, back = f"Forward({dname})", f"Backward({dname})"
         nodes.append(MaxNode.composite(
-            fwd, children=(names[T.NAV_FORWARD],), parameter=dname, abstraction=nav_abs,
+            fwd, children=(names[NAV_FORWARD],), parameter=dname, abstraction=nav_abs,
             terminated=lambda s: True, available=lambda s, d=d: forward_offered(s, d)))
         nodes.append(MaxNode.composite(
-            back, children=(names[T.NAV_BACKWARD],), parameter=dname,
+            back, children=(names[NAV_BACKWARD],), parameter=dname,
             abstraction=_backward_abstraction(d), terminated=lambda s: True,
             available=lambda s, d=d: backward_offered(s, d)))
         nodes.append(MaxNode.composite(
@@ -262,16 +289,16 @@ def build_hierarchy(control_mode: str = "autonomous") -> Hierarchy:
                                        or s.disabled),
             available=lambda s, d=d: s.nav[d] >= 0 and s.candidate is None and not s.disabled))
         nodes.append(MaxNode.composite(
-            turn, children=(names[T.NAV_TURN_LEFT], names[T.NAV_TURN_RIGHT]), parameter=dname,
+            turn, children=(names[NAV_TURN_LEFT], names[NAV_TURN_RIGHT]), parameter=dname,
             abstraction=nav_abs,
             terminated=lambda s, d=d: (not off_axis(s, d) or s.candidate is not None
                                        or s.disabled),
             available=lambda s, d=d: off_axis(s, d)))
-        nodes += [MaxNode.primitive(names[q], action=T.nav_action(d, q),
+        nodes += [MaxNode.primitive(names[q], action=nav_action(d, q),
                                     abstraction=(_backward_abstraction(d)
-                                                 if q == T.NAV_BACKWARD else nav_abs))
-                  for q in (T.NAV_TURN_LEFT, T.NAV_TURN_RIGHT, T.NAV_FORWARD, T.NAV_BACKWARD)]
-    return Hierarchy(nodes, root="Root", n_actions=T.N_ACTIONS)
+                                                 if q == NAV_BACKWARD else nav_abs))
+                  for q in (NAV_TURN_LEFT, NAV_TURN_RIGHT, NAV_FORWARD, NAV_BACKWARD)]
+    return Hierarchy(nodes, root="Root", n_actions=N_ACTIONS)
 
 
 def draw_hierarchy(hierarchy: Hierarchy, path) -> None:

@@ -11,6 +11,10 @@ delay passes) and handed straight back.
 A request is *necessary* when no autonomous progress is possible: the robot is stuck, or its map
 has no reachable frontier left while the ground truth still has observable cells the team map
 does not know.
+
+The operator reads and writes the team through
+:class:`~maxq.domains.usar.team_contract.TeamAccess` (its map, interface, states, sense and
+spend), so it does not depend on the team's module.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import dataclasses
 from collections import deque
 
 from maxq.domains.usar.interface import HEADING_STEPS, Outcome, Primitive, rotate_to
+from maxq.domains.usar.team_contract import TeamAccess
 from maxq.domains.usar.team_map import UNKNOWN
 from worlds.reachability import PASSABLE, observable_cells, reachable_cells
 from worlds.spec import Terrain
@@ -37,27 +42,27 @@ class ScriptedOperator:
         if self.delay_s < 0 or self.recover_s < 0 or self.max_steps < 0:
             raise ValueError("ScriptedOperator: delay_s, recover_s and max_steps must be >= 0")
 
-    def unknown_observable(self, team, robot: int) -> set[tuple[int, int]]:
+    def unknown_observable(self, team: TeamAccess, robot: int) -> set[tuple[int, int]]:
         spec = team.spec
         r, c, _ = team.iface.pose(robot)
         seen = observable_cells(spec, reachable_cells(spec, (r, c)))
         grid = team.map.view(robot)
         return {cell for cell in seen if grid.class_at(*cell) == UNKNOWN}
 
-    def is_necessary(self, team, robot: int) -> bool:
+    def is_necessary(self, team: TeamAccess, robot: int) -> bool:
         iface = team.iface
         if iface.is_disabled(robot):
             return not getattr(iface, "fallen", [False] * team.num_robots)[robot]
-        state = team.states[robot] or team.analyse(robot)
+        state = team.states[robot] or team.refresh_state(robot)
         return state.frontier_cells == 0 and bool(self.unknown_observable(team, robot))
 
-    def take_control(self, team, robot: int) -> int:
+    def take_control(self, team: TeamAccess, robot: int) -> int:
         """Serves one request; returns the number of cells driven. An unnecessary request
         costs the answer delay and nothing else: the operator sees that the robot can go on
         and hands it straight back."""
         iface = team.iface
         necessary = self.is_necessary(team, robot)
-        team._spend(robot, self.delay_s)  # waiting for the operator to answer
+        team.spend(robot, self.delay_s)  # waiting for the operator to answer
         if not necessary:
             return 0
         if iface.is_disabled(robot) and not iface.teleop_recover(robot, self.recover_s):
@@ -79,18 +84,20 @@ class ScriptedOperator:
             team.map.record_visit(robot, r + dr, c + dc, int(felt))
             if iface.is_disabled(robot):
                 break  # fell: the operator cannot help
-            team._sense(robot)
+            team.sense(robot)
         return driven
 
     @classmethod
-    def _path_to_view(cls, team, robot: int, goal_cells: set[tuple[int, int]]) -> list[int]:
+    def _path_to_view(cls, team: TeamAccess, robot: int,
+                      goal_cells: set[tuple[int, int]]) -> list[int]:
         """Headings of the ground-truth shortest drive to a cell next to a goal cell, over
         open floor if possible, else also over climbable rubble."""
         return (cls._bfs(team, robot, goal_cells, frozenset({Terrain.OPEN}))
                 or cls._bfs(team, robot, goal_cells, PASSABLE))
 
     @staticmethod
-    def _bfs(team, robot: int, goal_cells: set[tuple[int, int]], drivable) -> list[int]:
+    def _bfs(team: TeamAccess, robot: int, goal_cells: set[tuple[int, int]],
+             drivable) -> list[int]:
         spec = team.spec
         grid = spec.terrain_grid()
         start = team.iface.pose(robot)[:2]

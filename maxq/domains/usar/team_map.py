@@ -414,7 +414,7 @@ class TeamMap:
 
     def forget_wall(self, row: int, col: int, heading: int) -> None:
         """Opens an edge in every robot's grid and the merged one (a wall that only a blocked
-        move put there: see ``UsarTeam.bump_walls``)."""
+        move put there: see ``UsarTeam.bumps``)."""
         for g in (*self.robots, self.merged):
             g.clear_wall(row, col, heading)
 
