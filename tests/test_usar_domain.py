@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from maxq.domains.usar.actions import CLAIM_0, DISMISS, NAV_FORWARD, SCAN, TAG, nav_action
-from maxq.domains.usar.features import HIGH_CERTAINTY_BUCKET, VI_SCAN_BUCKETS
-from maxq.domains.usar.task_config import Rewards, TaskConfig
-from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.baselines import GreedyFrontier, run_policy_mission
 from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig, UsarDomain
+from maxq.domains.usar.features import HIGH_CERTAINTY_BUCKET, VI_SCAN_BUCKETS
 from maxq.domains.usar.interface import Outcome, Primitive
 from maxq.domains.usar.obstacle_avoidance import Pocket, concave_pocket
+from maxq.domains.usar.task_config import Rewards, TaskConfig
+from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.team_map import (
     UNKNOWN,
     OccupancyGrid,

@@ -6,13 +6,13 @@ import math
 import pytest
 
 from maxq.domains.usar.actions import CLAIM_0, NAV_BACKWARD, NAV_FORWARD, NAV_TURN_LEFT, nav_action
-from maxq.domains.usar.features import HIGH_CERTAINTY_LLR, VI_SCAN_BUCKETS, evidence_bucket
-from maxq.domains.usar.task_config import TaskConfig
-from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig, Durations, UsarDomain
+from maxq.domains.usar.features import HIGH_CERTAINTY_LLR, VI_SCAN_BUCKETS, evidence_bucket
 from maxq.domains.usar.hierarchy import build_hierarchy, off_axis
 from maxq.domains.usar.interface import Primitive
 from maxq.domains.usar.planning import distance_map
+from maxq.domains.usar.task_config import TaskConfig
+from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.team_map import OccupancyGrid
 from worlds.spec import EAST, NORTH, SOUTH, WEST, Terrain, parse_world_spec
 

@@ -6,14 +6,14 @@ import pytest
 
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.actions import CLAIM_0, NAV_FORWARD, REQUEST_HUMAN, nav_action
+from maxq.domains.usar.baselines import GreedyFrontier, run_policy_mission
+from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig
 from maxq.domains.usar.features import RobotState
+from maxq.domains.usar.gym_env import UsarGymEnv
+from maxq.domains.usar.hierarchy import build_hierarchy
 from maxq.domains.usar.robot_mdp import UsarRobotMDP
 from maxq.domains.usar.task_config import Rewards, TaskConfig
 from maxq.domains.usar.team import UsarTeam
-from maxq.domains.usar.baselines import GreedyFrontier, run_policy_mission
-from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig
-from maxq.domains.usar.gym_env import UsarGymEnv
-from maxq.domains.usar.hierarchy import build_hierarchy
 from maxq.persistence import PolicyFileError
 from worlds.random_scene import random_world_spec
 from worlds.spec import load_world_spec, parse_world_spec

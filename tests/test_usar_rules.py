@@ -19,14 +19,14 @@ from maxq.domains.usar.actions import (
     TAG,
     nav_action,
 )
+from maxq.domains.usar.baselines import GreedyFrontier, run_policy_mission
+from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig
 from maxq.domains.usar.features import BLOCKED, FREE_NEW, FREE_SEEN, NAV_SIZE, RISKY, mission_over
+from maxq.domains.usar.hierarchy import backward_offered, build_hierarchy, forward_offered
 from maxq.domains.usar.robot_mdp import UsarRobotMDP
 from maxq.domains.usar.task_config import TaskConfig
 from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.team_map import frontier_mask
-from maxq.domains.usar.baselines import GreedyFrontier, run_policy_mission
-from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig
-from maxq.domains.usar.hierarchy import backward_offered, build_hierarchy, forward_offered
 from maxq.random_stream import RandomStream
 from worlds.spec import NORTH, Terrain, parse_world_spec
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 
 from maxq.domains.usar.actions import (
     CLAIM_0,
@@ -42,10 +43,10 @@ from maxq.domains.usar.features import (
     mission_over,
     open_candidates,
 )
+from maxq.domains.usar.interface import HEADING_STEPS
 from maxq.domains.usar.robot_mdp import UsarRobotMDP
 from maxq.domains.usar.task_config import TaskConfig
 from maxq.domains.usar.team import UsarTeam
-from maxq.domains.usar.interface import HEADING_STEPS
 from maxq.domains.usar.team_map import Frontier, frontier_clusters, observation_spots
 from maxq.mdp import MDPInfo
 from maxq.random_stream import RandomStream
@@ -85,7 +86,8 @@ class GreedyFrontier:
             llr = float(grid.victim_llr[grid.index(*s.candidate)])
             if llr >= self.tag_llr:
                 return TAG
-            if llr <= self.dismiss_llr or team.candidate_scans.get(s.candidate, 0) >= self.max_scans:
+            scans = team.candidate_scans.get(s.candidate, 0)
+            if llr <= self.dismiss_llr or scans >= self.max_scans:
                 return DISMISS if llr < 0 else TAG
             return SCAN
         heading = self._next_heading(team, robot)
@@ -126,7 +128,8 @@ class GreedyFrontier:
             spots = observation_spots(grid, type(fr)(tuple(cells)))
             d, spot = min(((dm.distance(*p), p) for p in spots), default=(math.inf, None))
             if not math.isfinite(d):
-                team.robots[robot].blacklist.update(cells)  # unreachable: explore_lite blacklists it
+                # Unreachable: explore_lite blacklists it.
+                team.robots[robot].blacklist.update(cells)
                 continue
             cost = self.potential_scale * d - self.gain_scale * len(cells)
             if cost < best[0]:
@@ -156,8 +159,6 @@ def run_policy_mission(team: UsarTeam, policies, *, max_primitives: int | None =
     """Runs a team mission: the robot with the earliest clock acts next (``policies[k](team, k)
     -> action``) until every robot is done (a robot with nothing left in its map stands by while
     a teammate explores: :meth:`UsarTeam.stand_by`); returns the metrics."""
-    import time
-
     start = time.perf_counter()
     done = [False] * team.num_robots
     limit = max_primitives or team.max_primitives

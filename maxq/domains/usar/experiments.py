@@ -110,14 +110,16 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
+from tqdm import tqdm
 
-from maxq.domains.usar.robot_mdp import UsarRobotMDP
-from maxq.domains.usar.task_config import TaskConfig
-from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.baselines import FlatUsarMDP, GreedyFrontier, run_policy_mission
 from maxq.domains.usar.domain import DomainConfig
 from maxq.domains.usar.executor import StackExecutor
 from maxq.domains.usar.hierarchy import build_hierarchy
+from maxq.domains.usar.robot_mdp import UsarRobotMDP
+from maxq.domains.usar.task_config import TaskConfig
+from maxq.domains.usar.team import UsarTeam
 from maxq.exploration import EpsilonGreedy
 from maxq.flat_q import FlatQLearner
 from maxq.maxq_q import MaxqLearner
@@ -226,8 +228,6 @@ def train(method: str, *, maps: int = 100, trials: int = 500, robots: int = 1, s
     learning curve). With ``checkpoint``, the learner and the random stream are saved every
     ``checkpoint_every`` trials (atomically); ``resume`` continues from it bit-identically.
     """
-    from tqdm import tqdm
-
     scenes = training_scenes(maps, seed, robots)
     learner = make_learner(method, control_mode=control_mode, settings=settings)
     mdp = make_mdp(method, scenes, robots=robots, control_mode=control_mode,
@@ -383,12 +383,8 @@ def write_json(path: Path, data: dict) -> None:
 def plot_coverage(path: Path, curves: dict[str, list[tuple[float, float]]], *, xlabel: str,
                   title: str) -> None:
     """Explored fraction against mission time or steps, one line per label."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
     for label, pts in curves.items():
         if pts:
             x, y = zip(*pts)
@@ -401,7 +397,6 @@ def plot_coverage(path: Path, curves: dict[str, list[tuple[float, float]]], *, x
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def mean_coverage(logs: Sequence[list], grid: np.ndarray, *, by: str = "time") -> np.ndarray:

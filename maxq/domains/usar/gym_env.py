@@ -37,6 +37,7 @@ from gymnasium import spaces
 from maxq.domains.usar import baselines as B
 from maxq.domains.usar.task_config import TaskConfig
 from maxq.random_stream import RandomStream
+from worlds.random_scene import random_world_spec
 
 
 class UsarGymEnv(gym.Env):
@@ -44,8 +45,6 @@ class UsarGymEnv(gym.Env):
 
     def __init__(self, scenes=None, *, control_mode: str = "autonomous", domain_config=None):
         if scenes is None:
-            from worlds.random_scene import random_world_spec
-
             scenes = [random_world_spec(k) for k in range(20)]
         self._mdp = B.FlatUsarMDP(scenes, config=TaskConfig(control_mode=control_mode),
                                   domain_config=domain_config)

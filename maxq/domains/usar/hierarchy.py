@@ -88,6 +88,8 @@ small enough to learn in 500 trials.
 
 from __future__ import annotations
 
+import pydot
+
 from maxq.domains.usar.actions import (
     CLAIM_0,
     CLAIM_1,
@@ -205,6 +207,41 @@ def dismiss_supported(s) -> bool:
     return bucket <= 1 or (scans >= DECIDE_AFTER_SCANS and s.candidate_llr <= 0)
 
 
+def _navigate_nodes(d: int) -> list[MaxNode]:
+    """Navigate(d) for direction ``d`` with its Turn / Forward / Backward children and their
+    primitives."""
+    dname = DIRECTIONS[d]
+    nodes: list[MaxNode] = []
+    nav_abs = _nav_abstraction(d)
+    names = {q: f"{p}({dname})" for q, p in enumerate(NAV_PRIMITIVE_NAMES)}
+    turn = f"Turn({dname})"
+    fwd, back = f"Forward({dname})", f"Backward({dname})"
+    nodes.append(MaxNode.composite(
+        fwd, children=(names[NAV_FORWARD],), parameter=dname, abstraction=nav_abs,
+        terminated=lambda s: True, available=lambda s, d=d: forward_offered(s, d)))
+    nodes.append(MaxNode.composite(
+        back, children=(names[NAV_BACKWARD],), parameter=dname,
+        abstraction=_backward_abstraction(d), terminated=lambda s: True,
+        available=lambda s, d=d: backward_offered(s, d)))
+    nodes.append(MaxNode.composite(
+        f"Navigate({dname})", children=(turn, fwd, back),
+        parameter=dname, abstraction=nav_abs,
+        terminated=lambda s, d=d: (s.moved or s.nav[d] < 0 or s.candidate is not None
+                                   or s.disabled),
+        available=lambda s, d=d: s.nav[d] >= 0 and s.candidate is None and not s.disabled))
+    nodes.append(MaxNode.composite(
+        turn, children=(names[NAV_TURN_LEFT], names[NAV_TURN_RIGHT]), parameter=dname,
+        abstraction=nav_abs,
+        terminated=lambda s, d=d: (not off_axis(s, d) or s.candidate is not None
+                                   or s.disabled),
+        available=lambda s, d=d: off_axis(s, d)))
+    nodes += [MaxNode.primitive(names[q], action=nav_action(d, q),
+                                abstraction=(_backward_abstraction(d)
+                                             if q == NAV_BACKWARD else nav_abs))
+              for q in (NAV_TURN_LEFT, NAV_TURN_RIGHT, NAV_FORWARD, NAV_BACKWARD)]
+    return nodes
+
+
 def build_hierarchy(control_mode: str = "autonomous") -> Hierarchy:
     """The USAR MAXQ graph for a control mode (``"autonomous"``: Human Control never runs)."""
     if control_mode not in CONTROL_MODES:
@@ -270,42 +307,14 @@ def build_hierarchy(control_mode: str = "autonomous") -> Hierarchy:
         MaxNode.primitive("Claim(0)", action=CLAIM_0, abstraction=root_abs),
         MaxNode.primitive("Claim(1)", action=CLAIM_1, abstraction=root_abs),
     ]
-    for d, dname in enumerate(DIRECTIONS):
-        nav_abs = _nav_abstraction(d)
-        names = {q: f"{p}({dname})" for q, p in enumerate(NAV_PRIMITIVE_NAMES)}
-        turn = f"Turn({dname})"
-        fwd, back = f"Forward({dname})", f"Backward({dname})"
-        nodes.append(MaxNode.composite(
-            fwd, children=(names[NAV_FORWARD],), parameter=dname, abstraction=nav_abs,
-            terminated=lambda s: True, available=lambda s, d=d: forward_offered(s, d)))
-        nodes.append(MaxNode.composite(
-            back, children=(names[NAV_BACKWARD],), parameter=dname,
-            abstraction=_backward_abstraction(d), terminated=lambda s: True,
-            available=lambda s, d=d: backward_offered(s, d)))
-        nodes.append(MaxNode.composite(
-            f"Navigate({dname})", children=(turn, fwd, back),
-            parameter=dname, abstraction=nav_abs,
-            terminated=lambda s, d=d: (s.moved or s.nav[d] < 0 or s.candidate is not None
-                                       or s.disabled),
-            available=lambda s, d=d: s.nav[d] >= 0 and s.candidate is None and not s.disabled))
-        nodes.append(MaxNode.composite(
-            turn, children=(names[NAV_TURN_LEFT], names[NAV_TURN_RIGHT]), parameter=dname,
-            abstraction=nav_abs,
-            terminated=lambda s, d=d: (not off_axis(s, d) or s.candidate is not None
-                                       or s.disabled),
-            available=lambda s, d=d: off_axis(s, d)))
-        nodes += [MaxNode.primitive(names[q], action=nav_action(d, q),
-                                    abstraction=(_backward_abstraction(d)
-                                                 if q == NAV_BACKWARD else nav_abs))
-                  for q in (NAV_TURN_LEFT, NAV_TURN_RIGHT, NAV_FORWARD, NAV_BACKWARD)]
+    for d in range(len(DIRECTIONS)):
+        nodes += _navigate_nodes(d)
     return Hierarchy(nodes, root="Root", n_actions=N_ACTIONS)
 
 
 def draw_hierarchy(hierarchy: Hierarchy, path) -> None:
     """Writes the MAXQ graph (Max nodes as triangles, Q nodes as ovals, as in Figure 4) to
     ``path`` (``.png``, ``.svg`` or ``.dot`` by suffix)."""
-    import pydot
-
     g = pydot.Dot("usar_maxq", graph_type="digraph", rankdir="TB")
     for n in hierarchy.nodes:
         label = f"{n.name}\\n|S|={n.abstraction.size}"

@@ -3,8 +3,9 @@
 :class:`RobotRecord` is one robot's task memory (its claim, its stalled directions and
 blacklist, its Navigate progress, its sweeps, its counters and flags); the team holds one per
 robot in ``UsarTeam.robots``. :class:`BumpMemory` is the team's memory of edges closed by
-blocked moves, :class:`MissionLog` its record of the mission for the metrics. The rules that change them live in :mod:`maxq.domains.usar.claims` (claims,
-blacklist, bump edges) and :mod:`maxq.domains.usar.team` (steps, progress, flags).
+blocked moves, :class:`MissionLog` its record of the mission for the metrics. The rules that
+change them live in :mod:`maxq.domains.usar.claims` (claims, blacklist, bump edges) and
+:mod:`maxq.domains.usar.team` (steps, progress, flags).
 """
 
 from __future__ import annotations
