@@ -94,7 +94,7 @@ def test_no_scan_after_a_move_onto_a_cell_whose_neighbours_are_all_known():
     assert scans["scans"] == 2
     # The old rule scans after every move.
     always = UsarTeam(CORRIDOR, config=TaskConfig(scan_after_move="always"),
-                        domain_config=PERFECT, seed=0)
+                      domain_config=PERFECT, seed=0)
     scans = count_scans(always)
     for a in (fwd, fwd, back):
         always.step(0, a)

@@ -168,8 +168,8 @@ def test_maxq_team_mission_runs_with_shared_tables():
 def test_operator_requests_necessary_only_when_stuck_or_out_of_frontiers():
     world = parse_world_spec("name: t\nfloor: |\n  #######\n  #1 r .#\n  #######\n")
     team = UsarTeam(world, config=TaskConfig(control_mode="semi-autonomous"),
-                      domain_config=DomainConfig(confusion=PERFECT_CONFUSION,
-                                                 stuck_probability=1.0), seed=0)
+                    domain_config=DomainConfig(confusion=PERFECT_CONFUSION,
+                                               stuck_probability=1.0), seed=0)
     assert not team.operator.is_necessary(team, 0)
     rw = team.config.rewards
     reward, _, _ = team.step(0, REQUEST_HUMAN)
@@ -218,13 +218,13 @@ def test_stack_executor_learns_exactly_as_run_episode():
     spec = random_world_spec(3)
     ref = E.make_learner("maxq", control_mode="semi-autonomous")
     mdp = UsarRobotMDP([spec], config=TaskConfig(control_mode="semi-autonomous"),
-                         gamma=ref.gamma)
+                       gamma=ref.gamma)
     res = ref.run_episode(mdp, RandomStream(5))
     learner = E.make_learner("maxq", control_mode="semi-autonomous")
     stream = RandomStream(5)
     stream.integer(1)  # the MDP's scene draw
     team = UsarTeam(spec, config=TaskConfig(control_mode="semi-autonomous"),
-                      seed=stream.seed_for_child())
+                    seed=stream.seed_for_child())
     robot = StackExecutor(learner, learn=True, stream=stream)
     while True:
         r, term_, trunc = team.step(0, robot(team, 0))

@@ -213,7 +213,7 @@ def test_a_claim_moves_to_a_much_nearer_free_subscene():
                  + "#" * (2 * width + 1))
     for margin, moves in ((8.0, True), (None, False)):
         team = UsarTeam(world, config=TaskConfig(reclaim_margin=margin),
-                          domain_config=PERFECT, seed=0)
+                        domain_config=PERFECT, seed=0)
         # The map knows the corridor up to cell 15, so (0, 16) is the claimed sub-scene's
         # target 15 moves away; the south wall of cell 2 is not known, so (1, 2) is a target
         # of the free sub-scene (0, 0), 2 moves away.
@@ -252,7 +252,7 @@ def test_a_robot_boxed_in_by_a_teammate_stands_by_and_then_explores():
     assert not alone.stand_by(0, [False])
     # As robot 0 of the learning MDP: the reset returns once robot 1 has made way.
     mdp = UsarRobotMDP([world], num_robots=2, domain_config=PERFECT,
-                         teammates=lambda seed: GreedyFrontier().act)
+                       teammates=lambda seed: GreedyFrontier().act)
     s = mdp.reset(RandomStream(0))
     assert not mission_over(s, "autonomous") and mdp.team.robots[1].steps >= 1
     assert mdp.team.iface.clock(0) >= team.config.standby_s
@@ -282,7 +282,7 @@ def test_bump_edges_are_opened_again_when_nothing_else_is_reachable():
 ###########
 """)
     team = UsarTeam(world, config=TaskConfig(bump_marks="edge"), domain_config=PERFECT,
-                      seed=0)
+                    seed=0)
     assert not team.refresh_state(0).mission_done
     # A blocked move east marked the edge (a teammate or a door post stopped the 3D robot).
     team.map.record_wall(0, 0, 0, 0)
@@ -295,7 +295,7 @@ def test_bump_edges_are_opened_again_when_nothing_else_is_reachable():
     assert team.refresh_state(0).mission_done and team.map.view(0).wall_at(0, 0, 0)
     # A wall a sweep saw is not forgiven.
     scanned = UsarTeam(world, config=TaskConfig(bump_marks="edge"), domain_config=PERFECT,
-                         seed=0)
+                       seed=0)
     scanned.map.record_wall(0, 0, 0, 0)
     assert scanned.refresh_state(0).mission_done
 
@@ -309,7 +309,7 @@ def test_a_new_bump_edge_is_forgiven_though_the_map_has_not_grown():
 ###########
 """)
     team = UsarTeam(world, config=TaskConfig(bump_marks="edge"), domain_config=PERFECT,
-                      seed=0)
+                    seed=0)
 
     def bump(*edges):
         for edge in edges:

@@ -215,7 +215,7 @@ class FlatUsarMDP:
     def __init__(self, scenes, *, num_robots: int = 1, config: TaskConfig | None = None,
                  domain_config=None, gamma: float = 0.95):
         self.inner = UsarRobotMDP(scenes, num_robots=num_robots, config=config,
-                                    domain_config=domain_config, gamma=gamma)
+                                  domain_config=domain_config, gamma=gamma)
         n = FLAT_N_ACTIONS if self.inner.config.control_mode == "semi-autonomous" \
             else FLAT_N_ACTIONS - 1
         actions = tuple(range(n))

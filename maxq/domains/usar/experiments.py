@@ -197,7 +197,7 @@ def make_mdp(method: str, scenes, *, robots: int = 1, control_mode: str = "auton
         teammates = ((lambda seed: StackExecutor(learner, seed=seed, learn=True))
                      if robots > 1 else None)
         return UsarRobotMDP(scenes, num_robots=robots, config=cfg, domain_config=domain_config,
-                              gamma=settings.gamma, teammates=teammates)
+                            gamma=settings.gamma, teammates=teammates)
     if method == "flat-q":
         if robots > 1:
             raise ValueError("flat-q trains a single robot; use --robots 1")
@@ -321,10 +321,10 @@ def mission_team(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0
         if trained_tables is not None:
             learner.set_tables(trained_tables)
         mdp = UsarRobotMDP([spec], num_robots=robots, config=cfg, domain_config=domain_config,
-                             gamma=learner.gamma,
-                             teammates=(lambda seed: StackExecutor(
-                                 learner, seed=seed, learn=(method == "maxq"), explore=False))
-                             if robots > 1 else None)
+                           gamma=learner.gamma,
+                           teammates=(lambda seed: StackExecutor(
+                               learner, seed=seed, learn=(method == "maxq"), explore=False))
+                           if robots > 1 else None)
         learner.run_episode(mdp, RandomStream(seed), learn=(method == "maxq"), explore=False)
         team = mdp.team
     elif method == "flat-q":
@@ -337,7 +337,7 @@ def mission_team(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0
         stream = RandomStream(seed)
         stream.integer(1)  # same draw as the MDPs' scene choice, so the domain seed matches
         team = UsarTeam(spec, num_robots=robots, config=cfg, domain_config=domain_config,
-                          seed=stream.seed_for_child())
+                        seed=stream.seed_for_child())
         template = frontier if frontier is not None else GreedyFrontier()
         policies = [dataclasses.replace(template).act for _ in range(robots)]
         run_policy_mission(team, policies)

@@ -196,7 +196,7 @@ def tag_supported(s) -> bool:
         return False
     bucket, scans = divmod(s.vi, VI_SCAN_BUCKETS)
     return bucket >= HIGH_CERTAINTY_BUCKET or (scans >= DECIDE_AFTER_SCANS
-                                                 and s.candidate_llr > 0)
+                                               and s.candidate_llr > 0)
 
 
 def dismiss_supported(s) -> bool:
