@@ -23,19 +23,15 @@ PACKAGE = Path(__file__).resolve().parents[1] / "maxq" / "domains" / "usar"
 PERFECT = DomainConfig(confusion=PERFECT_CONFUSION, stuck_probability=0.0)
 
 
-def spec(plan: str):
-    body = "\n".join("  " + line for line in plan.strip("\n").split("\n"))
-    return parse_world_spec(f"name: t\nfloor: |\n{body}\n")
-
-
-ROOMS = spec("""
-###################
-#1 . . . . . . . .#
-#                 #
-#. . . . . . . . .#
-#                 #
-#. . . . . . . . 2#
-###################
+ROOMS = parse_world_spec("""name: rooms
+floor: |
+  ###################
+  #1 . . . . . . . .#
+  #                 #
+  #. . . . . . . . .#
+  #                 #
+  #. . . . . . . . 2#
+  ###################
 """)
 
 

@@ -9,9 +9,8 @@
   range are scanned until the evidence decides (tag if the log-likelihood ratio passes
   ``tag_llr``, dismiss below ``dismiss_llr``, at most ``max_scans``). ``tag_llr`` is the
   hierarchy's evidence standard for a tag (``HIGH_CERTAINTY_LLR``, 3: the TagCandidate
-  subtask is available from there): one decoy false alarm at high certainty gives 2.75, so the
-  2 used before tagged on a single false alarm (0.14 false tags per held-out mission against
-  MAXQ's 0.02, for a time to 90 % 13 s shorter, 513 against 526 s).
+  subtask is available from there): one decoy false alarm at high certainty gives 2.75, so a
+  lower threshold tags on a single false alarm (docs/decisions/frontier-tag-threshold.md).
 * Flat Q-learning on the same state features: :class:`FlatUsarMDP` exposes the task with one
   integer state (Navigate features x victim-identification features) and the primitive actions
   only; claims and aims are made by the nearest-frontier rule, as a flat learner has no subtasks

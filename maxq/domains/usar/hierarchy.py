@@ -39,21 +39,17 @@ Turning: the P3AT drives backward as fast as forward (``Durations``), and the pl
 counts quarter turns, not reversals (``TaskConfig.turn_aware``), so a half turn never helps:
 BACKWARD does it without the 7.6 s of rotation. Turn(D_E) holds the two quarter turns and is
 offered only when the robot stands across D_E's axis, where no move follows D_E without a
-turn; it ends as soon as the robot is on the axis. (Without it the learned Navigate spent more
-rotations than moves, spinning between headings none of which it then drove along.)
+turn; it ends as soon as the robot is on the axis (docs/decisions/navigate-subtasks.md).
 Forward(D_E) / Backward(D_E) hold F and B and run one primitive each; they are offered when the
 move follows the planned path or enters open floor not visited yet (:func:`forward_offered`): a
-revisit off the path shortens the way to no target of D_E, and since the one-step Navigate
-cannot see where a turn leads, a shuttle between two visited cells (+1 along the path, -1
-back) paid as much as turning onto the path (-1, +1): the learned Navigate shuttled until the
-direction stalled (49 revisits per held-out mission against greedy frontier's 32).
+revisit off the path shortens the way to no target of D_E, and the one-step Navigate cannot see
+where a turn leads.
 
 Victim Identification never acts against its evidence: TagCandidate is offered when the
 candidate's log-likelihood ratio (victim : decoy, from the calibrated sensor model) is at least
 3 (high certainty), DismissCandidate when it is below -1, and after three scans of the candidate
-either one by the sign of the ratio; what is learned is when to stop scanning and decide.
-(Without this, the values of rarely seen evidence buckets, learned from few samples, tagged
-decoys at strongly negative evidence: 6 false tags on 40 held-out maps.)
+either one by the sign of the ratio; what is learned is when to stop scanning and decide
+(docs/decisions/evidence-gated-identification.md).
 
 Termination (a subtask whose predicate holds is not offered to its parent):
     Root: mission complete (no reachable frontier, no open victim candidate; semi-autonomously
@@ -145,11 +141,9 @@ def forward_offered(s, d: int) -> bool:
     """Navigate(d) may drive FORWARD: along the planned path (facing the D_E frame's FRONT), or
     off it into open floor not visited yet (or into what the map holds as blocked: not bumping
     is the learner's to learn). A revisit off the planned path never shortens the way to any
-    target of d, and the one-step Navigate cannot see that a turn leads somewhere: a shuttle
-    between two visited cells (+1 along the path, -1 off it) paid as much as turning onto the
-    path (-1, +1), and the learned Navigate shuttled until the direction stalled. Rubble and
-    ramps off the path are left out too: the planner weighs their risk (``climb_cost``; stuck
-    ends an autonomous mission), an off-path climb (+5, +2) does not."""
+    target of d (docs/decisions/navigate-subtasks.md). Rubble and ramps off the path are left
+    out too: the planner weighs their risk (``climb_cost``; stuck ends an autonomous mission),
+    an off-path climb (+5, +2) does not."""
     rel = heading_in_frame(s, d)
     return rel == 0 or (rel > 0 and s.ahead in _OFF_PATH_OFFERED)
 
