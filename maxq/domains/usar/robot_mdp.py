@@ -79,6 +79,8 @@ class UsarRobotMDP:
         return self.team.states[self.robot]
 
     def step(self, action: int) -> tuple[RobotState, float, bool, bool]:
+        """Runs ``action`` for robot 0, then lets the teammates act until robot 0 decides
+        again; returns (robot 0's state, its reward, terminated, truncated)."""
         team = self.team
         reward, term, trunc = team.step(self.robot, int(action))
         if self.num_robots == 1:
