@@ -217,7 +217,8 @@ class UsarTeam:
     # ---- acting --------------------------------------------------------------------------------
     def step(self, robot: int, action: int) -> tuple[float, bool, bool]:
         """Runs ``action`` for ``robot``; returns (reward, terminated, truncated) and refreshes
-        ``states[robot]`` (and, for a shared map, nothing else: teammates refresh theirs when they next decide)."""
+        ``states[robot]`` (and, for a shared map, nothing else: teammates refresh theirs when
+        they next decide)."""
         rw = self.config.rewards
         rec = self.robots[robot]
         s = self.states[robot]
