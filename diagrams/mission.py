@@ -2,7 +2,7 @@
 and (with a Meshcat) the MapVisualizer, from a Scenario.
 
 Decision makers: with a ``learner`` (a :class:`maxq.maxq_q.MaxqLearner`, trained or not), a
-:class:`systems.maxq_executive.MaxqExecutive` commands every robot (its ``robotK.command``
+:class:`systems.executive.MaxqExecutive` commands every robot (its ``robotK.command``
 drives the move controller, its ``robotK.victim_tags`` feed the FrontierMap) and the diagram
 also exports ``executive_summary``, ``mission_done`` and each robot's optional
 ``robotK.operator_victim_tags`` input of the FrontierMap (the tags of a person operating the
@@ -30,7 +30,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from diagrams.rescue import MakeRescueDiagram, RescueDiagram
 from diagrams.scenario import Scenario
 from systems.frontier_map import FrontierMap, FrontierMapConfig
-from maxq.domains.usar.task import TaskConfig
+from maxq.domains.usar.task_config import TaskConfig
 from systems.command_arbiter import AUTONOMY, CommandArbiter, encode_seq
 from systems.human_operator import HumanOperator, HumanOperatorConfig
 from systems.executive import MaxqExecutive, MaxqExecutiveConfig

@@ -10,7 +10,7 @@ output of the mission diagram is exported again under its name, plus ``robotK.co
 (0 autonomy, 1 operator) and ``teleop_selected``.
 
 With an executive (``learner=...``, and no scripted ``operator``): the mission's
-:class:`systems.maxq_executive.MaxqExecutive` drives the robots through the mission's own
+:class:`systems.executive.MaxqExecutive` drives the robots through the mission's own
 arbiters, and the teleop is their operator: its ``operator_command`` / ``operator_status`` go to
 the mission's ``robotK.operator_command`` / ``robotK.operator_status`` inputs, its
 ``robotK.victim_tags`` (the person's "Tag victim ahead") to the mission's

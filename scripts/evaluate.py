@@ -31,7 +31,7 @@ from diagrams.results_report import markdown_table, write_report
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.baselines import GreedyFrontier
 from maxq.domains.usar.domain import DomainConfig
-from maxq.domains.usar.task import CONTROL_MODES
+from maxq.domains.usar.task_config import CONTROL_MODES
 from worlds.spec import load_world_spec
 
 

@@ -1,7 +1,7 @@
 """ReplayRescue: the cell-level task's :class:`~maxq.domains.usar.interface.RescueInterface`
 over primitives that the 3D robots really ran.
 
-The USAR task (:class:`maxq.domains.usar.task.UsarTeam`) is written for a synchronous interface:
+The USAR task (:class:`maxq.domains.usar.team.UsarTeam`) is written for a synchronous interface:
 ``step(robot, action)`` calls ``iface.execute(robot, primitive)`` and expects the outcome at
 once. In the Drake diagram a primitive takes seconds of simulated time, and the executive may
 only act inside a discrete update. :class:`ReplayRescue` bridges the two without a second copy
@@ -30,7 +30,8 @@ import dataclasses
 import math
 
 from maxq.domains.usar.interface import Detection, Observation, Outcome, Primitive
-from maxq.domains.usar.task import TaskConfig, UsarTeam
+from maxq.domains.usar.task_config import TaskConfig
+from maxq.domains.usar.team import UsarTeam
 from systems.terrain_categorizer import cell_of
 from worlds.spec import WorldSpec
 
@@ -278,7 +279,7 @@ class RemoteOperator:
     def take_control(self, team, robot: int) -> int:
         n = team.iface.hand_over(robot)
         for _ in range(n):
-            team._sense(robot)
+            team.sense(robot)
         return n
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from maxq.domains.usar.experiments import make_learner
 from maxq.domains.usar.interface import Outcome, Primitive as TaskPrimitive
-from maxq.domains.usar.task import TaskConfig
+from maxq.domains.usar.task_config import TaskConfig
 from systems.executive import ExecutiveState, MaxqExecutive, Phase
 from systems.executive.phases import PhaseMachine
 from systems.replay_interface import NeedPrimitive, ReplayRescue, replay_team

@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 from diagrams.mission_runner import MissionOptions, run_mission
-from maxq.domains.usar import task as T
+from maxq.domains.usar import actions as A
+from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.experiments import load_policy, make_learner
 from systems.executive import (
     FlatQPolicy,
@@ -44,7 +45,7 @@ def start_coverage():
 
     class Scanner(TeamPolicy):
         def act(self, team, robot):
-            return T.SCAN
+            return A.SCAN
 
     return _mission(Scanner(), seconds=20.0)["explored_fraction"]
 
@@ -87,14 +88,14 @@ def test_the_executive_holds_its_own_copy_of_the_policy():
 
 def test_the_flat_q_policy_claims_first_then_takes_its_greedy_action():
     learner = load_policy(FLAT_POLICY, "flat-q")[0]
-    team = T.UsarTeam(ROOM, num_robots=1)
+    team = UsarTeam(ROOM, num_robots=1)
     policy = FlatQPolicy(learner)
     first = policy.act(team, 0)
     s = team.states[0]
     may_claim = not (s.mission_done or s.disabled or s.candidate is not None or
                      s.claim is not None or s.claim_slots[0] is None)
-    assert (first == T.CLAIM_0) == may_claim
+    assert (first == A.CLAIM_0) == may_claim
     if may_claim:
         team.step(0, first)
     action = policy.act(team, 0)
-    assert action != T.CLAIM_0 and 0 <= action < len(T.ACTION_NAMES)
+    assert action != A.CLAIM_0 and 0 <= action < len(A.ACTION_NAMES)

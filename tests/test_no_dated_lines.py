@@ -19,15 +19,6 @@ DATED = re.compile(
     r"|\bthe machine of\b",
     re.IGNORECASE)
 
-# TEMPORARY, for the integrator to remove: these files are being restructured by other helpers
-# (issue 21), who clean their comments; maxq/domains/usar/domain.py is under maxq/domains/usar/,
-# which this change could not edit. Delete this set (and its use below) once they are clean.
-TEMPORARY_ALLOWLIST = {
-    "systems/maxq_executive.py",
-    "systems/replay_interface.py",
-    "maxq/domains/usar/task.py",
-    "maxq/domains/usar/domain.py",
-}
 
 
 def python_files(root: Path = REPO) -> list[Path]:
@@ -46,8 +37,7 @@ def dated_lines(path: Path) -> list[str]:
 
 def test_no_python_line_carries_a_date_or_a_dated_measurement():
     # (This file is left out: it spells the phrases it looks for.)
-    found = [hit for p in python_files() if p.relative_to(REPO).as_posix()
-             not in TEMPORARY_ALLOWLIST and p != Path(__file__).resolve()
+    found = [hit for p in python_files() if p != Path(__file__).resolve()
              for hit in dated_lines(p)]
     assert not found, "dated lines (move them to docs/):\n" + "\n".join(found)
 

@@ -9,7 +9,7 @@ import pytest
 
 from maxq.domains.usar.experiments import make_learner
 from maxq.domains.usar.interface import Observation, Outcome, Primitive as TaskPrimitive
-from maxq.domains.usar.task import TaskConfig
+from maxq.domains.usar.task_config import TaskConfig
 from systems.executive import Detour, Lead, MaxqExecutive, MaxqExecutiveConfig, Phase, RobotRun
 from systems.executive.traffic import TrafficRules
 from systems.primitives import Primitive, Status
@@ -221,7 +221,7 @@ def test_a_move_a_teammate_blocked_teaches_the_map_no_obstacle():
                                         pose=(0, 0, 0), clock=3.4,
                                         blocked_by_robot=blocked_by_robot))
         iface.begin_pass(0)
-        s = team.analyse(0)
+        s = team.refresh_state(0)
         team._move(0, s, 0, forward=True)
         assert iface.blocked_by_robot(0) == blocked_by_robot
         assert team.map.view(0).wall_at(0, 0, 0) == wall

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from maxq.domains.usar.task import CONTROL_MODES
+from maxq.domains.usar.task_config import CONTROL_MODES
 
 
 @dataclasses.dataclass

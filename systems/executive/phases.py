@@ -29,7 +29,8 @@ import dataclasses
 
 from maxq.domains.usar.interface import Outcome
 from maxq.domains.usar.interface import Primitive as TaskPrimitive
-from maxq.domains.usar.task import ACTION_NAMES, mission_over
+from maxq.domains.usar.actions import ACTION_NAMES
+from maxq.domains.usar.features import mission_over
 from systems.command_arbiter import HelpReason
 from systems.executive.commands import PrimitiveRunner
 from systems.executive.config import MaxqExecutiveConfig
@@ -210,8 +211,8 @@ class PhaseMachine:
             iface.begin_pass(k)
             try:
                 if run.action == INIT_ACTION:
-                    team._sense(k)
-                    team.states[k] = team.analyse(k)
+                    team.sense(k)
+                    team.refresh_state(k)
                     reward, term, trunc = None, False, False
                 else:
                     reward, term, trunc = team.step(k, run.action)
@@ -246,7 +247,7 @@ class PhaseMachine:
         """Robot k's next action from the policy (True), or its mission is over or it stands by
         (False)."""
         team, run = s.team, s.runs[k]
-        team.states[k] = team.analyse(k)  # teammates changed the map meanwhile
+        team.refresh_state(k)  # teammates changed the map meanwhile
         if mission_over(team.states[k], self.parts.config.control_mode):
             if self.parts.traffic.stands_by(s, k):
                 self._stand_by(run, t)

@@ -2,10 +2,10 @@
 
 The executive (:class:`systems.executive.system.MaxqExecutive`) holds one TeamPolicy for the
 team and calls, for robot ``k`` of the cell-level team ``team``
-(:class:`maxq.domains.usar.task.UsarTeam`, whose ``states[k]`` is the robot's
-:class:`~maxq.domains.usar.task.RobotState`):
+(:class:`maxq.domains.usar.team.UsarTeam`, whose ``states[k]`` is the robot's
+:class:`~maxq.domains.usar.features.RobotState`):
 
-* ``act(team, k) -> action``: the task action (:data:`maxq.domains.usar.task.ACTION_NAMES`)
+* ``act(team, k) -> action``: the task action (:data:`maxq.domains.usar.actions.ACTION_NAMES`)
   robot k runs next (the one method a policy must have, like stable-baselines3's ``predict``);
 * ``observe(team, k, reward, terminated, truncated)``: the reward of robot k's last action once
   its step committed (a learner learns from it; the default does nothing);
@@ -35,23 +35,24 @@ from __future__ import annotations
 import abc
 import dataclasses
 
-from maxq.domains.usar import task as T
+from maxq.domains.usar.actions import CLAIM_0
 from maxq.domains.usar.baselines import GreedyFrontier, flat_index, flat_to_task_action
 from maxq.domains.usar.executor import StackExecutor
+from maxq.domains.usar.team import UsarTeam
 
 
 class TeamPolicy(abc.ABC):
     """Decides the next task action of each robot of a team (see the module docstring)."""
 
     @abc.abstractmethod
-    def act(self, team: T.UsarTeam, robot: int) -> int:
+    def act(self, team: UsarTeam, robot: int) -> int:
         """The task action robot ``robot`` of ``team`` runs next, in ``team.states[robot]``."""
 
-    def observe(self, team: T.UsarTeam, robot: int, reward: float, terminated: bool,
+    def observe(self, team: UsarTeam, robot: int, reward: float, terminated: bool,
                 truncated: bool) -> None:
         """The reward of the robot's last action (its step committed)."""
 
-    def end(self, team: T.UsarTeam, robot: int) -> None:
+    def end(self, team: UsarTeam, robot: int) -> None:
         """The robot's mission ended without another decision."""
 
 
@@ -110,7 +111,7 @@ class FlatQPolicy(TeamPolicy):
         s = team.states[robot]
         if not (s.mission_done or s.disabled or s.candidate is not None or
                 s.claim is not None or s.claim_slots[0] is None):
-            return T.CLAIM_0
+            return CLAIM_0
         return flat_to_task_action(s, self.learner.greedy_action(flat_index(s)))
 
 

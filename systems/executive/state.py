@@ -23,7 +23,7 @@ import dataclasses
 
 @dataclasses.dataclass(frozen=True)
 class Decision:
-    """The decision part: ``team`` (:class:`maxq.domains.usar.task.UsarTeam`), ``policy``
+    """The decision part: ``team`` (:class:`maxq.domains.usar.team.UsarTeam`), ``policy``
     (:class:`systems.executive.policy.TeamPolicy`) and ``operator``
     (:class:`systems.replay_interface.RemoteOperator`, or None autonomously)."""
 

@@ -6,7 +6,7 @@ value tables (the thesis: robots learn from the other members' experience) and t
 like every other piece of the executive's state, must live in the Context.
 
 What it runs is the cell-level task itself, not a re-implementation: a
-:class:`maxq.domains.usar.task.UsarTeam` (team map, features, Table 2 / Table 6 rewards) over a
+:class:`maxq.domains.usar.team.UsarTeam` (team map, features, Table 2 / Table 6 rewards) over a
 :class:`systems.replay_interface.ReplayRescue` (see there how a synchronous ``step`` runs over
 primitives that take seconds of simulated time), deciding by a
 :class:`systems.executive.policy.TeamPolicy`. The update is a phase machine per robot
@@ -34,7 +34,7 @@ from pydrake.common.value import Value
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from maxq.domains.usar.operator import ScriptedOperator
-from maxq.domains.usar.task import TaskConfig
+from maxq.domains.usar.task_config import TaskConfig
 from systems.executive.config import MaxqExecutiveConfig
 from systems.executive.geometry import ExecutiveGrid
 from systems.executive.phases import ExecutiveParts, PhaseMachine

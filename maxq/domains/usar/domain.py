@@ -79,15 +79,8 @@ class Durations:
     """Per-primitive duration model (in seconds of simulated time).
 
     The defaults are the 3D P3AT's (0.6 m cells, default MoveController speeds, the senses on),
-    measured with ``python scripts/calibrate_durations.py --out out/durations`` (World 3, robot 1,
-    37 primitives through ``diagrams.driver.PrimitiveDriver``; 2026-12-14): FORWARD onto flat
-    floor 2.45 s (n=22, 1.62-4.04), BACKWARD 2.42 s (n=1), onto World 3's small rubble 2.42 s
-    (n=2: the robot straddles or rolls over the pieces as fast as over the floor), a quarter turn
-    3.25 s (n=8, 3.20-3.32), a half turn 6.24 s (n=3, 6.10-6.32), SCAN 3.18 s (n=2, the
-    +-10 deg sweep capturing on the fly at 10 deg/s, ``MoveControllerConfig.scan_sweep``; 7.97 s
-    stop-and-go, 13.34 s before its steps were made faster), a FORWARD into a wall 3.40 s
-    (drive, stall, stop: STUCK). (Rotations were 4.65 / 7.65 s before the rotation's slow-down
-    gain went from 4 to 16 wheel rad/s per rad.)
+    measured with ``python scripts/calibrate_durations.py --out out/durations``; the measured
+    samples and how they were taken are in ``docs/decisions/durations.md``.
     ``idle_s`` is not measured (no motion: one controller settle).
     """
 

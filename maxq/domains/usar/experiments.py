@@ -37,12 +37,16 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
+from tqdm import tqdm
 
-from maxq.domains.usar import task as T
 from maxq.domains.usar.baselines import FlatUsarMDP, GreedyFrontier, run_policy_mission
 from maxq.domains.usar.domain import DomainConfig
 from maxq.domains.usar.executor import StackExecutor
 from maxq.domains.usar.hierarchy import build_hierarchy
+from maxq.domains.usar.robot_mdp import UsarRobotMDP
+from maxq.domains.usar.task_config import TaskConfig
+from maxq.domains.usar.team import UsarTeam
 from maxq.exploration import EpsilonGreedy
 from maxq.flat_q import FlatQLearner
 from maxq.maxq_q import MaxqLearner
@@ -98,12 +102,12 @@ def make_learner(method: str, *, control_mode: str = "autonomous",
     """A fresh learner for ``method`` (``maxq`` or ``flat-q``)."""
     if method == "maxq":
         hierarchy = build_hierarchy(control_mode)
-        mdp_info = info or T.UsarRobotMDP([random_world_spec(0)], gamma=settings.gamma).info
+        mdp_info = info or UsarRobotMDP([random_world_spec(0)], gamma=settings.gamma).info
         return MaxqLearner(hierarchy, mdp_info, exploration=EpsilonGreedy(
             ExponentialDecay(settings.epsilon, settings.epsilon_rate, settings.epsilon_min)),
             learning_rate=settings.learning_rate)
     if method == "flat-q":
-        cfg = T.TaskConfig(control_mode=control_mode)
+        cfg = TaskConfig(control_mode=control_mode)
         mdp_info = info or FlatUsarMDP([random_world_spec(0)], config=cfg,
                                        gamma=settings.gamma).info
         return FlatQLearner(mdp_info, exploration=EpsilonGreedy(
@@ -115,12 +119,12 @@ def make_learner(method: str, *, control_mode: str = "autonomous",
 def make_mdp(method: str, scenes, *, robots: int = 1, control_mode: str = "autonomous",
              domain_config: DomainConfig | None = None, learner=None,
              settings: LearningSettings = LearningSettings()):
-    cfg = T.TaskConfig(control_mode=control_mode)
+    cfg = TaskConfig(control_mode=control_mode)
     if method == "maxq":
         teammates = ((lambda seed: StackExecutor(learner, seed=seed, learn=True))
                      if robots > 1 else None)
-        return T.UsarRobotMDP(scenes, num_robots=robots, config=cfg, domain_config=domain_config,
-                              gamma=settings.gamma, teammates=teammates)
+        return UsarRobotMDP(scenes, num_robots=robots, config=cfg, domain_config=domain_config,
+                            gamma=settings.gamma, teammates=teammates)
     if method == "flat-q":
         if robots > 1:
             raise ValueError("flat-q trains a single robot; use --robots 1")
@@ -151,8 +155,6 @@ def train(method: str, *, maps: int = 100, trials: int = 500, robots: int = 1, s
     learning curve). With ``checkpoint``, the learner and the random stream are saved every
     ``checkpoint_every`` trials (atomically); ``resume`` continues from it bit-identically.
     """
-    from tqdm import tqdm
-
     scenes = training_scenes(maps, seed, robots)
     learner = make_learner(method, control_mode=control_mode, settings=settings)
     mdp = make_mdp(method, scenes, robots=robots, control_mode=control_mode,
@@ -170,7 +172,7 @@ def train(method: str, *, maps: int = 100, trials: int = 500, robots: int = 1, s
                disable=not progress, initial=start_trial, total=trials)
     for trial in bar:
         res = learner.run_episode(mdp, stream)
-        steps += res.steps + sum(mdp.team.steps[1:])  # teammates' primitives are learned too
+        steps += res.steps + sum(rec.steps for rec in mdp.team.robots[1:])  # teammates' primitives are learned too
         m = mdp.team.metrics()
         curve.append({"trial": trial + 1, "explored_fraction": m["explored_fraction"],
                       "victims_found": m["victims_found"], "victims_total": m["victims_total"],
@@ -237,19 +239,19 @@ def run_mission(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0,
 def mission_team(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0,
                  control_mode: str = "autonomous", domain_config: DomainConfig | None = None,
                  learner=None, trained_tables=None,
-                 frontier: GreedyFrontier | None = None) -> T.UsarTeam:
+                 frontier: GreedyFrontier | None = None) -> UsarTeam:
     """Runs one mission of ``method`` on ``spec`` (as :func:`run_mission`) and returns the team
     at its end (map, interface, log), for diagnosis. ``frontier``: the settings of the
     ``frontier`` method's robots (each robot gets a copy; default ``GreedyFrontier()``)."""
-    cfg = T.TaskConfig(control_mode=control_mode)
+    cfg = TaskConfig(control_mode=control_mode)
     if method in ("maxq", "maxq-frozen"):
         if trained_tables is not None:
             learner.set_tables(trained_tables)
-        mdp = T.UsarRobotMDP([spec], num_robots=robots, config=cfg, domain_config=domain_config,
-                             gamma=learner.gamma,
-                             teammates=(lambda seed: StackExecutor(
-                                 learner, seed=seed, learn=(method == "maxq"), explore=False))
-                             if robots > 1 else None)
+        mdp = UsarRobotMDP([spec], num_robots=robots, config=cfg, domain_config=domain_config,
+                           gamma=learner.gamma,
+                           teammates=(lambda seed: StackExecutor(
+                               learner, seed=seed, learn=(method == "maxq"), explore=False))
+                           if robots > 1 else None)
         learner.run_episode(mdp, RandomStream(seed), learn=(method == "maxq"), explore=False)
         team = mdp.team
     elif method == "flat-q":
@@ -261,8 +263,8 @@ def mission_team(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0
     elif method == "frontier":
         stream = RandomStream(seed)
         stream.integer(1)  # same draw as the MDPs' scene choice, so the domain seed matches
-        team = T.UsarTeam(spec, num_robots=robots, config=cfg, domain_config=domain_config,
-                          seed=stream.seed_for_child())
+        team = UsarTeam(spec, num_robots=robots, config=cfg, domain_config=domain_config,
+                        seed=stream.seed_for_child())
         template = frontier if frontier is not None else GreedyFrontier()
         policies = [dataclasses.replace(template).act for _ in range(robots)]
         run_policy_mission(team, policies)
@@ -308,12 +310,8 @@ def write_json(path: Path, data: dict) -> None:
 def plot_coverage(path: Path, curves: dict[str, list[tuple[float, float]]], *, xlabel: str,
                   title: str) -> None:
     """Explored fraction against mission time or steps, one line per label."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
     for label, pts in curves.items():
         if pts:
             x, y = zip(*pts)
@@ -326,7 +324,6 @@ def plot_coverage(path: Path, curves: dict[str, list[tuple[float, float]]], *, x
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def mean_coverage(logs: Sequence[list], grid: np.ndarray, *, by: str = "time") -> np.ndarray:
