@@ -57,7 +57,7 @@ class RobotSystems:
     ins: Ins
     wheel_sensors: WheelSensors
     wheel_drive: WheelDrive
-    move_controller: MoveController
+    move_controller: MoveController | None
 
     def port_name(self, signal: str) -> str:
         """The exported diagram port name of a signal, e.g. ``robot1.ins_pose``."""
@@ -84,7 +84,7 @@ def AddRobotSystems(builder: DiagramBuilder, plant: MultibodyPlant, *, name: str
                     model_instance, cell_size: float, seed: int, stream: int,
                     ins_config: InsConfig, wheel_sensors_config: WheelSensorsConfig,
                     move_config: MoveControllerConfig, max_wheel_speed: float = 6.4,
-                    export: bool = True) -> RobotSystems:
+                    export: bool = True, move_controller: bool = True) -> RobotSystems:
     """Adds and connects one robot's sensors and controllers; the plant must be finalized.
 
     Args:
@@ -98,6 +98,9 @@ def AddRobotSystems(builder: DiagramBuilder, plant: MultibodyPlant, *, name: str
         max_wheel_speed: the motors' wheel speed limit (in rad/s).
         export: export the robot's ports (see EXPORTED_INPUTS / EXPORTED_OUTPUTS) as
             ``<name>.<signal>``.
+        move_controller: add the MoveController; without it the WheelDrive's ``drive`` input
+            is left for the caller (``RobotSystems.move_controller`` is None and its ports are
+            not exported).
     """
     gt = builder.AddNamedSystem(f"{name}.ground_truth", GroundTruth(
         plant, "chassis", model_instance=model_instance))
@@ -107,14 +110,15 @@ def AddRobotSystems(builder: DiagramBuilder, plant: MultibodyPlant, *, name: str
     drive = builder.AddNamedSystem(f"{name}.wheel_drive", WheelDrive(
         plant, model_instance, max_wheel_speed=max_wheel_speed))
     move = builder.AddNamedSystem(f"{name}.move_controller", MoveController(
-        move_config, cell_size=cell_size))
+        move_config, cell_size=cell_size)) if move_controller else None
     builder.Connect(plant.get_state_output_port(model_instance), gt.GetInputPort("robot_state"))
     builder.Connect(gt.GetOutputPort("ground_truth_pose"), ins.GetInputPort("ground_truth_pose"))
     builder.Connect(plant.get_state_output_port(), sensors.GetInputPort("plant_state"))
     builder.Connect(plant.get_net_actuation_output_port(model_instance),
                     sensors.GetInputPort("net_actuation"))
-    builder.Connect(ins.GetOutputPort("ins_pose"), move.GetInputPort("ins_pose"))
-    builder.Connect(move.GetOutputPort("drive"), drive.GetInputPort("drive"))
+    if move is not None:
+        builder.Connect(ins.GetOutputPort("ins_pose"), move.GetInputPort("ins_pose"))
+        builder.Connect(move.GetOutputPort("drive"), drive.GetInputPort("drive"))
     builder.Connect(sensors.GetOutputPort("battery"), drive.GetInputPort("battery"))
     builder.Connect(drive.GetOutputPort("desired_state"),
                     plant.get_desired_state_input_port(model_instance))
@@ -122,10 +126,13 @@ def AddRobotSystems(builder: DiagramBuilder, plant: MultibodyPlant, *, name: str
                          wheel_sensors=sensors, wheel_drive=drive, move_controller=move)
     if export:
         for signal, (attr, port) in EXPORTED_INPUTS.items():
-            builder.ExportInput(getattr(robot, attr).GetInputPort(port), robot.port_name(signal))
+            if getattr(robot, attr) is not None:
+                builder.ExportInput(getattr(robot, attr).GetInputPort(port),
+                                    robot.port_name(signal))
         for signal, (attr, port) in EXPORTED_OUTPUTS.items():
-            builder.ExportOutput(getattr(robot, attr).GetOutputPort(port),
-                                 robot.port_name(signal))
+            if getattr(robot, attr) is not None:
+                builder.ExportOutput(getattr(robot, attr).GetOutputPort(port),
+                                     robot.port_name(signal))
     return robot
 
 

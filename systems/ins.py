@@ -121,6 +121,15 @@ class Ins(LeafSystem):
     def config(self) -> InsConfig:
         return dataclasses.replace(self._config)
 
+    def reset_estimate(self, context, pose) -> None:
+        """Restarts the estimate at ``pose`` ([x, y, z, roll, pitch, yaw], in m and rad) in this
+        system's mutable ``context``, as at initialization: for a robot moved by hand between
+        two steps (a Gamebots spawn), whose move is no motion for the INS to integrate."""
+        x = context.get_discrete_state(self._state_index).get_value().copy()
+        x[_EST] = pose
+        x[_LAST] = pose
+        context.get_mutable_discrete_state(self._state_index).SetFromVector(x)
+
     def _initialize(self, context, discrete_state):
         x = context.get_discrete_state(self._state_index).get_value().copy()
         truth = self._truth_input.Eval(context)
