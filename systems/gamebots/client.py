@@ -1,0 +1,82 @@
+"""GamebotsClient: a minimal blocking-free Gamebots client over TCP (tests, scripts).
+
+Connect to a server's address, :meth:`GamebotsClient.send` command lines (CRLF is added), and
+:meth:`GamebotsClient.receive` the complete lines that have arrived so far, parsed by
+:func:`parse_message` into (kind, {key: value}). Nothing blocks: a test interleaves its sends and
+receives with the simulator's steps.
+"""
+
+from __future__ import annotations
+
+import socket
+
+from systems.gamebots.protocol import EOL, ProtocolError, parse_line
+
+
+def parse_message(line: str) -> tuple[str, dict]:
+    """A server line as (kind, {key: value}); for repeated keys the first value is kept (the
+    raw line has them all). A line that does not parse gives (kind, {})."""
+    try:
+        command = parse_line(line)
+    except ProtocolError:
+        return line.split(" ", 1)[0], {}
+    values = {}
+    for key, value in command.args:
+        values.setdefault(key, value)
+    return command.name, values
+
+
+class GamebotsClient:
+    """A client connection (non-blocking reads).
+
+    Args:
+        address: (host, port) of the server.
+        timeout: the connect timeout (in s).
+    """
+
+    def __init__(self, address, *, timeout: float = 5.0):
+        self._sock = socket.create_connection(address, timeout=timeout)
+        self._sock.setblocking(False)
+        self._buffer = b""
+        self.lines: list[str] = []  # every complete line received, in order
+
+    def send(self, line: str) -> None:
+        """Sends ``line`` followed by CRLF (or raw bytes as given)."""
+        self.send_raw((line + EOL).encode("utf-8"))
+
+    def send_raw(self, data: bytes) -> None:
+        self._sock.setblocking(True)
+        try:
+            self._sock.sendall(data)
+        finally:
+            self._sock.setblocking(False)
+
+    def receive(self) -> list[str]:
+        """The complete lines that arrived since the last call (without CRLF)."""
+        for _ in range(1000):  # bounded: at most 64 MB per call
+            try:
+                chunk = self._sock.recv(65536)
+            except (BlockingIOError, InterruptedError):
+                break
+            if not chunk:
+                break
+            self._buffer += chunk
+        *complete, self._buffer = self._buffer.split(b"\r\n")
+        lines = [c.decode("utf-8") for c in complete]
+        self.lines.extend(lines)
+        return lines
+
+    def messages(self, kind: str, type_: str | None = None) -> list[dict]:
+        """Every received message of ``kind`` (and ``{Type type_}``) as {key: value}."""
+        out = []
+        for line in self.lines:
+            k, values = parse_message(line)
+            if k == kind and (type_ is None or values.get("Type") == type_):
+                out.append(values)
+        return out
+
+    def close(self) -> None:
+        self._sock.close()
+
+
+__all__ = ["GamebotsClient", "parse_message"]
