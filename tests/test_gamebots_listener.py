@@ -20,6 +20,14 @@ def _poll_until(listener, predicate, *, timeout=2.0):
     return events
 
 
+def _two_clients(listener):
+    """Two connected client sockets, both accepted by ``listener``."""
+    a = socket.create_connection(listener.address)
+    b = socket.create_connection(listener.address)
+    _poll_until(listener, lambda ev: sum(e.kind == CONNECT for e in ev) == 2)
+    return a, b
+
+
 def _non_loopback_address():
     """An address of this machine on a non-loopback interface, or None."""
     probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -48,9 +56,7 @@ def test_listens_on_loopback_only():
 
 def test_lines_crlf_or_lf_partial_lines_and_two_clients():
     with GamebotsListener(0) as listener:
-        a = socket.create_connection(listener.address)
-        b = socket.create_connection(listener.address)
-        _poll_until(listener, lambda ev: sum(e.kind == CONNECT for e in ev) == 2)
+        a, b = _two_clients(listener)
         a.sendall(b"GETSTARTPOSES\r\nINIT {ClassName P3AT}")
         b.sendall(b"DRIVE {Left 1} {Right 1}\n")
         events = _poll_until(listener, lambda ev: len(ev) == 2)
@@ -68,9 +74,7 @@ def test_lines_crlf_or_lf_partial_lines_and_two_clients():
 
 def test_a_1mb_line_is_dropped_reported_once_and_the_client_keeps_going():
     with GamebotsListener(0, max_line=4096) as listener:
-        a = socket.create_connection(listener.address)
-        b = socket.create_connection(listener.address)
-        _poll_until(listener, lambda ev: sum(e.kind == CONNECT for e in ev) == 2)
+        a, b = _two_clients(listener)
         a.sendall(b"X" * (1 << 20) + b"\r\nGETSTARTPOSES\r\n")
         b.sendall(b"GETSTARTPOSES\r\n")
         events = _poll_until(listener, lambda ev: sum(e.kind == LINE for e in ev) == 2,
@@ -86,9 +90,7 @@ def test_a_1mb_line_is_dropped_reported_once_and_the_client_keeps_going():
 
 def test_a_client_leaving_mid_line_closes_quietly_and_others_go_on():
     with GamebotsListener(0) as listener:
-        a = socket.create_connection(listener.address)
-        b = socket.create_connection(listener.address)
-        _poll_until(listener, lambda ev: sum(e.kind == CONNECT for e in ev) == 2)
+        a, b = _two_clients(listener)
         a.sendall(b"DRIVE {Left 1} {Ri")
         a.close()
         events = _poll_until(listener, lambda ev: any(e.kind == CLOSE for e in ev))

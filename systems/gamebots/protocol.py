@@ -134,30 +134,34 @@ def parse_bool(text: str, what: str) -> bool:
 
 # ---- the frame conversion (the only one) -----------------------------------------------------
 
+def _turn_about_x(v: Sequence[float]) -> tuple[float, float, float]:
+    """``P v`` with ``P = diag(1, -1, -1)``: Drake <-> wire for points and vectors (the map is
+    its own inverse)."""
+    x, y, z = (float(c) for c in v)
+    return x, -y, -z
+
+
 def to_wire_xyz(xyz: Sequence[float]) -> tuple[float, float, float]:
     """A Drake point or vector (world or robot body frame, in m) in USARSim's wire frame."""
-    x, y, z = (float(v) for v in xyz)
-    return x, -y, -z
+    return _turn_about_x(xyz)
 
 
 def from_wire_xyz(xyz: Sequence[float]) -> tuple[float, float, float]:
     """A wire-frame point or vector (in m) in Drake's frame (the inverse of
     :func:`to_wire_xyz`)."""
-    x, y, z = (float(v) for v in xyz)
-    return x, -y, -z
+    return _turn_about_x(xyz)
 
 
 def to_wire_rpy(rpy: Sequence[float]) -> tuple[float, float, float]:
-    """Drake RollPitchYaw angles (in rad) as USARSim's roll, pitch, yaw (in rad)."""
-    roll, pitch, yaw = (float(v) for v in rpy)
-    return roll, -pitch, -yaw
+    """Drake RollPitchYaw angles (in rad) as USARSim's roll, pitch, yaw (in rad): the angles of
+    ``P R P``, i.e. (roll, -pitch, -yaw)."""
+    return _turn_about_x(rpy)
 
 
 def from_wire_rpy(rpy: Sequence[float]) -> tuple[float, float, float]:
     """USARSim roll, pitch, yaw (in rad) as Drake RollPitchYaw angles (the inverse of
     :func:`to_wire_rpy`)."""
-    roll, pitch, yaw = (float(v) for v in rpy)
-    return roll, -pitch, -yaw
+    return _turn_about_x(rpy)
 
 
 # ---- formatting ------------------------------------------------------------------------------

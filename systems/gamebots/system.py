@@ -113,16 +113,13 @@ class GamebotsServer(LeafSystem):
         initial = SessionState(robots=[RobotSlot(model=name) for name in self._robots])
         self._state_index = self.DeclareAbstractState(Value[object](initial))
         ticket = {self.abstract_state_ticket(self._state_index)}
+        outputs = (("drive", DRIVE_SIZE, self._drive), ("active", 1, self._active))
         for k, name in enumerate(self._robots):
-            self.DeclareVectorOutputPort(
-                f"{name}.drive", BasicVector(DRIVE_SIZE),
-                lambda context, out, k=k: out.SetFromVector(self._drive(context, k)),
-                prerequisites_of_calc=ticket)
-            self.DeclareVectorOutputPort(
-                f"{name}.active", BasicVector(1),
-                lambda context, out, k=k: out.SetFromVector(
-                    [float(self.session(context).robots[k].phase == Phase.ACTIVE)]),
-                prerequisites_of_calc=ticket)
+            for signal, size, calc in outputs:
+                self.DeclareVectorOutputPort(
+                    f"{name}.{signal}", BasicVector(size),
+                    lambda context, out, k=k, calc=calc: out.SetFromVector(calc(context, k)),
+                    prerequisites_of_calc=ticket)
         self.DeclarePeriodicUnrestrictedUpdateEvent(config.pump_period, 0.0, self._pump)
         # Sensor messages go out a pump after the updates of their time, so that a message
         # reads the sensors updated at its period rather than the period before.
@@ -157,6 +154,9 @@ class GamebotsServer(LeafSystem):
         if slot.phase != Phase.ACTIVE:
             return np.zeros(DRIVE_SIZE)
         return np.array([slot.left, slot.right])
+
+    def _active(self, context, k: int) -> np.ndarray:
+        return np.array([float(self.session(context).robots[k].phase == Phase.ACTIVE)])
 
     def _pump(self, context, state):
         s = copy.deepcopy(self.session(context))
