@@ -142,6 +142,12 @@ def test_bad_commands_get_err_and_change_nothing(line, reason):
     assert all(r.phase == Phase.PARKED for r in s.robots)
 
 
+def test_blank_lines_are_ignored():
+    s = _session()
+    _connect(s, 1)
+    assert _send(s, 1, "") == [] and _send(s, 1, " \t ") == []
+
+
 def test_drive_in_rad_per_s_and_normalized_and_errors_keep_the_last_drive():
     s = _session()
     _connect(s, 1)

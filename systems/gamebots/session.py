@@ -105,8 +105,8 @@ def handle_event(state: SessionState, event: LinkEvent, info: SessionInfo,
         return []
     if event.kind == OVERLONG:
         return [(event.client, error_message("line over the length bound, dropped"))]
-    if event.kind != LINE:
-        return []
+    if event.kind != LINE or not event.text.strip():
+        return []  # blank lines are ignored, as USARSim's parser skips them
     name = None
     try:
         command = parse_line(event.text)
