@@ -94,21 +94,22 @@ def _add_parking(plant: MultibodyPlant, spec: WorldSpec, pool_size: int) -> list
 
 def _add_robot(builder, plant, scene_graph, server_inputs, *, name, instance, renderer,
                scenario, spec):
-    """One pool robot's systems; returns (RobotSystems, victim sensor)."""
+    """One pool robot's systems (noise stream: its number); returns its RobotSystems and
+    records its ports for the server in ``server_inputs``."""
+    stream = int(name.removeprefix("robot"))
     robot = AddRobotSystems(
         builder, plant, name=name, model_instance=instance, cell_size=spec.cell_size,
-        seed=scenario.random_seed, stream=int(name.removeprefix("robot")),
-        ins_config=scenario.ins, wheel_sensors_config=scenario.wheel_sensors,
+        seed=scenario.random_seed, stream=stream, ins_config=scenario.ins,
+        wheel_sensors_config=scenario.wheel_sensors,
         move_config=scenario.move, max_wheel_speed=scenario.max_wheel_speed, export=False,
         move_controller=False)
     scanners = AddRangeScanners(builder=builder, plant=plant, scene_graph=scene_graph,
                                 model_instance=instance, renderer_name=renderer,
-                                seed=scenario.random_seed, stream=int(name.removeprefix("robot")))
+                                seed=scenario.random_seed, stream=stream)
     _, victim = AddVictimSensor(builder=builder, plant=plant, scene_graph=scene_graph,
                                 model_instance=instance, renderer_name=renderer,
                                 config=ROBOT_VICTIM_SENSOR, seed=scenario.random_seed,
-                                stream=int(name.removeprefix("robot")),
-                                frame_names=ROBOT_VICTIM_FRAMES)
+                                stream=stream, frame_names=ROBOT_VICTIM_FRAMES)
     builder.Connect(robot.ins.GetOutputPort("ins_pose"), victim.GetInputPort("ins_pose"))
     sources = {"ground_truth_pose": robot.ground_truth.GetOutputPort("ground_truth_pose"),
                "ins_pose": robot.ins.GetOutputPort("ins_pose"),
