@@ -7,12 +7,14 @@ import math
 
 import numpy as np
 import pytest
+from pydrake.systems.analysis import Simulator
 
 from diagrams.gamebots import GamebotsRunner, MakeGamebotsDiagram
 from systems.gamebots.client import GamebotsClient
 from systems.gamebots.protocol import parse_vector
 from systems.gamebots.replay import RecordingLink, ReplayLink
 from systems.gamebots.server import GamebotsListener
+from systems.ins import Ins
 from worlds.sdf import WALL_THICKNESS
 
 # 9 x 3 cells of 0.6 m: robots 1 and 2 at the west end facing east, a victim three cells ahead
@@ -213,3 +215,18 @@ def test_two_clients_drive_two_robots_while_a_third_misbehaves(hall):
     for name, pose in live.items():
         assert np.array_equal(runner.pose(name), pose)
     assert any(text.startswith("SEN {Time") for _, text in replay.sent)
+
+
+def test_ins_reset_estimate_restarts_the_estimate_where_the_robot_was_put():
+    ins = Ins()
+    simulator = Simulator(ins)
+    context = simulator.get_mutable_context()
+    ins.get_input_port(0).FixValue(context, np.zeros(6))
+    simulator.AdvanceTo(0.1)
+    far = np.array([5.0, -20.0, 0.11, 0.0, 0.0, 1.0])  # the robot moved by hand
+    ins.get_input_port(0).FixValue(context, far)
+    ins.reset_estimate(context, far)
+    simulator.AdvanceTo(0.2)
+    # No motion since the reset: the estimate stays exactly there (integrating the jump would
+    # add noise of 1 mm per sqrt(m) to it).
+    assert np.array_equal(ins.get_output_port(0).Eval(context), far)

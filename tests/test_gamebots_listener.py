@@ -117,3 +117,16 @@ def test_a_client_that_stops_reading_is_dropped_at_the_output_bound():
         assert [(e.kind, e.client) for e in events] == [(CLOSE, 1)]
         assert "output bound" in events[0].text
         a.close()
+
+
+def test_connections_over_the_client_bound_are_closed_on_accept():
+    with GamebotsListener(0, max_clients=1) as listener:
+        a = socket.create_connection(listener.address)
+        _poll_until(listener, lambda ev: ev)
+        b = socket.create_connection(listener.address)
+        b.settimeout(2.0)
+        listener.poll()
+        assert b.recv(10) == b""  # closed by the server
+        assert listener.clients == [1]
+        a.close()
+        b.close()

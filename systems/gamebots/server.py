@@ -174,11 +174,6 @@ class GamebotsListener:
         if len(c.outbox) > self._max_out:
             self._pending.append(self._drop(client, "not reading: output bound exceeded"))
 
-    def disconnect(self, client: int, reason: str = "closed by the server") -> None:
-        """Closes one client (reported as a close event by the next poll)."""
-        if client in self._clients:
-            self._pending.append(self._drop(client, reason))
-
     def _drop(self, client: int, reason: str) -> LinkEvent:
         c = self._clients.pop(client)
         try:
