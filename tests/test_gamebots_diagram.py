@@ -104,6 +104,33 @@ def test_greeting_start_poses_and_init_by_start_tag(session):
     assert sta == [] or int(sta[0]["Battery"]) > 0
 
 
+def test_getgeo_and_getconf_give_the_models_dimensions_and_sensor_mounts(session):
+    c = session.connect()
+    c.send("GETGEO {Type Robot}")
+    c.send("INIT {ClassName P3AT} {Name Surveyor} {Start Start2}")
+    for line in ("GETGEO {Type Robot} {Name Surveyor}", "GETCONF {Type Robot}",
+                 "GETGEO {Type RangeScanner}", "GETGEO {Type Actuator}",
+                 "GETCONF {Type VictSensor} {Name VictSensor}"):
+        c.send(line)
+    session.run(0.1)
+    assert c.messages("ERR")[0]["Reason"].startswith("GETGEO before INIT")
+    (geo,) = c.messages("GEO", "GroundVehicle")
+    assert geo["Name"] == "P3AT" and float(geo["WheelRadius"]) == 0.11
+    assert float(geo["WheelSeparation"]) == 0.394 and float(geo["WheelBase"]) == 0.27
+    length, width, height = parse_vector(geo["Dimensions"], "D")
+    assert 0.45 < length < 0.55 and 0.44 < width < 0.52 and 0.2 < height < 0.3
+    (conf,) = c.messages("CONF", "GroundVehicle")
+    assert conf["SteeringType"] == "SkidSteered" and float(conf["MaxSpeed"]) == 0.704
+    assert 12 < float(conf["Mass"]) < 15
+    scanners = next(line for line in c.lines if line.startswith("GEO {Type RangeScanner}"))
+    # Four mounts 0.19 m above the chassis origin (wire z down), the left one turned -pi/2.
+    assert scanners.count("{Mount HARD}") == 4 and scanners.count("-0.190}") == 4
+    assert "{Name ScannerLeft} {Location 0.000,0.000,-0.190} {Orientation 0.0000,0.0000," \
+           "-1.5708}" in scanners
+    assert c.messages("GEO", "Actuator") == [{"Type": "Actuator"}]
+    assert c.messages("CONF", "VictSensor")[0]["Name"] == "VictSensor"
+
+
 def test_drive_forward_10_s_moves_along_the_start_heading(session):
     c = session.connect()
     c.send("INIT {ClassName USARBot.P3AT} {Name Mover} {Start Start2}")  # a clear row

@@ -95,7 +95,10 @@ def describe_p3at(plant, scene_graph, instance, *, max_wheel_speed: float,
     mass = sum(plant.get_body(i).default_mass() for i in plant.GetBodyIndices(instance))
     torque = min(plant.get_joint_actuator(i).effort_limit()
                  for i in plant.GetJointActuatorIndices(instance))
-    L = lambda v: fmt(v, LENGTH_DECIMALS)  # noqa: E731
+
+    def L(value):
+        return fmt(value, LENGTH_DECIMALS)
+
     robot_geo = message("GEO", [
         ("Type", "GroundVehicle"), ("Name", VEHICLE_NAME),
         ("Dimensions", fmt_vector(hi - lo, LENGTH_DECIMALS)),
@@ -105,7 +108,10 @@ def describe_p3at(plant, scene_graph, instance, *, max_wheel_speed: float,
         ("Type", "GroundVehicle"), ("Name", VEHICLE_NAME), ("SteeringType", "SkidSteered"),
         ("Mass", fmt(mass, 2)), ("MaxSpeed", fmt(max_wheel_speed * radius, LENGTH_DECIMALS)),
         ("MaxTorque", fmt(torque, 2)), ("MaxFrontSteer", "0"), ("MaxRearSteer", "0")])
-    frame = lambda n: plant.GetFrameByName(n, instance).GetFixedPoseInBodyFrame()  # noqa: E731
+
+    def frame(name):
+        return plant.GetFrameByName(name, instance).GetFixedPoseInBodyFrame()
+
     identity = RigidTransform()
     resolution = scanner.fov / (scanner.num_rays - 1)
     sensors = {
