@@ -78,6 +78,11 @@ def start_poses(spec: WorldSpec) -> tuple:
     return tuple(out)
 
 
+def frame_origin(plant: MultibodyPlant, instance, frame: str) -> np.ndarray:
+    """The origin of a model frame in its body's frame (in m)."""
+    return plant.GetFrameByName(frame, instance).GetFixedPoseInBodyFrame().translation()
+
+
 def _add_parking(plant: MultibodyPlant, spec: WorldSpec, pool_size: int) -> list:
     """Registers the pad (a static box whose top is at z = 0) and returns the parked poses."""
     y = -PARKING_OFFSET
@@ -166,7 +171,8 @@ def MakeGamebotsDiagram(*, world: str, link, pool_size: int = 4,
     server = builder.AddNamedSystem("gamebots", GamebotsServer(
         link, info, names, config=config, scanner=scanner,
         detection_size=detection_size(ROBOT_VICTIM_SENSOR),
-        idle_power=scenario.wheel_sensors.idle_power))
+        idle_power=scenario.wheel_sensors.idle_power,
+        victim_mount=frame_origin(plant, instances[names[0]], ROBOT_VICTIM_FRAMES[0])))
     for name, (sources, robot, victim) in parts.items():
         for signal, port in sources.items():
             builder.Connect(port, server.GetInputPort(f"{name}.{signal}"))

@@ -192,8 +192,8 @@ def test_a_victim_ahead_is_reported(session):
     session.run(3.0)
     found = [m for m in c.messages("SEN", "VictSensor") if "PartName" in m]
     assert found, c.messages("SEN", "VictSensor")
-    x, y, _ = parse_vector(found[-1]["Location"], "L")
-    assert 1.2 < x < 2.4 and abs(y) < 0.4  # the victim lies 1.8 m ahead of the robot
+    x, y, z = parse_vector(found[-1]["Location"], "L")
+    assert 1.2 < x < 2.4 and abs(y) < 0.4 and 0.0 < z < 0.35  # 1.8 m ahead, below the sensor
     assert "Orientation" in found[-1]
 
 

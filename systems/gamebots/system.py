@@ -96,15 +96,19 @@ class GamebotsServer(LeafSystem):
         scanner: the range scanners' configuration (FOV, rays, range limits).
         detection_size: the size of a VictimSensor's ``detections`` port.
         idle_power: the robot's power draw at rest (in W), the floor of the battery estimate.
+        victim_mount: the victim sensor's origin in the robot's (chassis) frame, Drake axes (in
+            m); VictSensor locations are relative to it, as USARSim's are to its sensor.
     """
 
     def __init__(self, link, info: SessionInfo, robots, *, config: GamebotsConfig | None = None,
-                 scanner: RangeScannerConfig, detection_size: int, idle_power: float):
+                 scanner: RangeScannerConfig, detection_size: int, idle_power: float,
+                 victim_mount=(0.0, 0.0, 0.0)):
         super().__init__()
         self._config = config = dataclasses.replace(config) if config else GamebotsConfig()
         config.validate()
         self._link, self._info, self._robots = link, info, list(robots)
         self._scanner, self._idle = dataclasses.replace(scanner), float(idle_power)
+        self._victim_mount = np.array(victim_mount, dtype=float)
         sizes = {"ground_truth_pose": POSE_SIZE, "ins_pose": POSE_SIZE,
                  "battery": BATTERY_SIZE, "victim_detections": detection_size}
         self._inputs = [{s: self.DeclareVectorInputPort(f"{name}.{s}",
@@ -206,11 +210,11 @@ class GamebotsServer(LeafSystem):
         ins = self._inputs[k]["ins_pose"].Eval(context)
         R_WB = RollPitchYaw(ins[3:]).ToRotationMatrix().matrix()
         for d in found:
-            p_B = R_WB.T @ (np.array([d["x"], d["y"], d["z"]]) - ins[:3])
-            bearing = math.atan2(p_B[1], p_B[0])
-            elevation = math.atan2(p_B[2], math.hypot(p_B[0], p_B[1]))
+            p_S = R_WB.T @ (np.array([d["x"], d["y"], d["z"]]) - ins[:3]) - self._victim_mount
+            bearing = math.atan2(p_S[1], p_S[0])
+            elevation = math.atan2(p_S[2], math.hypot(p_S[0], p_S[1]))
             segments += [("PartName", "Victim"),
-                         ("Location", fmt_vector(to_wire_xyz(p_B), 3)),
+                         ("Location", fmt_vector(to_wire_xyz(p_S), 3)),
                          ("Orientation", fmt_vector(to_wire_rpy((0.0, -elevation, bearing)),
                                                     ANGLE_DECIMALS)),
                          ("Certainty", fmt(d["certainty"], 2))]
