@@ -129,6 +129,10 @@ def test_getgeo_and_getconf_give_the_models_dimensions_and_sensor_mounts(session
            "-1.5708}" in scanners
     assert c.messages("GEO", "Actuator") == [{"Type": "Actuator"}]
     assert c.messages("CONF", "VictSensor")[0]["Name"] == "VictSensor"
+    c.send("GETGEO {Type Sensor}")
+    session.run(0.1)
+    every = next(line for line in c.lines if line.startswith("GEO {Type Sensor}"))
+    assert every.count("{Mount HARD}") == 7
 
 
 def test_drive_forward_10_s_moves_along_the_start_heading(session):

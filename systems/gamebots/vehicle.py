@@ -134,6 +134,9 @@ def describe_p3at(plant, scene_graph, instance, *, max_wheel_speed: float,
     conf = {"ROBOT": robot_conf, "GROUNDVEHICLE": robot_conf,
             "ACTUATOR": message("CONF", [("Type", "Actuator")])}
     names = {"ROBOT": (VEHICLE_NAME,), "GROUNDVEHICLE": (VEHICLE_NAME,), "ACTUATOR": ()}
+    # {Type Sensor}: every sensor (the UDK server's GETGEO/GETCONF {Type Sensor}).
+    sensors["SENSOR"] = [item for items in list(sensors.values()) for item in items]
+    type_names["SENSOR"] = "Sensor"
     for kind, items in sensors.items():
         head = [("Type", type_names[kind])]
         geo[kind] = message("GEO", head + [s for n, X, _ in items for s in _mount(n, X)])
