@@ -56,7 +56,7 @@ class GamebotsConfig:
                                  f"got {value!r}")
 
 
-# Per-robot input ports: suffix -> size (None: the scanner's ray count, or detection size).
+# Per-robot input port suffixes (sizes: a pose, the battery, the detections, a scan).
 ROBOT_INPUTS = ("ground_truth_pose", "ins_pose", "battery", "victim_detections") + tuple(
     f"ranges_{d}" for d in SCANNER_DIRECTIONS)
 
