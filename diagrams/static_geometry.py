@@ -14,9 +14,9 @@ cost is per geometry, not per pixel (a World 4 scan: 0.29 s with its 403 percept
 0.07 s in an empty room with 34). So the *perception* role of the anchored boxes (walls, floor
 tiles, rubble, furniture: not the victims and decoys, whose parts the victim sensor tells apart
 by render label) goes to one triangle mesh per set of renderers that see it, written once as an
-OBJ file into a cache folder named by its content (``merge_perception``); the boxes keep their
-proximity and illustration roles, so contact and Meshcat are unchanged. The depth images are
-the same (a box is 12 triangles either way).
+OBJ file into the per-user cache folder, named by its content (``merge_perception``,
+:mod:`worlds.cache`); the boxes keep their proximity and illustration roles, so contact and
+Meshcat are unchanged. The depth images are the same (a box is 12 triangles either way).
 
 Consequence for contact queries: a contact with a wall or the floor reports the *world* body; the
 returned map (anchored GeometryId -> original BodyIndex, kept as
@@ -24,9 +24,6 @@ returned map (anchored GeometryId -> original BodyIndex, kept as
 Objects (rubble, furniture, victims, decoys) are left on their own bodies by the builder.
 """
 
-import hashlib
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -34,8 +31,12 @@ from pydrake.geometry import Box, GeometryInstance, Mesh, SceneGraph
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 
+from worlds.cache import FileCache
+
 ANCHORED_PREFIX = "anchored::"
 MERGED_PERCEPTION_NAME = ANCHORED_PREFIX + "merged_perception_{}"
+# The merged perception meshes (worlds.cache: the per-user cache folder's "meshes").
+MESH_CACHE = FileCache("meshes", suffix=".obj")
 # Corners of the unit box (signs) and its 12 triangles, counter-clockwise seen from outside.
 _CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
 _TRIANGLES = ((0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
@@ -68,15 +69,9 @@ def boxes_obj(boxes) -> str:
 
 
 def _cached_obj(text: str) -> Path:
-    """The OBJ file holding ``text`` in the cache folder (written atomically once)."""
-    folder = Path(os.environ.get("USAR_MESH_CACHE", Path(tempfile.gettempdir()) / "usar_meshes"))
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{hashlib.sha256(text.encode()).hexdigest()[:24]}.obj"
-    if not path.is_file():
-        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    return path
+    """The OBJ file holding ``text`` in the mesh cache (:data:`MESH_CACHE`: named by content
+    hash, checked on every use, written atomically, size-bounded)."""
+    return MESH_CACHE.path_for("merged_perception", text)
 
 
 def _welded_pose(plant: MultibodyPlant, body) -> RigidTransform:

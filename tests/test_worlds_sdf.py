@@ -10,7 +10,9 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
+import worlds.sdf as sdf_module
 from models import PACKAGE_XML
+from worlds.cache import FileCache
 from worlds.random_scene import random_world_spec
 from worlds.sdf import (
     OBJECT_KINDS,
@@ -166,12 +168,27 @@ def test_world_sdf_path_generates_once_into_the_cache(tmp_path, monkeypatch):
     GALLERY.save(spec_file)
     path = world_sdf_path(spec_file)
     assert path.parent == tmp_path / "worlds" and path.read_text() == WorldSdf(GALLERY)
-    mtime = path.stat().st_mtime_ns
-    assert world_sdf_path(GALLERY) == path and path.stat().st_mtime_ns == mtime
+    inode = path.stat().st_ino  # os.replace makes a new inode: the same one = not rewritten
+    assert world_sdf_path(GALLERY) == path and path.stat().st_ino == inode
     assert world_sdf_path(GALLERY, seed=3) != path
     assert world_sdf_path("world2", seed=1).parent == tmp_path / "worlds"
     with pytest.raises(ValueError, match="expected one of world1, world2, world3, world4"):
         world_sdf_path("no_such_world")
+
+
+def test_world_sdf_path_never_uses_a_planted_or_stale_file(tmp_path, monkeypatch):
+    """A file under the cache's name with other bytes (planted before the first use, or changed
+    after it) is replaced by the generated SDF before Drake would parse it."""
+    monkeypatch.setenv("USAR_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(sdf_module, "SDF_CACHE", FileCache("worlds", suffix=".sdf"))
+    path = world_sdf_path(GALLERY, seed=4)
+    good = WorldSdf(GALLERY, seed=4)
+    path.write_text("<sdf><!-- planted --></sdf>")  # changed after the first use
+    assert world_sdf_path(GALLERY, seed=4) == path and path.read_text() == good
+    # A new process (no memory of what it made) with a file planted before its first use.
+    monkeypatch.setattr(sdf_module, "SDF_CACHE", FileCache("worlds", suffix=".sdf"))
+    path.write_text("<sdf><!-- planted --></sdf>")
+    assert world_sdf_path(GALLERY, seed=4) == path and path.read_text() == good
 
 
 def test_write_world_sdf_is_atomic_and_complete(tmp_path):

@@ -88,7 +88,6 @@ import hashlib
 import math
 import os
 import re
-import tempfile
 from pathlib import Path
 
 from typing import TYPE_CHECKING
@@ -96,6 +95,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from models import PACKAGE_XML
+from worlds.cache import FileCache
 from worlds.spec import (
     CELL_KINDS,
     EAST,
@@ -574,14 +574,13 @@ def checked_in_sdf_path(name: str) -> Path:
 
 # The cache key includes this file's text, so an edited generator never serves a stale file.
 _GENERATOR_HASH = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
+SDF_CACHE = FileCache("worlds", suffix=".sdf")  # generated SDF files (see worlds.cache)
 
 
 def cache_dir() -> Path:
-    """Where generated SDF files go: ``$USAR_CACHE_DIR/worlds`` or ``<tmp>/usar_maxq/worlds``."""
-    root = os.environ.get("USAR_CACHE_DIR") or os.path.join(tempfile.gettempdir(), "usar_maxq")
-    path = Path(root) / "worlds"
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+    """Where generated SDF files go: ``worlds`` under :func:`worlds.cache.cache_root`
+    (``$USAR_CACHE_DIR``, ``$XDG_CACHE_HOME/usar-maxq`` or ``~/.cache/usar-maxq``)."""
+    return SDF_CACHE.folder
 
 
 def _as_spec(spec_or_name: WorldSpec | str | os.PathLike) -> WorldSpec:
@@ -592,7 +591,8 @@ def _as_spec(spec_or_name: WorldSpec | str | os.PathLike) -> WorldSpec:
 
 def world_sdf_path(spec_or_name: WorldSpec | str | os.PathLike, *, seed: int = 0) -> Path:
     """The SDF file of a world: the checked-in file of a named world with seed 0, else a file
-    generated (once per spec text, seed and format version) into :func:`cache_dir`."""
+    generated into :func:`cache_dir` (once per process, spec text, seed and generator; a file
+    there is used only if its bytes are the generated ones: :class:`worlds.cache.FileCache`)."""
     seed = _check_seed(seed)
     if isinstance(spec_or_name, (str, os.PathLike)) and str(spec_or_name) in NAMED_WORLDS \
             and seed == 0:
@@ -600,12 +600,8 @@ def world_sdf_path(spec_or_name: WorldSpec | str | os.PathLike, *, seed: int = 0
     if not isinstance(spec_or_name, WorldSpec):
         world_path(spec_or_name)  # raises the ValueError listing the valid names
     spec = _as_spec(spec_or_name)
-    key = hashlib.sha256(
-        f"{_GENERATOR_HASH}\n{seed}\n{spec.to_yaml()}".encode()).hexdigest()[:16]
-    path = cache_dir() / f"{spec.name}-{key}.sdf"
-    if not path.exists():
-        write_world_sdf(spec, path, seed=seed)
-    return path
+    key = hashlib.sha256(f"{_GENERATOR_HASH}\n{seed}\n{spec.to_yaml()}".encode()).hexdigest()
+    return SDF_CACHE.path_made(spec.name, key, lambda: WorldSdf(spec, seed=seed))
 
 
 @dataclasses.dataclass(frozen=True)
