@@ -34,7 +34,8 @@ def test_path_for_names_by_content_and_replaces_a_planted_file(root):
     cache = FileCache("meshes", suffix=".obj")
     path = cache.path_for("mesh", "v 0 0 0\n")
     assert path.parent == root / "meshes" and path.read_text() == "v 0 0 0\n"
-    assert path.name == f"mesh-{content_hash(b"v 0 0 0\n")[:32]}.obj"
+    digest = content_hash("v 0 0 0\n".encode())
+    assert path.name == f"mesh-{digest[:32]}.obj"
     inode = path.stat().st_ino
     assert cache.path_for("mesh", "v 0 0 0\n") == path and path.stat().st_ino == inode
     path.write_text("v 9 9 9\n")  # planted under the right name
