@@ -18,6 +18,12 @@ the mission's ``robotK.operator_command`` / ``robotK.operator_status`` inputs, i
 tags), and it reads the executive's ``robotK.help_request`` outputs (shown in Meshcat until the
 person takes the robot).
 Start the teleop with ``TeleopConfig(initial_human=False)`` then.
+
+The teleop obeys only its own page: unless a ``click_source`` is given, a
+:class:`systems.teleop_proxy.TeleopProxy` in front of the Meshcat serves the page at
+:attr:`TeleopDiagram.url` (loopback, with a per-run token) and the teleop counts only the clicks
+of pages it admitted (:attr:`TeleopDiagram.controls`); other clients are refused and logged.
+Call :meth:`TeleopDiagram.close` when done.
 """
 
 from __future__ import annotations
@@ -33,6 +39,7 @@ from diagrams.rescue import MakeSimulator
 from diagrams.scenario import Scenario
 from systems.command_arbiter import CommandArbiter, HelpReason, help_request
 from systems.teleop import MeshcatTeleop, TeleopConfig
+from systems.teleop_proxy import TeleopProxy
 
 
 @dataclasses.dataclass
@@ -44,6 +51,18 @@ class TeleopDiagram:
     teleop: MeshcatTeleop
     arbiters: dict  # robot name -> CommandArbiter
     meshcat: Meshcat
+    controls: object  # what the teleop reads keys from (the proxy's AuthorisedControls)
+    proxy: TeleopProxy | None = None  # None when the diagram was given a click_source
+
+    @property
+    def url(self) -> str:
+        """The URL of the teleop's page (with its token), to open in a browser."""
+        return self.proxy.url if self.proxy is not None else self.meshcat.web_url()
+
+    def close(self) -> None:
+        """Stops the proxy (the page's websocket closes)."""
+        if self.proxy is not None:
+            self.proxy.close()
 
     @property
     def robots(self):
@@ -68,8 +87,9 @@ def MakeTeleopDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
                       teleop: TeleopConfig | None = None, click_source=None,
                       **mission_kwargs) -> TeleopDiagram:
     """The mission diagram of ``scenario`` driven by a :class:`MeshcatTeleop` in ``meshcat`` (a
-    localhost Meshcat is made when none is given). ``click_source``: what the teleop reads keys
-    from and draws in instead of ``meshcat`` (a stand-in with Meshcat's button methods, for tests).
+    localhost Meshcat is made when none is given), whose clicks come through a
+    :class:`TeleopProxy` (see the module docstring). ``click_source``: what the teleop reads keys
+    from and draws in instead (a stand-in with Meshcat's button methods, for tests; no proxy).
     ``mission_kwargs`` go to :func:`diagrams.mission.MakeMissionDiagram`."""
     if meshcat is None:
         meshcat = LocalMeshcat()
@@ -78,10 +98,16 @@ def MakeTeleopDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
     builder = DiagramBuilder()
     inner = builder.AddNamedSystem("mission", mission.diagram)
     detections = inner.GetOutputPort(f"{names[0]}.victim_detections").size()
-    op = builder.AddNamedSystem("teleop", MeshcatTeleop(
-        meshcat if click_source is None else click_source, names,
-        cell_size=mission.spec.cell_size, num_rows=mission.spec.height, config=teleop,
-        detection_size=detections))
+    proxy = TeleopProxy(meshcat) if click_source is None else None
+    controls = proxy.controls if proxy is not None else click_source
+    try:
+        op = builder.AddNamedSystem("teleop", MeshcatTeleop(
+            controls, names, cell_size=mission.spec.cell_size, num_rows=mission.spec.height,
+            config=teleop, detection_size=detections))
+    except BaseException:
+        if proxy is not None:
+            proxy.close()
+        raise
     arbiters = {}
     consumed = set()  # inner inputs the teleop diagram connects
     for name in names:
@@ -126,7 +152,7 @@ def MakeTeleopDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
     diagram = builder.Build()
     diagram.set_name("teleop_mission")
     return TeleopDiagram(diagram=diagram, mission=mission, teleop=op, arbiters=arbiters,
-                         meshcat=meshcat)
+                         meshcat=meshcat, controls=controls, proxy=proxy)
 
 
 def MakeTeleopSimulator(*, teleop: TeleopDiagram, scenario: Scenario) -> Simulator:

@@ -12,8 +12,11 @@ request shows in Meshcat ("HELP robot2: STUCK"), the person takes the robot (T, 
 the label), drives it and hands it back (T); the run also ends when every robot's mission is
 over, and the metrics count the requests as necessary or unnecessary. Every robot's
 latest depth scan is drawn as a point cloud (``--no-point-clouds`` turns it off). Meshcat
-listens on localhost only; the script prints its URL and waits for a browser to connect before
-the clock starts (``--no-wait`` starts at once).
+listens on localhost only, behind the teleop's proxy (:mod:`systems.teleop_proxy`): the script
+prints the page's URL, ``http://127.0.0.1:<port>/?token=<token>`` with a token new each run, and
+only that page's key presses and clicks count; a client with another ``Origin`` or without the
+token is refused and logged, and one connected to Meshcat's own port is logged and ignored. The
+script waits for the page to connect before the clock starts (``--no-wait`` starts at once).
 
 Keys: arrows drive the selected robot (up FORWARD, down BACKWARD, left/right a quarter turn),
 1-9 select a robot, T toggles human/autonomous control, S scans, V tags a victim in the cell
@@ -122,24 +125,25 @@ def main(argv=None) -> dict:
                               executive=MaxqExecutiveConfig(control_mode=args.mode))
     teleop = MakeTeleopDiagram(scenario=scenario, teleop=TeleopConfig(initial_human=not semi),
                                point_clouds=not args.no_point_clouds, **mission_kwargs)
-    meshcat = teleop.meshcat
-    meshcat.AddButton(FINISH)
+    controls = teleop.controls  # the buttons, clicked only by the teleop's own page
+    controls.AddButton(FINISH)
     simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
     simulator.set_target_realtime_rate(args.realtime_rate)
     context = simulator.get_context()
-    print(f"Meshcat: {meshcat.web_url()}  (open it in a browser; keys: arrows drive, 1-9 "
-          f"select, T human/autonomous, S scan, V tag victim ahead; '{FINISH}' ends the run)",
-          flush=True)
+    print(f"Teleop page: {teleop.url}  (open it in a browser; only this URL works; keys: arrows "
+          f"drive, 1-9 select, T human/autonomous, S scan, V tag victim ahead; '{FINISH}' ends "
+          "the run)", flush=True)
     if not args.no_wait:
-        print("waiting for a browser to connect ...", flush=True)
-        while meshcat.GetNumActiveConnections() == 0:
+        print("waiting for the page to connect ...", flush=True)
+        while teleop.proxy.num_sessions == 0:
             time.sleep(0.1)
     simulator.Initialize()
     start = time.monotonic()
     reason = "time limit"
     try:
         while context.get_time() < args.max_sim_time:
-            if meshcat.GetButtonClicks(FINISH) > 0:
+            teleop.proxy.check_direct_connections()
+            if controls.GetButtonClicks(FINISH) > 0:
                 reason = "finished by the operator"
                 break
             if semi and teleop.diagram.GetOutputPort("mission_done").Eval(context)[0] > 0.5:
@@ -149,6 +153,7 @@ def main(argv=None) -> dict:
     except KeyboardInterrupt:
         reason = "interrupted (Ctrl-C)"
     wall = time.monotonic() - start
+    teleop.close()
     # One more monitor poll so the metrics see the final map (as the mission runner does).
     monitor = teleop.mission.monitor
     simulator.set_target_realtime_rate(0.0)

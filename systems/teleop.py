@@ -38,7 +38,9 @@ mode, seq, queued key, served request, tag serial, the labels shown) is abstract
 Context, updated by a periodic unrestricted update that polls Meshcat every
 :attr:`TeleopConfig.period` seconds. The ``meshcat`` may be any object with Meshcat's
 ``AddButton`` / ``GetButtonClicks`` / ``DeleteButton`` / ``SetObject`` / ``SetTransform`` /
-``Delete`` / ``SetCameraPose`` (the tests use a fake click source).
+``Delete`` / ``SetCameraPose`` (the tests use a fake click source). A teleop run gives it a
+:class:`systems.teleop_proxy.AuthorisedControls`, so only the page the run printed drives the
+robots (a per-run token in its URL and an ``Origin`` check; other clients are refused, logged).
 """
 
 from __future__ import annotations

@@ -1,7 +1,9 @@
 """Teleoperation as a user does it: a teleop session of the mission diagram running in real time,
 its Meshcat page open in headless Chromium (Debian's ``chromium``, driven by Playwright; ``.ci/run``
 installs both), keys pressed on the page, and the robots' ground-truth poses checked in the
-simulation.
+simulation. Beside the page, raw websocket clients (a foreign ``Origin``, no token, Meshcat's own
+port) try to press the teleop's buttons: the proxy refuses the first two and the teleop ignores the
+third, while the page still drives.
 
 Drake's Meshcat must be called from the thread that made it, so the simulator runs in the test's
 thread (in 0.05 s steps at a real-time rate of 1) and the browser in a worker thread of its own
@@ -11,8 +13,11 @@ thread (in 0.05 s steps at a real-time rate of 1) and the browser in a worker th
 import concurrent.futures
 import time
 
+import msgpack
 import numpy as np
 import pytest
+from websockets.exceptions import InvalidStatus
+from websockets.sync.client import connect
 
 from diagrams.scenario import RobotConfig, Scenario
 from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
@@ -125,6 +130,31 @@ def session(tmp_path):
         yield spec, teleop, simulator, browser
     finally:
         browser.close()
+        teleop.close()
+
+
+def _click_message(name: str) -> bytes:
+    """What Meshcat's page sends when a button is clicked (or its key pressed)."""
+    return msgpack.packb({"type": "button", "name": name})
+
+
+def _intruders_press(teleop, button: str) -> None:
+    """Raw websocket clients try to click ``button``: with a foreign Origin (and the token), with
+    the page's Origin but no token (both must be refused by the proxy), and on Meshcat's own port
+    (accepted by Drake, but not counted by the teleop)."""
+    ws_url = teleop.url.replace("http://", "ws://")
+    own_origin = teleop.url.split("/?")[0]
+    for origin, url in (("http://evil.example.com", ws_url), (own_origin, ws_url.split("?")[0])):
+        with pytest.raises(InvalidStatus) as refused:
+            with connect(url, origin=origin, open_timeout=10) as ws:
+                ws.send(_click_message(button))
+        assert refused.value.response.status_code == 403
+    reasons = [r["reason"] for r in teleop.proxy.refused]
+    assert "websocket from a foreign Origin 'http://evil.example.com'" in reasons
+    assert "websocket without this run's token" in reasons
+    with connect(teleop.meshcat.web_url().replace("http://", "ws://") + "/", max_size=None,
+                 open_timeout=10) as ws:
+        ws.send(_click_message(button))
 
 
 def test_arrow_keys_in_the_browser_drive_the_selected_robot(session):
@@ -132,12 +162,12 @@ def test_arrow_keys_in_the_browser_drive_the_selected_robot(session):
     diagram, context = teleop.diagram, simulator.get_context()
     truth = {n: diagram.GetOutputPort(f"{n}.ground_truth_pose") for n in ("robot1", "robot2")}
     status = {n: diagram.GetOutputPort(f"{n}.status") for n in ("robot1", "robot2")}
-    url = teleop.meshcat.web_url()
-    assert url.startswith("http://localhost:"), url
+    url = teleop.url
+    assert url.startswith("http://127.0.0.1:") and "?token=" in url, url
 
     _run_until(simulator, _future_done(browser.open(url, teleop.teleop.button("forward"))),
                what=f"the Meshcat page {url} to load")
-    assert teleop.meshcat.GetNumActiveConnections() >= 1
+    assert teleop.proxy.num_sessions >= 1
 
     def pose(name):
         return np.array(truth[name].Eval(context))
@@ -163,6 +193,14 @@ def test_arrow_keys_in_the_browser_drive_the_selected_robot(session):
         return before
 
     assert (cell("robot1"), cell("robot2")) == ((0, 0), (1, 0))
+    # Intruders click "Forward": nothing is sent to robot 1 and it does not move.
+    start = pose("robot1")
+    _intruders_press(teleop, teleop.teleop.button("forward"))
+    later = context.get_time() + 1.0
+    _run_until(simulator, lambda: context.get_time() > later, what="a second of simulated time")
+    assert teleop.meshcat.GetButtonClicks(teleop.teleop.button("forward")) >= 1  # Drake's count
+    assert teleop.teleop_state(context).robots[0].sent == 0
+    assert np.linalg.norm(pose("robot1")[:2] - start[:2]) < 0.02
     before = press_and_drive("ArrowUp", "robot1")
     # Robot 1 (selected at the start) moved one cell east; robot 2 did not move.
     assert cell("robot1") == (0, 1)
@@ -189,8 +227,7 @@ def test_help_request_shows_on_the_page_and_the_person_takes_the_robot(session):
     def status():
         return op_status.Eval(teleop.teleop.GetMyContextFromRoot(context))
 
-    _run_until(simulator, _future_done(browser.open(teleop.meshcat.web_url(),
-                                                    teleop.teleop.button("forward"))),
+    _run_until(simulator, _future_done(browser.open(teleop.url, teleop.teleop.button("forward"))),
                what="the Meshcat page to load")
     # Robot 1 (selected) goes back to autonomous control, then its executive asks for help.
     _run_until(simulator, _future_done(browser.press("KeyT")), what="the browser to press T")
