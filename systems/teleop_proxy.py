@@ -16,7 +16,8 @@ How it works:
   :attr:`TeleopProxy.refused` (the latest :data:`MAX_REFUSED`). At most :data:`MAX_SESSIONS`
   websockets are open at once; every loop ends when its connection closes.
 * The proxy counts the button clicks (Meshcat's ``{"type": "button", "name": ...}`` messages)
-  arriving on the websockets it admitted; :class:`AuthorisedControls` (what the
+  arriving on the websockets it admitted (and drops what is not a msgpack map: undecodable bytes
+  would stop Drake's Meshcat thread); :class:`AuthorisedControls` (what the
   :class:`systems.teleop.MeshcatTeleop` and the teleop script read keys from) answers
   ``GetButtonClicks`` from these counts only, and passes everything else to the Meshcat. A
   client that connects to Drake's port directly still sees the scene, but its clicks reach
@@ -195,8 +196,8 @@ class TeleopProxy:
         try:
             async with connect(self._ws_upstream, max_size=None, compression=None,
                                ping_interval=None, open_timeout=START_TIMEOUT_S) as upstream:
-                pumps = {asyncio.create_task(self._pump(upstream, client, count=False)),
-                         asyncio.create_task(self._pump(client, upstream, count=True))}
+                pumps = {asyncio.create_task(self._pump(upstream, client, from_page=False)),
+                         asyncio.create_task(self._pump(client, upstream, from_page=True))}
                 _, pending = await asyncio.wait(pumps, return_when=asyncio.FIRST_COMPLETED)
                 for task in pending:
                     task.cancel()
@@ -206,27 +207,32 @@ class TeleopProxy:
             with self._lock:
                 self._sessions -= 1
 
-    async def _pump(self, source, sink, *, count: bool) -> None:
-        """Forwards ``source``'s messages to ``sink`` until either closes; ``count``: count the
-        button clicks among them."""
+    async def _pump(self, source, sink, *, from_page: bool) -> None:
+        """Forwards ``source``'s messages to ``sink`` until either closes; ``from_page``: the
+        page's messages, checked and their button clicks counted (:meth:`_admit`)."""
         try:
             async for message in source:
-                if count:
-                    self._count(message)
-                await sink.send(message)
+                if not from_page or self._admit(message):
+                    await sink.send(message)
         except ConnectionClosed:
             pass
 
-    def _count(self, message) -> None:
+    def _admit(self, message) -> bool:
+        """Counts a button click; False for what is not a Meshcat message (a msgpack map), which
+        is dropped: an undecodable one stops Drake's Meshcat thread."""
         try:
             data = msgpack.unpackb(message, raw=False) if isinstance(message, bytes) else None
         except (ValueError, msgpack.UnpackException):
-            return
-        if isinstance(data, dict) and data.get("type") == "button":
+            data = None
+        if not isinstance(data, dict):
+            LOG.warning("teleop: dropped a websocket message that is not a Meshcat message")
+            return False
+        if data.get("type") == "button":
             name = data.get("name")
             with self._lock:
                 if isinstance(name, str) and name in self._clicks:
                     self._clicks[name] += 1
+        return True
 
 
 class AuthorisedControls:
