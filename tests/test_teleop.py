@@ -435,7 +435,8 @@ def test_teleop_script_writes_mission_metrics_at_the_time_limit(tmp_path, capsys
     metrics = script.main(["--world", str(world), "--robots", "1", "--max-sim-time", "0.5",
                            "--no-wait", "--realtime-rate", "0", "--out", str(out)])
     printed = capsys.readouterr().out
-    assert "http://localhost:" in printed and "time limit" in printed
+    assert "Teleop page: http://127.0.0.1:" in printed and "/?token=" in printed
+    assert "time limit" in printed
     data = json.loads((out / "metrics.json").read_text())
     assert data == metrics
     assert data["control_mode"] == "teleoperated" and data["robots"] == ["robot1"]
