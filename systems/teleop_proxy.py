@@ -111,7 +111,8 @@ class TeleopProxy:
                 raise RuntimeError(f"Meshcat does not have any button named {name!r}")
             return self._clicks[name]
 
-    def _reset(self, name: str, present: bool) -> None:
+    def track_button(self, name: str, present: bool) -> None:
+        """Starts counting button ``name`` from zero (``present``), or stops counting it."""
         with self._lock:
             if present:
                 self._clicks[name] = 0
@@ -246,11 +247,11 @@ class AuthorisedControls:
     def AddButton(self, name: str, keycode: str = "") -> None:
         """Adds (or re-adds, with its count reset to zero) a button."""
         self._meshcat.AddButton(name, keycode)
-        self._proxy._reset(name, present=True)
+        self._proxy.track_button(name, present=True)
 
     def DeleteButton(self, name: str) -> None:
         self._meshcat.DeleteButton(name)
-        self._proxy._reset(name, present=False)
+        self._proxy.track_button(name, present=False)
 
     def GetButtonClicks(self, name: str) -> int:
         return self._proxy.clicks(name)
