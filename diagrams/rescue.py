@@ -15,9 +15,11 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from diagrams.robot import AddP3at, AddRobotSystems, RobotSystems, heading_yaw
 from diagrams.scenario import Scenario
+from diagrams.senses import AddRobotSenses
 from diagrams.static_geometry import AnchorStaticGeometry
 from models import PACKAGE_XML
 from systems.primitives import Primitive, command
+from systems.range_scanner import AddSensorRenderers
 from systems.victim_sensor import VictimSensorConfig
 from worlds.sdf import AddWorld, WorldModels
 from worlds.spec import NAMED_WORLDS, WORLDS_DIR, WorldSpec, load_world_spec
@@ -61,7 +63,7 @@ class RescueDiagram:
     # with walls, floor and objects report the world body; see diagrams.static_geometry).
     anchored_geometry_bodies: dict
     meshcat: Meshcat | None = None
-    # Robot name -> its senses (systems.scan_assembler.RobotSenses) when Scenario.senses is set.
+    # Robot name -> its senses (diagrams.senses.RobotSenses) when Scenario.senses is set.
     senses: dict = dataclasses.field(default_factory=dict)
 
     def body_of_geometry(self, geometry_id):
@@ -125,7 +127,7 @@ def MakeRescueDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None) -> 
     ``robotK.ins_pose``, ``robotK.wheel_speeds``, ``robotK.wheel_angles``, ``robotK.battery``,
     ``robotK.drive``, ``robotK.status``, ``robotK.scan_capture``, ``robotK.target``; and the
     plant's ``query_object``, ``contact_results`` and ``plant_state``. With ``scenario.senses``
-    also the senses' ports of ``systems.scan_assembler.SENSES_OUTPUTS`` / ``SENSES_INPUTS``
+    also the senses' ports of ``diagrams.senses.SENSES_OUTPUTS`` / ``SENSES_INPUTS``
     (``robotK.terrain_observations``, ``robotK.victim_detections``, ...).
 
     The world's static geometry (structure and objects) is anchored for speed (see
@@ -140,8 +142,6 @@ def MakeRescueDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None) -> 
                                          rescue_plant.instances)
     renderers = {}
     if scenario.senses:
-        from systems.range_scanner import AddSensorRenderers
-
         names = AddSensorRenderers(plant=plant, scene_graph=scene_graph,
                                    robots=list(instances.values()))
         renderers = dict(zip(instances, names))
@@ -153,8 +153,6 @@ def MakeRescueDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None) -> 
             ins_config=scenario.ins, wheel_sensors_config=scenario.wheel_sensors,
             move_config=scenario.move, max_wheel_speed=scenario.max_wheel_speed)
     if scenario.senses:  # after every robot's INS exists: each scan filters out its teammates
-        from systems.scan_assembler import AddRobotSenses
-
         for r in scenario.robots:
             senses[r.name] = AddRobotSenses(
                 builder=builder, plant=plant, scene_graph=scene_graph, name=r.name,

@@ -5,7 +5,7 @@ occupancy grids, their cell-wise merge and the frontier extraction), the same co
 kept in this system's Context and updated from the 3D robots' sensors:
 
 * ``robotK.terrain_observations`` (the :class:`~systems.terrain_categorizer.TerrainCategorizer`
-  vector, decoded with :func:`~systems.terrain_categorizer.decode_observations`): each new scan
+  vector, decoded with :func:`~systems.observations.decode_observations`): each new scan
   (a serial number larger than the last one merged for that robot) is merged once. The robot's
   cell of the scan is marked visited; for each neighbour E, N, W, S:
 
@@ -61,10 +61,11 @@ from maxq.domains.usar.team_map import (
     frontier_clusters,
     frontier_mask,
 )
-from systems.terrain_categorizer import OBS_SIZE, cell_of, decode_observations
+from models.p3at import POSE_SIZE
+from systems.observations import OBS_SIZE, decode_observations
+from worlds.grid import Grid
 from worlds.spec import NEIGHBOUR_STEPS, Terrain
 
-POSE_SIZE = 6  # [x, y, z (m), roll, pitch, yaw (rad)], as the INS outputs
 TAG_FIELDS = ("serial", "row", "col")
 TAG_SIZE = len(TAG_FIELDS)
 SUMMARY_FIELDS = ("known_cells", "visited_cells", "frontier_cells", "frontier_clusters",
@@ -186,7 +187,7 @@ class FrontierMap(LeafSystem):
 
     Per robot ``<name>`` (in the order given): ``<name>.terrain_observations``: the
     TerrainCategorizer's ``observations`` vector (serial, robot cell, per neighbour class, blocked
-    flag ...; see :func:`~systems.terrain_categorizer.decode_observations`).
+    flag ...; see :func:`~systems.observations.decode_observations`).
     ``<name>.ins_pose``: [x, y, z (m), roll, pitch, yaw (rad)], the INS estimate.
     ``<name>.victim_tags`` (optional, leave unconnected for none): [serial, row, col] of the
     robot's latest tag (:func:`victim_tag`). ``<name>.operator_victim_tags`` (optional): the
@@ -227,7 +228,7 @@ class FrontierMap(LeafSystem):
             raise ValueError(f"FrontierMap: cell_size must be > 0 (in metres), got {cell_size!r}")
         if int(num_rows) != num_rows or num_rows < 1:
             raise ValueError(f"FrontierMap: num_rows must be a positive integer, got {num_rows!r}")
-        self._cell_size, self._num_rows = float(cell_size), int(num_rows)
+        self._grid = Grid(cell_size, num_rows)
         n = len(self._robots)
         initial = MapState(team=TeamMap(n, starts, share=config.share, half=config.grid_half),
                            scan_serials=[0] * n, tag_serials=[0] * n, tags=[],
@@ -327,12 +328,7 @@ class FrontierMap(LeafSystem):
 
     def _visited_cell(self, x: float, y: float) -> tuple[int, int] | None:
         """The cell whose centre (x, y) is within visit_fraction of the half cell, or None."""
-        cs = self._cell_size
-        row, col = cell_of(x, y, cs, self._num_rows)
-        cx, cy = (col + 0.5) * cs, (self._num_rows - row - 0.5) * cs
-        if max(abs(x - cx), abs(y - cy)) > self._config.visit_fraction * cs / 2:
-            return None
-        return row, col
+        return self._grid.cell_near_center(x, y, self._config.visit_fraction)
 
     @staticmethod
     def _mark_visit(s: MapState, k: int, cell: tuple[int, int]) -> None:

@@ -10,13 +10,17 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-POSE_SIZE = 6  # x, y, z (m), roll, pitch, yaw (rad)
+from models.p3at import POSE_SIZE
+
 VELOCITY_SIZE = 6  # vx, vy, vz (m/s), wx, wy, wz (rad/s)
 
 
 def quaternion_to_rpy(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
     """Drake's RollPitchYaw (extrinsic X-Y-Z, R = Rz(yaw) Ry(pitch) Rx(roll)) of a unit
-    quaternion, in radians; pitch in [-pi/2, pi/2], roll and yaw in (-pi, pi]."""
+    quaternion, in radians; pitch in [-pi/2, pi/2], roll and yaw in (-pi, pi].
+
+    Kept by hand rather than ``RollPitchYaw(Quaternion(...))``: Drake's conversion takes another
+    route and differs in the last bits for most poses, which would change every mission."""
     roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
     yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))

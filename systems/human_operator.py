@@ -43,6 +43,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from maxq.domains.usar.interface import rotate_to
 from maxq.domains.usar.operator import ScriptedOperator
+from models.p3at import POSE_SIZE
 from systems.command_arbiter import (
     OPERATOR,
     HelpReason,
@@ -54,8 +55,6 @@ from systems.primitives import COMMAND_SIZE, STATUS_SIZE, Primitive, Status, pri
 from systems.replay_interface import snap_pose
 from worlds.reachability import PASSABLE
 from worlds.spec import Terrain
-
-POSE_SIZE = 6
 
 
 @dataclasses.dataclass

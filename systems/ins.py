@@ -27,7 +27,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from systems.ground_truth import POSE_SIZE
+from models.p3at import POSE_SIZE
 from systems.noise import standard_normals
 
 _EST = slice(0, 6)

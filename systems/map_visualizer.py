@@ -8,7 +8,7 @@ non-climbable, drop, downhill, victim). Per robot, the INS track (orange) is dra
 ground-truth track (green), and every victim tag is a red marker over its cell. Optionally
 (``scanner_mounts`` given) each robot's latest complete depth scan is drawn as a point cloud,
 its rays placed through the INS poses of the captures as the terrain categorizer places them
-(:func:`systems.terrain_categorizer.scan_points`).
+(:func:`systems.scan_points.scan_points`).
 
 Only what changed is sent: the system's abstract state records the colour code of every tile
 drawn, the track points and the number of tags drawn, so an update sends the tiles whose code
@@ -34,12 +34,14 @@ import numpy as np
 from pydrake.common.value import Value
 from pydrake.geometry import Box, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform
+from pydrake.perception import PointCloud
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from maxq.domains.usar.team_map import UNKNOWN, VICTIM_TAGGED, OccupancyGrid, frontier_mask
+from models.p3at import POSE_SIZE
+from systems.depth_scan import DepthScan, ScanConfig
+from systems.scan_points import scan_points
 from worlds.spec import Terrain, WorldSpec
-
-POSE_SIZE = 6
 
 
 class Tile(enum.IntEnum):
@@ -202,8 +204,6 @@ class MapVisualizer(LeafSystem):
             for src, port in (("truth", "ground_truth_pose"), ("ins", "ins_pose"))}
         self._mounts, self._scan_inputs = {}, {}
         if scanner_mounts is not None:
-            from systems.scan_assembler import DepthScan, ScanConfig
-
             missing = [r for r in self._robots if r not in scanner_mounts]
             if missing:
                 raise ValueError(f"MapVisualizer: scanner_mounts has no entry for {missing}")
@@ -280,10 +280,6 @@ class MapVisualizer(LeafSystem):
         return len(changed)
 
     def _draw_scan(self, s: DrawnState, robot: str, scan) -> None:
-        from pydrake.perception import PointCloud
-
-        from systems.terrain_categorizer import scan_points
-
         if scan.serial <= s.scan_serials.get(robot, 0):  # (0 while a scan is captured)
             return
         points = scan_points(scan, self._mounts[robot]).points

@@ -116,8 +116,9 @@ from systems.replay_interface import (
     ReplayRescue,
     snap_pose,
 )
-from systems.terrain_categorizer import OBS_SIZE, cell_of, decode_observations
+from systems.observations import OBS_SIZE, decode_observations
 from systems.victim_sensor import decode_detections
+from worlds.grid import cell_of
 
 POSE_SIZE = 6
 SUMMARY_FIELDS = ("done", "decisions", "primitives", "return")

@@ -55,7 +55,6 @@ import dataclasses
 import io
 import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
@@ -64,7 +63,10 @@ from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from maxq.domains.usar.team_map import UNKNOWN, OccupancyGrid
+from fileio import write_text
+from models.p3at import CHASSIS_HEIGHT, POSE_SIZE
 from systems.primitives import STATUS_SIZE, Status
+from worlds.sdf import parse_object_name
 from worlds.spec import WorldSpec
 
 # 2: incapacitations count stuck runs only when the robot does not go on (recovery_window);
@@ -72,8 +74,6 @@ from worlds.spec import WorldSpec
 # 3: a stuck run still open at the end (not judged) is stuck_at_end (and stuck_at_end_log), no
 #    longer an incapacitation.
 FORMAT_VERSION = 3
-POSE_SIZE = 6
-CHASSIS_HEIGHT = 0.11  # m: the chassis frame above a flat floor (the wheel radius)
 # Object kinds (worlds.sdf.OBJECT_KINDS) a robot must not touch.
 OBSTACLE_KINDS = ("large_rubble", "chair", "desk", "victim", "decoy")
 # Bodies of the world structure a robot must not touch.
@@ -162,8 +162,6 @@ def collision_labels(rescue) -> dict:
     :class:`diagrams.rescue.RescueDiagram`: a robot's geometries map to the robot's name, an
     obstacle's to its body name (``walls``, ``large_rubble_r2_c3``, ``victim_r1_c4``, ...).
     Geometries not in the map (the floor, ramps, small rubble) are ignored by the monitor."""
-    from worlds.sdf import parse_object_name
-
     inspector = rescue.scene_graph.model_inspector()
     robot_of_instance = {int(r.model_instance): name for name, r in rescue.robots.items()}
     structure = int(rescue.world.structure)
@@ -255,6 +253,7 @@ class MissionMonitor(LeafSystem):
         self._config = config = dataclasses.replace(config) if config else MissionMonitorConfig()
         config.validate()
         self._spec = spec
+        self._grid = spec.grid
         self._real = spec.terrain_grid() != -1
         self._victims = tuple(spec.victims)
         self._robots = [str(r) for r in robots]
@@ -375,25 +374,16 @@ class MissionMonitor(LeafSystem):
                 s.stuck_run[name] = 0
         if since is None and not s.incapacitated[name] and \
                 s.stuck_run[name] >= cfg.stuck_primitives:
-            row, col = self._spec_cell(pose[0], pose[1])
+            row, col = self._grid.cell_of(pose[0], pose[1])
             s.stuck_since[name] = since = (t, row, col)
         if since is not None and not s.incapacitated[name] and \
                 t - since[0] >= cfg.recovery_window - 1e-9:
             s.incapacitations.append((since[0], name, "stuck"))
             s.incapacitated[name] = "stuck"
 
-    def _spec_cell(self, x: float, y: float) -> tuple[int, int]:
-        cs = self._spec.cell_size
-        return int(math.floor(self._spec.height - y / cs)), int(math.floor(x / cs))
-
     def _cell_well_inside(self, x: float, y: float) -> tuple[int, int] | None:
         """The cell whose centre (x, y) is within progress_fraction of the half cell, or None."""
-        cs = self._spec.cell_size
-        row, col = self._spec_cell(x, y)
-        cx, cy = (col + 0.5) * cs, (self._spec.height - row - 0.5) * cs
-        if max(abs(x - cx), abs(y - cy)) > self._config.progress_fraction * cs / 2:
-            return None
-        return row, col
+        return self._grid.cell_near_center(x, y, self._config.progress_fraction)
 
     @staticmethod
     def _open_runs(s: MonitorState) -> list:
@@ -488,21 +478,14 @@ class MissionMonitor(LeafSystem):
         out.mkdir(parents=True, exist_ok=True)
         data = {"format_version": FORMAT_VERSION, **self.metrics(context, **metrics_kwargs),
                 **(extra or {})}
-        metrics_path = _write_atomic(out / "metrics.json", json.dumps(data, indent=2) + "\n")
+        metrics_path = write_text(out / "metrics.json", json.dumps(data, indent=2) + "\n")
         text = io.StringIO()
         writer = csv.writer(text, lineterminator="\n")
         writer.writerow(self.series_columns())
         for row in self.get_monitor_state(context).series:
             writer.writerow([f"{x:.9g}" for x in row])
-        series_path = _write_atomic(out / "timeseries.csv", text.getvalue())
+        series_path = write_text(out / "timeseries.csv", text.getvalue())
         return metrics_path, series_path
-
-
-def _write_atomic(path: Path, text: str) -> Path:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-    return path
 
 
 def read_timeseries(path) -> dict[str, np.ndarray]:

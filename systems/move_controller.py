@@ -75,7 +75,7 @@ from typing import Optional
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from systems.ground_truth import POSE_SIZE
+from models.p3at import POSE_SIZE, WHEEL_RADIUS
 from systems.ins import wrap_angle_scalar, wrap_angle
 from systems.primitives import (
     COMMAND_SIZE,
@@ -86,8 +86,8 @@ from systems.primitives import (
     Status,
 )
 from systems.wheel_drive import DRIVE_SIZE
+from worlds.grid import Grid
 
-WHEEL_RADIUS = 0.11  # m, the P3AT's wheels (models/p3at.sdf)
 SCAN_CAPTURES = 20  # the centres of the 1 deg bins of +-10 deg: -9.5..+9.5 deg
 
 
@@ -248,13 +248,6 @@ _MOVING, _SETTLING, _CAPTURING, _SWEEPING = range(4)
 _AIM, _DRIVE, _TURN_BACK = range(3)
 
 
-def snap_to_cell_center(x: float, y: float, cell_size: float) -> tuple[float, float]:
-    """Centre of the grid cell containing (x, y): the world origin is the plan's south-west
-    corner, so cell centres sit at odd multiples of cell_size / 2 (as WorldSpec.cell_center)."""
-    return ((math.floor(x / cell_size) + 0.5) * cell_size,
-            (math.floor(y / cell_size) + 0.5) * cell_size)
-
-
 def snap_heading(yaw: float) -> float:
     """The grid heading (a multiple of pi/2, in (-pi, pi]) nearest to ``yaw``."""
     h = round(yaw / (math.pi / 2)) * (math.pi / 2)
@@ -286,7 +279,7 @@ class MoveController(LeafSystem):
     SCAN ends, else [-1]. ``target`` = [x (m), y (m), yaw (rad)] of the current primitive's target
     (cell centre and heading). ``stall`` = [stopped by the stall protection now (0 or 1), stalls
     in the current primitive]. ``scanning`` = [1 while a SCAN sweep runs, else 0] (the victim
-    sensor of a robot runs only then, see :func:`systems.scan_assembler.AddRobotSenses`). All
+    sensor of a robot runs only then, see :func:`diagrams.senses.AddRobotSenses`). All
     outputs come from the discrete state, updated every ``period``
     seconds: no direct feedthrough.
 
@@ -302,6 +295,7 @@ class MoveController(LeafSystem):
         if not cell_size > 0:
             raise ValueError(f"cell_size must be > 0 (in m), got {cell_size!r}")
         self._cell_size = float(cell_size)
+        self._grid = Grid(cell_size, num_rows=1)  # snap() needs the cell size only
         self._speeds = config.speeds()
         self._command_input = self.DeclareVectorInputPort("command", COMMAND_SIZE)
         self._pose_input = self.DeclareVectorInputPort("ins_pose", POSE_SIZE)
@@ -333,7 +327,7 @@ class MoveController(LeafSystem):
     # ---- primitive start -----------------------------------------------------------------------
     def _start(self, x, code: Primitive, seq: float, t: float, pose) -> None:
         cs = self._cell_size
-        cx, cy = snap_to_cell_center(pose[0], pose[1], cs)
+        cx, cy = self._grid.snap(pose[0], pose[1])
         h = snap_heading(pose[5])
         x[_SEQ], x[_T_START], x[_ELAPSED] = seq, t, 0.0
         x[_STATUS] = Status.BUSY

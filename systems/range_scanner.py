@@ -52,10 +52,7 @@ from pydrake.systems.framework import (
 )
 from pydrake.systems.sensors import CameraInfo, ImageDepth32F, RgbdSensor
 
-# Scanner directions, in the order used everywhere (images, state vectors), with their yaw in the
-# robot frame (Drake: +pi/2 = LEFT).
-SCANNER_DIRECTIONS = ("front", "left", "back", "right")
-SCANNER_YAWS = (0.0, math.pi / 2, math.pi, -math.pi / 2)
+from models.p3at import SCANNER_DIRECTIONS
 
 # Rotation from a scanner frame (x forward, z up) to Drake's camera frame (z forward, x right,
 # y down): the camera's axes expressed in the scanner frame are its columns.

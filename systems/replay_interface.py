@@ -27,6 +27,7 @@ import dataclasses
 import math
 
 from maxq.domains.usar.interface import Detection, Observation, Outcome, Primitive
+from worlds.grid import cell_of
 from worlds.spec import WorldSpec
 
 
@@ -277,8 +278,6 @@ class RemoteOperator:
 
 def snap_pose(x: float, y: float, yaw: float, *, cell_size: float, num_rows: int):
     """(row, col, heading id) of a metric pose: the cell under (x, y), the nearest quarter turn."""
-    from systems.terrain_categorizer import cell_of
-
     row, col = cell_of(x, y, cell_size, num_rows)
     heading = int(round(yaw / (math.pi / 2))) % 4
     return row, col, heading

@@ -55,10 +55,11 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from systems.command_arbiter import (OPERATOR, OPERATOR_STATUS_SIZE, REQUEST_SIZE, HelpReason,
                                      decode_seq, encode_seq)
 from systems.frontier_map import TAG_SIZE
-from systems.ground_truth import POSE_SIZE
+from models.p3at import POSE_SIZE
 from systems.move_controller import snap_heading
 from systems.primitives import COMMAND_SIZE, ROTATION_YAW, STATUS_SIZE, Primitive, Status
 from systems.victim_sensor import DETECTION_FIELDS
+from worlds.grid import Grid
 
 # Actions of the motion keys, in the order they are handled within one poll.
 FORWARD, BACKWARD, LEFT, RIGHT, SCAN = "forward", "backward", "left", "right", "scan"
@@ -160,13 +161,13 @@ def rotation_for(yaw: float, turn: int) -> Primitive:
                                                                2 * math.pi)))
 
 
-def cell_ahead(pose, *, cell_size: float, num_rows: int) -> tuple[int, int]:
-    """(row, col) of the cell in front of a robot at ``pose`` [x, y, z, roll, pitch, yaw] along
-    its grid heading (rows from the north, as :meth:`worlds.spec.WorldSpec.cell_at`)."""
+def cell_ahead(pose, grid: Grid) -> tuple[int, int]:
+    """(row, col) of the cell of ``grid`` in front of a robot at ``pose`` [x, y, z, roll, pitch,
+    yaw] along its grid heading (one cell edge ahead of it)."""
     h = snap_heading(float(pose[5]))
-    x = float(pose[0]) + cell_size * math.cos(h)
-    y = float(pose[1]) + cell_size * math.sin(h)
-    return int(math.floor(num_rows - y / cell_size)), int(math.floor(x / cell_size))
+    x = float(pose[0]) + grid.cell_size * math.cos(h)
+    y = float(pose[1]) + grid.cell_size * math.sin(h)
+    return grid.cell_of(x, y)
 
 
 def _heading_name(yaw: float) -> str:
@@ -228,7 +229,7 @@ class MeshcatTeleop(LeafSystem):
             self._numbers.append(int(number))
         if not cell_size > 0:
             raise ValueError(f"MeshcatTeleop: cell_size must be > 0 (in m), got {cell_size!r}")
-        self._cell_size, self._num_rows = float(cell_size), int(num_rows)
+        self._grid = Grid(cell_size, num_rows)
         if config.initial_robot and config.initial_robot not in self._numbers:
             raise ValueError(f"TeleopConfig.initial_robot {config.initial_robot} is not one of "
                              f"the robots {self._numbers}")
@@ -429,9 +430,7 @@ class MeshcatTeleop(LeafSystem):
                     r.sent += 1
         for _ in range(self._new_clicks(s, self._tag_button)):
             r = s.robots[k]
-            r.tag_row, r.tag_col = cell_ahead(self._pose_inputs[k].Eval(context),
-                                              cell_size=self._cell_size,
-                                              num_rows=self._num_rows)
+            r.tag_row, r.tag_col = cell_ahead(self._pose_inputs[k].Eval(context), self._grid)
             r.tag_serial += 1
             s.log.append((t, self._robots[k], f"tag ({r.tag_row}, {r.tag_col})"))
         for j, r in enumerate(s.robots):
@@ -483,8 +482,7 @@ class MeshcatTeleop(LeafSystem):
         k = s.selected
         r, name = s.robots[k], self._robots[k]
         pose = self._pose_inputs[k].Eval(context)
-        row = int(math.floor(self._num_rows - pose[1] / self._cell_size))
-        col = int(math.floor(pose[0] / self._cell_size))
+        row, col = self._grid.cell_of(pose[0], pose[1])
         state, seq, _ = self._status_inputs[k].Eval(context)
         seq, source = decode_seq(max(0.0, seq))
         who = "human" if source == OPERATOR else "autonomy"

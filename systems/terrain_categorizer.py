@@ -84,8 +84,8 @@ Why a voxel grid, and why the plane is solved in the points' principal axes:
   For points on a plane it is the same plane as Equation (6), and for near-horizontal surfaces
   (floors, ramps, small rubble) nearly the same; for a vertical surface it is well-posed and
   finds the face. The plane is reported in Equation (6)'s form ``z = A x + B y + C`` (``B`` is
-  bounded at :data:`MAX_SLOPE` for an exactly vertical plane) and ``R`` sums the distances
-  ``|n . (p_i - centroid)|`` to it, which is Equation (7)'s ``|z_i - (A x_i + B y_i + C)|``
+  bounded at :data:`systems.plane_fit.MAX_SLOPE` for an exactly vertical plane) and ``R`` sums
+  the distances ``|n . (p_i - centroid)|`` to it, which is Equation (7)'s ``|z_i - (A x_i + B y_i + C)|``
   for a horizontal plane. So a wall has a high slope and a low roughness, as in the thesis's
   Table 5 (``scripts/terrain_table.py`` compares the numbers).
 
@@ -99,18 +99,20 @@ scans every terrain kind of the world spec and puts each threshold between the c
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
 
-from systems.range_scanner import RangeScannerConfig, ray_directions
-from systems.scan_assembler import DepthScan, ScanConfig
+from models.p3at import SCANNER_HEIGHT
+from systems.depth_scan import DepthScan, ScanConfig
+from systems.observations import OBS_SIZE, UNKNOWN, encode_observations
+from systems.plane_fit import PLANE_FITS, PlaneFit, fit_plane, voxel_downsample
+from systems.range_scanner import RangeScannerConfig
+from systems.scan_points import ScanPoints, drop_teammate_rays, scan_points
+from worlds.grid import Grid
 from worlds.spec import NEIGHBOUR_STEPS, Terrain
 
-UNKNOWN = -1  # class of a neighbour cell that was not scanned
-MAX_SLOPE = 1e6  # |A|, |B| of an exactly vertical plane (dimensionless)
 HEADING_NAMES = ("east", "north", "west", "south")
 
 
@@ -194,17 +196,22 @@ class CategorizerConfig:
     # default) or "height" (the normal equations as printed, for comparison).
     plane_fit: str = "principal"
     # Height of the scanner frames above the robot's floor (in metres).
-    scanner_height: float = 0.30
+    scanner_height: float = SCANNER_HEIGHT
     # Period at which a new finished scan is looked for (in seconds).
     poll_period: float = 0.05
     # A scan that ended early (the sweep stopped: see systems.scan_assembler) is categorized
     # from the steps it captured when it has at least this many (of 20).
     min_scan_steps: int = 5
     # A teammate's footprint box around its INS pose: half length and half width (in metres;
-    # the P3AT's 0.51 x 0.49 m with 5 cm for INS error) and the box's bottom and top relative
+    # the P3AT's FOOTPRINT (models.p3at) with 5 cm for INS error, rounded) and the box's bottom and top relative
     # to the INS z (in metres; the floor is 0.11 m below it, the scanner cap 0.22 m above).
     teammate_half_extents: tuple[float, float] = (0.31, 0.30)
     teammate_z_range: tuple[float, float] = (-0.2, 0.35)
+
+    @property
+    def grid(self) -> Grid:
+        """The exploration grid (``cell_size``, ``num_rows``)."""
+        return Grid(self.cell_size, self.num_rows)
 
     def validate(self) -> None:
         if not self.cell_size > 0:
@@ -239,193 +246,6 @@ class CategorizerConfig:
 # ---- pure geometry ---------------------------------------------------------------------------
 
 @dataclasses.dataclass
-class PlaneFit:
-    """Equation (6) plane z = A x + B y + C and Equation (7) roughness of n points."""
-
-    A: float
-    B: float
-    C: float
-    roughness: float  # R = sum of the distances to the plane (in metres)
-    n: int
-    # Unit normal of the plane, z component >= 0 (NaN when there are no points).
-    normal: tuple[float, float, float] = (float("nan"),) * 3
-
-    @property
-    def tilt(self) -> float:
-        """Angle between the plane and the horizontal (in radians; NaN without points)."""
-        nz = abs(self.normal[2])
-        return math.acos(min(1.0, nz)) if math.isfinite(nz) else float("nan")
-
-    @property
-    def mean_residual(self) -> float:
-        """R / n (in metres)."""
-        return self.roughness / self.n if self.n else float("nan")
-
-
-def fit_plane(points: np.ndarray, method: str = "principal") -> PlaneFit:
-    """The least-squares plane through (n, 3) points and its roughness (Equations 6 and 7).
-
-    ``method`` = "principal" (the categorizer's): solved in the points' principal-axes frame
-    (total least squares): the plane passes through
-    the centroid c and its normal is the right singular vector of the smallest singular value of
-    the centred points, which minimizes the sum of squared distances to the plane. This is
-    Equation (6)'s plane for points on a plane and close to it for near-horizontal surfaces, and
-    it stays well-posed for vertical ones (see the module docstring). Returned in Equation (6)'s
-    form, A = -n_x / n_z, B = -n_y / n_z, C = c_z - A c_x - B c_y (|A|, |B| bounded by
-    :data:`MAX_SLOPE`), with R = sum |n . (p_i - c)| (Equation 7 along the plane's normal).
-    Degenerate inputs (collinear or coincident points) get one of the planes containing them.
-
-    ``method`` = "height": :func:`fit_height_plane`, Equation (6)'s normal equations as printed,
-    kept for comparison (``scripts/terrain_table.py --compare-fits``)."""
-    if method not in PLANE_FITS:
-        raise ValueError(f"unknown plane fit {method!r}; expected one of {', '.join(PLANE_FITS)}")
-    P = np.asarray(points, dtype=float).reshape(-1, 3)
-    n = len(P)
-    if n == 0:
-        return PlaneFit(float("nan"), float("nan"), float("nan"), float("nan"), 0)
-    if method == "height":
-        return fit_height_plane(P)
-    c = P.mean(axis=0)
-    _, _, vt = np.linalg.svd(P - c, full_matrices=True)
-    normal = vt[-1] if vt[-1][2] >= 0 else -vt[-1]
-    nz = max(float(normal[2]), 1.0 / MAX_SLOPE)
-    A, B = -normal[0] / nz, -normal[1] / nz
-    C = c[2] - A * c[0] - B * c[1]
-    R = float(np.abs((P - c) @ normal).sum())
-    return PlaneFit(float(A), float(B), float(C), R, n, tuple(float(v) for v in normal))
-
-
-def fit_height_plane(points: np.ndarray) -> PlaneFit:
-    """Equation (6) as printed: the normal equations of z = A x + B y + C, solved directly (a
-    pseudo-inverse when they are singular, e.g. collinear points), and Equation (7),
-    R = sum |z_i - (A x_i + B y_i + C)|. Ill-posed for near-vertical surfaces."""
-    P = np.asarray(points, dtype=float).reshape(-1, 3)
-    n = len(P)
-    if n == 0:
-        return PlaneFit(float("nan"), float("nan"), float("nan"), float("nan"), 0)
-    x, y, z = P[:, 0], P[:, 1], P[:, 2]
-    M = np.array([[x @ x, x @ y, x.sum()],
-                  [x @ y, y @ y, y.sum()],
-                  [x.sum(), y.sum(), float(n)]])
-    rhs = np.array([x @ z, y @ z, z.sum()])
-    if np.linalg.cond(M) < 1e12:
-        A, B, C = np.linalg.solve(M, rhs)
-    else:
-        A, B, C = np.linalg.pinv(M) @ rhs
-    R = float(np.abs(z - (A * x + B * y + C)).sum())
-    normal = np.array([-A, -B, 1.0]) / math.sqrt(A * A + B * B + 1.0)
-    return PlaneFit(float(A), float(B), float(C), R, n, tuple(float(v) for v in normal))
-
-
-#: The ways :func:`fit_plane` solves Equation (6).
-PLANE_FITS = ("principal", "height")
-
-
-def voxel_downsample(points: np.ndarray, size: float) -> np.ndarray:
-    """One point per occupied cube of a grid of edge ``size`` (in metres), one cube centred on
-    the frame's origin (so a floor at z = 0 lies mid-voxel, not on a voxel boundary): the centroid
-    of the points in it. Rows are sorted by voxel index, so the result does not depend on the
-    order of the input points. ``size`` = 0 returns the points unchanged."""
-    P = np.asarray(points, dtype=float).reshape(-1, 3)
-    if len(P) == 0 or size == 0:
-        return P.copy()
-    keys = np.floor(P / size + 0.5).astype(np.int64)
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
-    sums = np.zeros((len(counts), 3))
-    np.add.at(sums, inverse, P)
-    return sums / counts[:, None]
-
-
-def rpy_to_matrix(rpy) -> np.ndarray:
-    """Drake's RollPitchYaw convention (R = Rz(yaw) Ry(pitch) Rx(roll)) as a 3 x 3 matrix."""
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y),
-                              math.sin(y))
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
-def pose_to_matrix(pose) -> np.ndarray:
-    """[x, y, z, roll, pitch, yaw] -> 4 x 4 homogeneous transform."""
-    T = np.eye(4)
-    T[:3, :3] = rpy_to_matrix(pose[3:6])
-    T[:3, 3] = pose[:3]
-    return T
-
-
-@dataclasses.dataclass
-class ScanPoints:
-    """Every ray of a scan in the world frame (flattened over direction, step and ray).
-
-    Attributes:
-        origins: (M, 3) scanner origins; directions: (M, 3) unit ray directions;
-        ranges: (M,) measured ranges (+inf no return, -inf too close);
-        floor_z: (M,) height of the robot's floor plane at that capture (INS estimate);
-        floor_hits: (M, 3) where the ray would meet that floor plane (NaN for rays not going
-            down);
-        direction_index, step: (M,) which scanner and which capture step.
-    """
-
-    origins: np.ndarray
-    directions: np.ndarray
-    ranges: np.ndarray
-    floor_z: np.ndarray
-    floor_hits: np.ndarray
-    direction_index: np.ndarray
-    step: np.ndarray
-
-    @property
-    def finite(self) -> np.ndarray:
-        return np.isfinite(self.ranges) & (self.ranges > 0)
-
-    @property
-    def points(self) -> np.ndarray:
-        """(M, 3) hit points (NaN where there is no finite return)."""
-        r = np.where(self.finite, self.ranges, np.nan)
-        return self.origins + r[:, None] * self.directions
-
-
-def scan_points(scan: DepthScan, mounts: np.ndarray, *, scanner: RangeScannerConfig | None = None,
-                scanner_height: float = 0.30) -> ScanPoints:
-    """The rays of the captured steps of ``scan`` in the world frame, through the INS poses.
-
-    ``mounts``: (4, 4, 4) poses X_BS of the scanner frames in the INS body frame
-    (:func:`systems.range_scanner.scanner_mounts`)."""
-    scanner = scanner or RangeScannerConfig()
-    dirs_S = ray_directions(scanner)  # (N, 3)
-    num_rays = dirs_S.shape[0]
-    origins, dirs, ranges, floor_z, dir_idx, steps = [], [], [], [], [], []
-    for k in np.flatnonzero(scan.captured):
-        X_WB = pose_to_matrix(scan.poses[k])
-        for d in range(mounts.shape[0]):
-            X_WS = X_WB @ mounts[d]
-            R, o = X_WS[:3, :3], X_WS[:3, 3]
-            origins.append(np.broadcast_to(o, (num_rays, 3)))
-            dirs.append(dirs_S @ R.T)
-            ranges.append(scan.ranges[d, k])
-            fz = (X_WS @ np.array([0.0, 0.0, -scanner_height, 1.0]))[2]
-            floor_z.append(np.full(num_rays, fz))
-            dir_idx.append(np.full(num_rays, d))
-            steps.append(np.full(num_rays, k))
-    if not origins:
-        empty = np.zeros((0, 3))
-        return ScanPoints(empty, empty, np.zeros(0), np.zeros(0), empty, np.zeros(0, int),
-                          np.zeros(0, int))
-    origins = np.concatenate(origins)
-    dirs = np.concatenate(dirs)
-    ranges = np.concatenate(ranges).astype(float)
-    floor_z = np.concatenate(floor_z)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (floor_z - origins[:, 2]) / dirs[:, 2]
-    down = dirs[:, 2] < -1e-6
-    floor_hits = np.where(down[:, None], origins + t[:, None] * dirs, np.nan)
-    return ScanPoints(origins, dirs, ranges, floor_z, floor_hits, np.concatenate(dir_idx),
-                      np.concatenate(steps))
-
-
-@dataclasses.dataclass
 class CellFeatures:
     """What the categorizer measured in one neighbour cell."""
 
@@ -450,24 +270,13 @@ class CellFeatures:
     n_voxels: int = 0  # occupied voxels the plane was fitted to
 
 
-def cell_of(x: float, y: float, cell_size: float, num_rows: int) -> tuple[int, int]:
-    """(row, col) of world point (x, y) in the spec's convention (row 0 north)."""
-    return (int(math.floor(num_rows - y / cell_size)), int(math.floor(x / cell_size)))
-
-
-def cell_bounds(row: int, col: int, cell_size: float, num_rows: int):
-    """(x0, x1, y0, y1) of a cell."""
-    return (col * cell_size, (col + 1) * cell_size, (num_rows - row - 1) * cell_size,
-            (num_rows - row) * cell_size)
-
-
 def neighbour_features(pts: ScanPoints, robot_cell: tuple[int, int], heading: int,
                        config: CategorizerConfig, thresholds: TerrainThresholds) -> CellFeatures:
     """Features of the neighbour of ``robot_cell`` on side ``heading`` (0..3 = E, N, W, S)."""
-    cs, m = config.cell_size, config.edge_margin
+    cs, m, grid = config.cell_size, config.edge_margin, config.grid
     dr, dc = NEIGHBOUR_STEPS[heading]
     row, col = robot_cell[0] + dr, robot_cell[1] + dc
-    x0, x1, y0, y1 = cell_bounds(row, col, cs, config.num_rows)
+    x0, x1, y0, y1 = grid.bounds(row, col)
     P = pts.points
     finite = pts.finite
     inside = finite & (P[:, 0] > x0 + m) & (P[:, 0] < x1 - m) & (P[:, 1] > y0 + m) \
@@ -489,7 +298,7 @@ def neighbour_features(pts: ScanPoints, robot_cell: tuple[int, int], heading: in
     far_wall = _tall_on_edge(P, finite, (x0, x1, y0, y1), 1, dr, dc, cs, m,
                              floor + thresholds.blocked_height)
     if far_wall:
-        bx0, bx1, by0, by1 = cell_bounds(row + dr, col + dc, cs, config.num_rows)
+        bx0, bx1, by0, by1 = grid.bounds(row + dr, col + dc)
         beyond = finite & (P[:, 0] > bx0 + m) & (P[:, 0] < bx1 - m) & (P[:, 1] > by0 + m) \
             & (P[:, 1] < by1 - m)
         far_wall = int(beyond.sum()) < thresholds.min_points
@@ -548,35 +357,6 @@ def classify(f: CellFeatures, t: TerrainThresholds) -> int:
     return int(Terrain.CLIMBABLE)
 
 
-def drop_teammate_rays(pts: ScanPoints, teammates: np.ndarray,
-                       config: CategorizerConfig) -> ScanPoints:
-    """``pts`` without the rays that end on a teammate: a finite hit point inside a teammate's
-    footprint box (``config.teammate_half_extents`` around its INS x, y, along its INS yaw;
-    ``teammate_z_range`` around its INS z) at the ray's capture step. ``teammates``: (num_steps,
-    M, 6) INS poses per capture step (NaN rows: unknown). A dropped ray has no range (NaN: not a
-    point, not a missing return) and no floor hit (it is no floor ray of any cell)."""
-    teammates = np.asarray(teammates, dtype=float)
-    if teammates.size == 0 or len(pts.ranges) == 0:
-        return pts
-    hl, hw = config.teammate_half_extents
-    lo, hi = config.teammate_z_range
-    P = pts.points
-    on = np.zeros(len(pts.ranges), dtype=bool)
-    poses = teammates[pts.step]  # (M_rays, M, 6)
-    for j in range(poses.shape[1]):
-        q = poses[:, j]
-        dx, dy = P[:, 0] - q[:, 0], P[:, 1] - q[:, 1]
-        c, s = np.cos(q[:, 5]), np.sin(q[:, 5])
-        with np.errstate(invalid="ignore"):
-            inside = (np.abs(c * dx + s * dy) <= hl) & (np.abs(-s * dx + c * dy) <= hw) & \
-                (P[:, 2] >= q[:, 2] + lo) & (P[:, 2] <= q[:, 2] + hi)
-        on |= inside & pts.finite
-    if not on.any():
-        return pts
-    return dataclasses.replace(pts, ranges=np.where(on, np.nan, pts.ranges),
-                               floor_hits=np.where(on[:, None], np.nan, pts.floor_hits))
-
-
 _SEE_ACROSS = (int(Terrain.OPEN), int(Terrain.CLIMBABLE), int(Terrain.DOWNHILL),
                int(Terrain.DROP))
 
@@ -588,13 +368,13 @@ def categorize_scan(scan: DepthScan, mounts: np.ndarray, config: CategorizerConf
     """The robot's cell and the classified features of its four neighbours (E, N, W, S); rays
     ending on a teammate (``scan.teammates``) are left out (:func:`drop_teammate_rays`)."""
     pts = scan_points(scan, mounts, scanner=scanner, scanner_height=config.scanner_height)
-    pts = drop_teammate_rays(pts, scan.teammates, config)
+    pts = drop_teammate_rays(pts, scan.teammates, half_extents=config.teammate_half_extents,
+                             z_range=config.teammate_z_range)
     captured = np.flatnonzero(scan.captured)
     if captured.size == 0:
         raise ValueError("the scan has no captured step")
     mid = captured[len(captured) // 2]
-    robot_cell = cell_of(scan.poses[mid][0], scan.poses[mid][1], config.cell_size,
-                         config.num_rows)
+    robot_cell = config.grid.cell_of(scan.poses[mid][0], scan.poses[mid][1])
     out = []
     for heading in range(4):
         f = neighbour_features(pts, robot_cell, heading, config, thresholds)
@@ -604,41 +384,6 @@ def categorize_scan(scan: DepthScan, mounts: np.ndarray, config: CategorizerConf
         f.far_wall = f.far_wall and not f.blocked and f.terrain in _SEE_ACROSS
         out.append(f)
     return robot_cell, out
-
-
-# ---- the observation vector -------------------------------------------------------------------
-
-OBS_FIELDS = ("row", "col", "terrain", "slope_B", "tilt", "roughness", "mean_residual",
-              "n_points", "drop_fraction", "height_top", "height_median", "blocked",
-              "far_wall")
-OBS_HEADER = ("serial", "robot_row", "robot_col")
-OBS_SIZE = len(OBS_HEADER) + 4 * len(OBS_FIELDS)
-
-
-def encode_observations(serial: int, robot_cell, features: list[CellFeatures]) -> np.ndarray:
-    out = [float(serial), float(robot_cell[0]), float(robot_cell[1])]
-    for f in features:
-        out += [float(getattr(f, name)) for name in OBS_FIELDS]
-    return np.array(out)
-
-
-def decode_observations(v) -> tuple[int, tuple[int, int], list[dict]]:
-    """Inverse of the ``observations`` port layout: (serial, robot cell, one dict per neighbour
-    E, N, W, S with the keys of :data:`OBS_FIELDS`)."""
-    v = np.asarray(v, dtype=float)
-    if v.size != OBS_SIZE:
-        raise ValueError(f"an observation vector has {OBS_SIZE} entries, got {v.size}")
-    h = len(OBS_HEADER)
-    cells = []
-    for i in range(4):
-        chunk = v[h + i * len(OBS_FIELDS): h + (i + 1) * len(OBS_FIELDS)]
-        d = dict(zip(OBS_FIELDS, chunk.tolist()))
-        for key in ("row", "col", "terrain", "n_points"):
-            d[key] = int(d[key])
-        d["blocked"] = bool(d["blocked"])
-        d["far_wall"] = bool(d["far_wall"])
-        cells.append(d)
-    return int(v[0]), (int(v[1]), int(v[2])), cells
 
 
 class TerrainCategorizer(LeafSystem):
@@ -662,7 +407,7 @@ class TerrainCategorizer(LeafSystem):
     :data:`OBS_FIELDS` (row, col, terrain class (:class:`Terrain` value, -1 unknown), slope B,
     tilt (rad), roughness R (m), mean residual (m), points, drop fraction, top and median height
     above the floor (m), blocked flag, far-wall flag); serial 0 = no scan categorized yet.
-    Decode it with :func:`decode_observations`. ``thresholds`` (output): the current thresholds.
+    Decode it with :func:`systems.observations.decode_observations`. ``thresholds`` (output): the current thresholds.
 
     State (discrete): the observation vector and the threshold vector. A periodic update every
     ``poll_period`` s categorizes a scan whose serial is new.

@@ -39,17 +39,21 @@ from pydrake.geometry import (
     ColorRenderCamera,
     DepthRange,
     DepthRenderCamera,
+    PerceptionProperties,
     RenderCameraCore,
+    RenderLabel,
+    Role,
 )
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.sensors import CameraInfo, ImageDepth32F, ImageLabel16I, RgbdSensor
 
+from models.p3at import POSE_SIZE
 from systems.range_scanner import R_SCANNER_CAMERA, model_frame
-from systems.terrain_categorizer import pose_to_matrix
+from systems.scan_points import pose_to_matrix
+from worlds.sdf import parse_object_name
 
-POSE_SIZE = 6
 DETECTION_FIELDS = ("x", "y", "z", "certainty", "range", "bearing", "parts")
 # Ground-truth diagnostics per detection: the source cell and whether it is a real victim.
 SOURCE_FIELDS = ("row", "col", "is_victim")
@@ -62,8 +66,6 @@ PART_LABEL_BASE = 20000
 def _object_of_geometry_name(name: str):
     """(kind, row, col, part) of a victim/decoy geometry name such as ``victim_r3_c4::head``
     (also with the anchoring prefix ``anchored::``), else None."""
-    from worlds.sdf import parse_object_name
-
     parts = [p for p in name.split("::") if p and p != "anchored"]
     if not parts:
         return None
@@ -77,8 +79,6 @@ def LabelVictimParts(plant: MultibodyPlant, scene_graph) -> dict[int, tuple]:
     """Gives every perception geometry of the victims and decoys its own render label
     (``PART_LABEL_BASE + k``); returns label -> (kind, row, col, part). Idempotent: labels
     already assigned are read back. Must run before the diagram's context is allocated."""
-    from pydrake.geometry import PerceptionProperties, RenderLabel, Role
-
     inspector = scene_graph.model_inspector()
     out: dict[int, tuple] = {}
     todo = []

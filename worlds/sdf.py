@@ -91,10 +91,11 @@ import re
 import tempfile
 from pathlib import Path
 
-from typing import TYPE_CHECKING
-
 import numpy as np
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.tree import ModelInstanceIndex
 
+from fileio import write_text
 from models import PACKAGE_XML
 from worlds.spec import (
     CELL_KINDS,
@@ -108,9 +109,6 @@ from worlds.spec import (
     load_world_spec,
     world_path,
 )
-
-if TYPE_CHECKING:  # pydrake is imported lazily: generating SDF text does not need it
-    from pydrake.multibody.tree import ModelInstanceIndex
 
 #: Version of the generated SDF layout; bump it when the geometry changes (the cache key and the
 #: header comment carry it).
@@ -312,7 +310,7 @@ def _floor_rectangles(solid: np.ndarray) -> list[tuple[int, int, int, int]]:
 
 
 def _structure_links(spec: WorldSpec) -> dict[str, list[_Shape]]:
-    cs, H = spec.cell_size, spec.height
+    cs, grid = spec.cell_size, spec.grid
     floor: list[_Shape] = []
     solid = np.zeros((spec.height, spec.width), dtype=bool)
     for r, c in spec.cells():
@@ -327,7 +325,7 @@ def _structure_links(spec: WorldSpec) -> dict[str, list[_Shape]]:
                               FLOOR_MU, collision=False))
     for r0, r1, c0, c1 in _floor_rectangles(solid):
         size = ((c1 - c0) * cs, (r1 - r0) * cs, TILE_THICKNESS)
-        centre = ((c0 + c1) / 2 * cs, (H - (r0 + r1) / 2) * cs, -TILE_THICKNESS / 2)
+        centre = (*grid.plan_point(r0 + r1, c0 + c1), -TILE_THICKNESS / 2)
         floor.append(_box(f"floor_r{r0}-{r1 - 1}_c{c0}-{c1 - 1}", size, (*centre, 0, 0, 0),
                           _TILE_RGBA[0], FLOOR_MU, visual=False))
     ex, ey = spec.extent
@@ -345,7 +343,7 @@ def _structure_links(spec: WorldSpec) -> dict[str, list[_Shape]]:
     for pr, pc in spec.wall_edges():
         if not touches_scene(pr, pc):
             continue  # between void cells: nobody sees or touches it
-        x, y = pc / 2 * cs, (2 * H - pr) / 2 * cs
+        x, y = grid.plan_point(pr, pc)
         # Each end stops at its post's face, or reaches past the corner when there is no post.
         vertical = pr % 2 == 1  # between two cells of one row: a wall of constant x
         ends = ((pr - 1, pc), (pr + 1, pc)) if vertical else ((pr, pc - 1), (pr, pc + 1))
@@ -361,7 +359,7 @@ def _structure_links(spec: WorldSpec) -> dict[str, list[_Shape]]:
     for pr, pc in spec.posts():
         if not touches_scene(pr, pc):
             continue
-        x, y = pc / 2 * cs, (2 * H - pr) / 2 * cs
+        x, y = grid.plan_point(pr, pc)
         walls.append(_box(f"post_p{pr}_{pc}", (POST_SIZE, POST_SIZE, zh), (x, y, zc, 0, 0, 0),
                           _POST_RGBA, WALL_MU))
     return {"floor": floor, "walls": walls}
@@ -557,12 +555,7 @@ def WorldSdf(spec: WorldSpec, *, seed: int = 0) -> str:
 
 def write_world_sdf(spec: WorldSpec, path: str | os.PathLike, *, seed: int = 0) -> Path:
     """Writes :func:`WorldSdf` atomically (temporary file renamed over ``path``)."""
-    path = Path(path)
-    text = WorldSdf(spec, seed=seed)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-    return path
+    return write_text(path, WorldSdf(spec, seed=seed))
 
 
 def checked_in_sdf_path(name: str) -> Path:
@@ -622,21 +615,21 @@ class WorldModels:
 
     spec: WorldSpec
     sdf_path: Path
-    structure: "ModelInstanceIndex"
-    objects: dict[tuple[int, int], "ModelInstanceIndex"]
+    structure: ModelInstanceIndex
+    objects: dict[tuple[int, int], ModelInstanceIndex]
 
-    def objects_of_kind(self, kind: str) -> dict[tuple[int, int], "ModelInstanceIndex"]:
+    def objects_of_kind(self, kind: str) -> dict[tuple[int, int], ModelInstanceIndex]:
         if kind not in OBJECT_KINDS:
             raise ValueError(f"unknown object kind {kind!r}; expected one of "
                              f"{', '.join(OBJECT_KINDS)}")
         return {cell: m for cell, m in self.objects.items() if self.spec.kind(*cell) == kind}
 
     @property
-    def victims(self) -> dict[tuple[int, int], "ModelInstanceIndex"]:
+    def victims(self) -> dict[tuple[int, int], ModelInstanceIndex]:
         return self.objects_of_kind("victim")
 
     @property
-    def decoys(self) -> dict[tuple[int, int], "ModelInstanceIndex"]:
+    def decoys(self) -> dict[tuple[int, int], ModelInstanceIndex]:
         return self.objects_of_kind("decoy")
 
 
@@ -651,8 +644,6 @@ def AddWorld(plant, spec_or_name: WorldSpec | str | os.PathLike, *, seed: int = 
         parser: an optional ``pydrake.multibody.parsing.Parser`` for ``plant``; by default a new
             one with the ``usar`` package (``models/package.xml``) registered.
     """
-    from pydrake.multibody.parsing import Parser
-
     spec = _as_spec(spec_or_name)
     path = world_sdf_path(spec_or_name, seed=seed)
     if parser is None:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import io
 import os
 import re
@@ -25,6 +26,9 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+
+from fileio import write_text
+from worlds.grid import Grid
 
 WORLDS_DIR = Path(__file__).resolve().parent
 NAMED_WORLDS = ("world1", "world2", "world3", "world4")
@@ -202,20 +206,24 @@ class WorldSpec:
         return self.cells_of_kind("decoy")
 
     # ---- geometry ----------------------------------------------------------------------------
+    @functools.cached_property
+    def grid(self) -> Grid:
+        """The plan's cell grid (``cell_size``, H rows, W columns, origin at the south-west
+        corner): every cell <-> world conversion goes through it."""
+        return Grid(self.cell_size, self.height, self.width)
+
     def cell_center(self, row: int, col: int) -> tuple[float, float]:
         """World (x, y) of a cell centre (in metres)."""
-        return ((col + 0.5) * self.cell_size, (self.height - row - 0.5) * self.cell_size)
+        return self.grid.center(row, col)
 
     def cell_at(self, x: float, y: float) -> tuple[int, int] | None:
         """The cell containing world point (x, y), or None outside the plan."""
-        col = int(np.floor(x / self.cell_size))
-        row = int(np.floor(self.height - y / self.cell_size))
-        return (row, col) if self.in_bounds(row, col) else None
+        return self.grid.cell_at(x, y)
 
     @property
     def extent(self) -> tuple[float, float]:
         """World size (x, y) of the plan's bounding box (in metres)."""
-        return (self.width * self.cell_size, self.height * self.cell_size)
+        return self.grid.extent
 
     # ---- writing -----------------------------------------------------------------------------
     def to_yaml(self) -> str:
@@ -238,10 +246,7 @@ class WorldSpec:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the spec atomically (a temporary file renamed over ``path``)."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(self.to_yaml())
-        os.replace(tmp, path)
+        write_text(path, self.to_yaml())
 
 
 def _validate_plan(rows: list[str], source: str, line0: int, col0: int) -> None:
