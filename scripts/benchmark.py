@@ -21,6 +21,8 @@ import sys
 import time
 from pathlib import Path
 
+from fileio import write_text
+
 HERE = Path(__file__).resolve().parent
 FORMAT_VERSION = 1
 
@@ -76,9 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         for key, value in numbers.items():
             print(f"   {key}: {value}")
     path = args.out / "benchmark.json"
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(results, indent=2) + "\n")
-    os.replace(tmp, path)
+    write_text(path, json.dumps(results, indent=2) + "\n")
     print(f"wrote {path}")
     return 0
 

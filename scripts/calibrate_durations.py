@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import pathlib
 import sys
 import time
@@ -29,6 +28,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 from diagrams.driver import PrimitiveDriver  # noqa: E402
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator  # noqa: E402
 from diagrams.scenario import load_scenario  # noqa: E402
+from fileio import write_text  # noqa: E402
 from scripts.benchmarks.physics import WORLD3_ROUTE  # noqa: E402
 from systems.primitives import ROTATION_YAW, Primitive, Status  # noqa: E402
 from worlds.spec import Terrain  # noqa: E402
@@ -137,9 +137,7 @@ def main(argv=None) -> int:
     result = measure(args.world, senses=not args.no_senses)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "durations.json"
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(result, indent=2) + "\n")
-    os.replace(tmp, path)
+    write_text(path, json.dumps(result, indent=2) + "\n")
     for k, v in result["kinds"].items():
         print(f"{k:16s} n={v['n']:3d} mean {v['mean_s']:7.3f} s  min {v['min_s']:7.3f}  "
               f"max {v['max_s']:7.3f}")

@@ -19,7 +19,6 @@ import argparse
 import csv
 import dataclasses
 import math
-import os
 import sys
 from pathlib import Path
 
@@ -27,8 +26,9 @@ import numpy as np
 import yaml
 from tqdm import tqdm
 
+from fileio import open_atomic, write_text
 from systems.ins import InsConfig
-from systems.scan_assembler import KinematicScanRig, PoseError
+from systems.kinematic_scan import KinematicScanRig, PoseError
 from systems.terrain_categorizer import (
     CategorizerConfig,
     TerrainThresholds,
@@ -126,19 +126,15 @@ def calibrate(rows: list[dict]) -> TerrainThresholds:
 
 
 def write_yaml(path: Path, data: dict) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(yaml.safe_dump(data, sort_keys=False))
-    os.replace(tmp, path)
+    write_text(path, yaml.safe_dump(data, sort_keys=False))
 
 
 def write_csv(path: Path, rows: list[dict], fields) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as f:
+    with open_atomic(path, newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(fields))
         w.writeheader()
         for r in rows:
             w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-    os.replace(tmp, path)
 
 
 def main(argv=None) -> int:

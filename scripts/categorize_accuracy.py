@@ -24,17 +24,17 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
+from fileio import write_text
 from systems.ins import InsConfig
-from systems.scan_assembler import KinematicScanRig, PoseError
-from systems.terrain_categorizer import UNKNOWN, CategorizerConfig, TerrainThresholds, \
-    categorize_scan
+from systems.kinematic_scan import KinematicScanRig, PoseError
+from systems.observations import UNKNOWN
+from systems.terrain_categorizer import CategorizerConfig, TerrainThresholds, categorize_scan
 from systems.victim_sensor import AddVictimSensor, decode_detections
 from worlds.spec import Terrain, parse_world_spec
 
@@ -196,9 +196,7 @@ def main(argv=None) -> int:
                           victim_certainty=args.victim_certainty)
     path = args.out / ("categorize_accuracy_physics.json" if args.physics
                        else "categorize_accuracy.json")
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(result, indent=2) + "\n")
-    os.replace(tmp, path)
+    write_text(path, json.dumps(result, indent=2) + "\n")
     print(f"{'class':15s} {'cells':>6s} {'correct':>8s} {'accuracy':>9s}")
     for name, r in result["per_class"].items():
         print(f"{name:15s} {r['cells']:6d} {r['correct']:8d} {100 * r['accuracy']:8.1f}%")

@@ -25,14 +25,15 @@ import argparse
 import csv
 import json
 import math
-import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from systems.range_scanner import SCANNER_DIRECTIONS, RangeScannerConfig
+from fileio import atomic_path, open_atomic, write_text
+from models.p3at import SCANNER_DIRECTIONS
+from systems.range_scanner import RangeScannerConfig
 from worlds.spec import WorldSpec, load_world_spec, parse_world_spec
 
 FORMAT_VERSION = 1
@@ -151,10 +152,9 @@ def write_png(path: Path, image: np.ndarray, max_range: float, title: str) -> No
     ax.set_title(title, fontsize=9)
     fig.colorbar(im, ax=ax, label="range (m); no return = max range")
     fig.tight_layout()
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 def main(argv=None) -> int:
@@ -177,18 +177,16 @@ def main(argv=None) -> int:
                                        scanner=scanner)
     scan, status, wall = RunScan(diagram, handles)
     image = scan.depth_image(args.direction)
-    tmp = args.out / "depth_image.csv.tmp"
-    np.savetxt(tmp, image, delimiter=",", fmt="%.5f")
-    os.replace(tmp, args.out / "depth_image.csv")
+    with atomic_path(args.out / "depth_image.csv") as tmp:
+        np.savetxt(tmp, image, delimiter=",", fmt="%.5f")
     write_png(args.out / "depth_image.png", image, scanner.max_range,
               f"{spec.name}: {args.direction} scanner, {scan.ranges.shape[1]} steps x "
               f"{scan.ranges.shape[2]} rays")
-    from systems.terrain_categorizer import scan_points
+    from systems.scan_points import scan_points
 
     pts = scan_points(scan, handles["mounts"], scanner=scanner)
     P, ok = pts.points, pts.finite
-    tmp = args.out / "point_cloud.csv.tmp"
-    with open(tmp, "w", newline="") as f:
+    with open_atomic(args.out / "point_cloud.csv", newline="") as f:
         w = csv.writer(f)
         w.writerow(["x", "y", "z", "scanner", "step", "ray"])
         rays = np.tile(np.arange(scanner.num_rays), len(P) // scanner.num_rays)
@@ -196,16 +194,13 @@ def main(argv=None) -> int:
             w.writerow([f"{P[i, 0]:.4f}", f"{P[i, 1]:.4f}", f"{P[i, 2]:.4f}",
                         SCANNER_DIRECTIONS[pts.direction_index[i]], int(pts.step[i]),
                         int(rays[i])])
-    os.replace(tmp, args.out / "point_cloud.csv")
     summary = {"format_version": FORMAT_VERSION, "world": spec.name, "heading": args.heading,
                "direction": args.direction, "seed": args.seed,
                "scan_sweep_duration_s": scan.duration,
                "scan_primitive_duration_s": float(status[2]),
                "wall_time_s": wall, "points": int(ok.sum()),
                "capture_poses": scan.poses.tolist()}
-    tmp = args.out / "depth_profile.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2) + "\n")
-    os.replace(tmp, args.out / "depth_profile.json")
+    write_text(args.out / "depth_profile.json", json.dumps(summary, indent=2) + "\n")
     print(f"SCAN: sweep {scan.duration:.2f} s simulated (primitive {status[2]:.2f} s), "
           f"{wall:.2f} s wall; {int(ok.sum())} points")
     print(f"wrote {args.out}/depth_image.csv, depth_image.png, point_cloud.csv, "

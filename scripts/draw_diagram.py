@@ -9,7 +9,6 @@ larger depths expand nested diagrams. Needs Graphviz's ``dot`` (Debian package `
 """
 
 import argparse
-import os
 import shutil
 import sys
 from pathlib import Path
@@ -18,6 +17,7 @@ import pydot
 
 from diagrams.rescue import MakeRescueDiagram
 from diagrams.scenario import load_scenario
+from fileio import write_bytes
 
 
 def draw(diagram, out_dir: Path, *, max_depth: int = 1) -> tuple[Path, Path]:
@@ -29,9 +29,7 @@ def draw(diagram, out_dir: Path, *, max_depth: int = 1) -> tuple[Path, Path]:
     paths = []
     for fmt in ("svg", "png"):
         path = out_dir / f"diagram.{fmt}"
-        tmp = out_dir / f".diagram.{os.getpid()}.tmp.{fmt}"
-        tmp.write_bytes(graph.create(format=fmt))
-        os.replace(tmp, path)
+        write_bytes(path, graph.create(format=fmt))
         paths.append(path)
     return tuple(paths)
 

@@ -28,7 +28,6 @@ import argparse
 import csv
 import io
 import math
-import os
 import sys
 import time
 from pathlib import Path
@@ -39,6 +38,7 @@ from tqdm import tqdm
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
 from diagrams.scenario import Scenario, load_scenario
+from fileio import atomic_path, write_text
 from systems.ins import wrap_angle
 from systems.primitives import Primitive, Status
 
@@ -148,12 +148,6 @@ def csv_text(rows: list[dict]) -> str:
     return out.getvalue()
 
 
-def write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def summarize(rows: list[dict], statuses, *, rubble_at: int, turn_at: int,
               tolerance: float, cell_at) -> dict:
     """Flat-floor error statistics, the peak after the rubble and after the turn, and how many
@@ -225,10 +219,9 @@ def plot(rows: list[dict], path: Path, *, rubble_at: int, turn_at: int, bound: f
     axes[0].legend(loc="upper right")
     axes[0].set_title(title)
     fig.tight_layout()
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.png")
-    fig.savefig(tmp, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 def experiment(scenario: Scenario, out_dir: Path, *, progress: bool = True,
@@ -243,7 +236,7 @@ def experiment(scenario: Scenario, out_dir: Path, *, progress: bool = True,
     summary["sim_time_s"] = run["sim_time_s"]
     summary["wall_time_s"] = run["wall_time_s"]
     summary["real_time_factor"] = run["sim_time_s"] / run["wall_time_s"]
-    write_atomic(out_dir / "error_convergence.csv", csv_text(run["rows"]))
+    write_text(out_dir / "error_convergence.csv", csv_text(run["rows"]))
     speeds = scenario.move.speeds()
     plot(run["rows"], out_dir / "error_convergence.png", rubble_at=rubble_at, turn_at=turn_at,
          bound=summary["bound_m"],
@@ -317,7 +310,7 @@ def main(argv=None) -> int:
                          s["final_position_error_m"], s["flat_mean_heading_error_rad"],
                          s["max_heading_error_rad"], s["rubble_recovery_movements"],
                          s["stuck_movements"], s["sim_time_s"], s["wall_time_s"]])
-    write_atomic(args.out / "error_vs_speed.csv", table.getvalue())
+    write_text(args.out / "error_vs_speed.csv", table.getvalue())
     print(table.getvalue(), end="")
     print(f"wrote {args.out / 'error_vs_speed.csv'}")
     return 0

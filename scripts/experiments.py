@@ -103,8 +103,9 @@ import math
 import sys
 from pathlib import Path
 
-from diagrams.mission_batch import run_jobs, write_atomic
+from diagrams.mission_batch import run_jobs
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
+from fileio import write_text
 from systems.mission_monitor import read_timeseries
 
 FORMAT_VERSION = 1
@@ -373,12 +374,12 @@ def write_results(trials: list[dict], out: Path, *, settings: dict) -> dict:
     w = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
     w.writeheader()
     w.writerows(rows)
-    write_atomic(out / "experiments.csv", text.getvalue())
-    write_atomic(out / "experiments.md", markdown(rows, claims))
+    write_text(out / "experiments.csv", text.getvalue())
+    write_text(out / "experiments.md", markdown(rows, claims))
     doc = {"format_version": FORMAT_VERSION, "settings": settings,
            "configs": [dataclasses.asdict(c) for c in CONFIGS], "table": rows,
            "claims": claims, "trials": trials}
-    write_atomic(out / "experiments.json", json.dumps(doc, indent=2) + "\n")
+    write_text(out / "experiments.json", json.dumps(doc, indent=2) + "\n")
     return doc
 
 

@@ -166,12 +166,12 @@ import argparse
 import csv
 import io
 import json
-import os
 import sys
 from pathlib import Path
 
-from diagrams.mission_batch import run_jobs, write_atomic
+from diagrams.mission_batch import run_jobs
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
+from fileio import atomic_path, write_text
 from systems.mission_monitor import read_timeseries
 
 # Thesis Table 7: teleoperated time (s) and explored fraction per world (each fraction is one of
@@ -212,7 +212,7 @@ def write_table(rows: list[dict], out: Path) -> None:
     w = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
     w.writeheader()
     w.writerows(rows)
-    write_atomic(out / "table7.csv", text.getvalue())
+    write_text(out / "table7.csv", text.getvalue())
     lines = ["| world | config | explored % | mission time (s) | time to thesis coverage (s) | "
              "thesis teleop (s, %) | beats teleop | victims | false tags | collisions | "
              "human requests | RTF |", "|" + "---|" * 12]
@@ -223,7 +223,7 @@ def write_table(rows: list[dict], out: Path) -> None:
             f"{r['thesis_teleop_time_s']}, {r['thesis_coverage_pct']} | {r['beats_teleop']} | "
             f"{r['victims_found']}/{r['victims_total']} | {r['false_tags']} | {r['collisions']} "
             f"| {r['human_requests']} | {r['real_time_factor']} |")
-    write_atomic(out / "table7.md", "\n".join(lines) + "\n")
+    write_text(out / "table7.md", "\n".join(lines) + "\n")
 
 
 def _coverage_times(rows: list[dict]) -> dict:
@@ -261,7 +261,7 @@ def write_seed_summary(rows: list[dict], out: Path, *, bound: float = 0.5) -> No
     writer = csv.DictWriter(text, fieldnames=fields, lineterminator="\n")
     writer.writeheader()
     writer.writerows(table)
-    write_atomic(out / "table7_seeds.csv", text.getvalue())
+    write_text(out / "table7_seeds.csv", text.getvalue())
     lines = ["Time to the thesis's coverage (simulated s) per seed; ratio = 3-auto / 1-auto.", "",
              "| " + " | ".join(fields) + " |", "|" + "---|" * len(fields)]
     lines += ["| " + " | ".join("" if row[f] is None else str(row[f]) for f in fields) + " |"
@@ -278,7 +278,7 @@ def write_seed_summary(rows: list[dict], out: Path, *, bound: float = 0.5) -> No
                      f"of {len(values)} seeds"
                      + (f" ({len(values) - len(known)} without a time)"
                         if len(known) < len(values) else ""))
-    write_atomic(out / "table7_seeds.md", "\n".join(lines) + "\n")
+    write_text(out / "table7_seeds.md", "\n".join(lines) + "\n")
 
 
 def plot(rows: list[dict], out: Path) -> Path:
@@ -306,10 +306,9 @@ def plot(rows: list[dict], out: Path) -> Path:
     axes[0][-1].legend(fontsize=8)
     fig.tight_layout()
     path = out / "table7_explored.png"
-    tmp = out / "table7_explored.tmp.png"
-    fig.savefig(tmp, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
-    os.replace(tmp, path)
     return path
 
 

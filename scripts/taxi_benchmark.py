@@ -23,7 +23,6 @@ import argparse
 import csv
 import io
 import json
-import os
 import sys
 import time
 import warnings
@@ -31,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fileio import atomic_path, write_text
 from maxq.domains import taxi
 from maxq.flat_q import FlatQLearner
 from maxq.maxq_q import MaxqLearner
@@ -84,12 +84,6 @@ def _online_means(curve) -> list[float]:
     return out
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def plot(out: Path, rows: list[dict], optimum: float, title: str) -> Path:
     import matplotlib
 
@@ -128,10 +122,9 @@ def plot(out: Path, rows: list[dict], optimum: float, title: str) -> Path:
     fig.suptitle(f"{title}: mean and min-max over seeds")
     fig.tight_layout()
     path = out / "learning_curves.png"
-    tmp = out / "learning_curves.tmp.png"
-    fig.savefig(tmp, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
-    os.replace(tmp, path)
     return path
 
 
@@ -215,8 +208,8 @@ def main(argv: list[str] | None = None) -> int:
     writer = csv.DictWriter(buf, fieldnames=fields)
     writer.writeheader()
     writer.writerows(rows)
-    _atomic_write(args.out / "curves.csv", buf.getvalue())
-    _atomic_write(args.out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    write_text(args.out / "curves.csv", buf.getvalue())
+    write_text(args.out / "summary.json", json.dumps(summary, indent=2) + "\n")
     png = plot(args.out, rows, optimum, "Fuel Taxi" if args.fuel else "Taxi")
     opt = summary["optimal_policy"]
     print(f"optimal policy: mean return {opt['mean_return']:.3f} over {opt['mean_steps']:.2f} "

@@ -94,13 +94,13 @@ import argparse
 import csv
 import dataclasses
 import math
-import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from systems.scan_assembler import KinematicScanRig
+from fileio import open_atomic, write_text
+from systems.kinematic_scan import KinematicScanRig
 from systems.terrain_categorizer import (
     CategorizerConfig,
     TerrainThresholds,
@@ -256,13 +256,11 @@ def compare_fits(seeds: int) -> list[dict]:
 
 
 def _write_csv(path: Path, rows: list[dict], fields) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as f:
+    with open_atomic(path, newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(fields))
         w.writeheader()
         for r in rows:
             w.writerow({k: (f"{v:.4f}" if isinstance(v, float) else v) for k, v in r.items()})
-    os.replace(tmp, path)
 
 
 def main(argv=None) -> int:
@@ -306,9 +304,7 @@ def main(argv=None) -> int:
         lines += [f"| {r['fit']} | {r['terrain']} | {r['slope']:.2f} | {r['tilt_deg']:.1f} | "
                   f"{r['roughness_R']:.3f} | {r['orderings_hold']}/{len(checks)} |"
                   for r in comparison]
-    tmp = args.out / "terrain_table_vs_thesis.md.tmp"
-    tmp.write_text("\n".join(lines) + "\n")
-    os.replace(tmp, args.out / "terrain_table_vs_thesis.md")
+    write_text(args.out / "terrain_table_vs_thesis.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
     print(f"wrote {args.out / 'terrain_table.csv'}")
     return 0

@@ -29,8 +29,10 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from fileio import write_text
+from models.p3at import CHASSIS_HEIGHT
+
 FORMAT_VERSION = 1
-AXLE_HEIGHT = 0.11  # m: the chassis frame's height on flat floor
 KINDS = "rRcdvxs"
 OVER_DEG = 60.0  # a pitch or roll beyond this counts as going over
 
@@ -93,7 +95,7 @@ def drive(spec, *, seed: int = 0, wheel_speed: float = 4.0, duration: float = 6.
     context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
     chassis = plant.GetBodyByName("chassis", robot)
     x, y = spec.cell_center(*spec.starts[1])
-    plant.SetFreeBodyPose(context, chassis, RigidTransform([x, y, AXLE_HEIGHT + 0.005]))
+    plant.SetFreeBodyPose(context, chassis, RigidTransform([x, y, CHASSIS_HEIGHT + 0.005]))
     rows = []
     for t in np.arange(0.1, duration + 1e-9, 0.1):
         simulator.AdvanceTo(t)
@@ -145,9 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     writer.writeheader()
     writer.writerows(results)
     path = args.out / "world_physics.csv"
-    tmp_path = path.with_name(path.name + ".tmp")
-    tmp_path.write_text(buffer.getvalue())
-    os.replace(tmp_path, path)
+    write_text(path, buffer.getvalue())
     print(f"{'kind':>14} {'runs':>4} {'past it':>7} {'went over':>9} {'max pitch (deg)':>15} "
           f"{'min chassis z (m)':>17}")
     for char in args.kinds:

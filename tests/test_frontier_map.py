@@ -5,19 +5,10 @@ Fast: the system alone with fixed inputs (the physics runs are in test_mission_d
 import numpy as np
 import pytest
 
-from maxq.domains.usar.team_map import (
-    UNKNOWN,
-    VICTIM_TAGGED,
-    frontier_clusters,
-    merge_grids,
-)
-from systems.frontier_map import (
-    SUMMARY_FIELDS,
-    FrontierMap,
-    FrontierMapConfig,
-    victim_tag,
-)
-from systems.terrain_categorizer import CellFeatures, encode_observations
+from maxq.domains.usar.team_map import UNKNOWN, VICTIM_TAGGED, frontier_clusters, merge_grids
+from systems.frontier_map import SUMMARY_FIELDS, FrontierMap, FrontierMapConfig, victim_tag
+from systems.observations import encode_observations
+from systems.terrain_categorizer import CellFeatures
 from worlds.spec import NEIGHBOUR_STEPS, Terrain
 
 CELL = 0.6

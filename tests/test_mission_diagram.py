@@ -386,7 +386,7 @@ def test_meshcat_made_by_the_builders_listens_on_localhost(tmp_path_factory):
 
 def test_visualizer_draws_each_new_depth_scan_once():
     from systems.map_visualizer import MapVisualizer
-    from systems.scan_assembler import DepthScan, ScanConfig
+    from systems.depth_scan import DepthScan, ScanConfig
 
     spec = parse_world_spec(TWO)
     fake = _FakeMeshcat()

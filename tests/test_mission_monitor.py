@@ -11,6 +11,10 @@ from pydrake.geometry import GeometryId
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.analysis import Simulator
 
+from diagrams.driver import PrimitiveDriver
+from diagrams.mission import MakeMissionDiagram
+from diagrams.rescue import MakeRescueDiagram, MakeSimulator
+from diagrams.scenario import RobotConfig, Scenario
 from maxq.domains.usar.team_map import OccupancyGrid, TeamMap
 from systems.frontier_map import VictimTag
 from systems.mission_monitor import (
@@ -18,11 +22,12 @@ from systems.mission_monitor import (
     METRIC_FIELDS,
     MissionMonitor,
     MissionMonitorConfig,
+    collision_labels,
     explored_fraction,
     read_timeseries,
     score_tags,
 )
-from systems.primitives import Status
+from systems.primitives import Primitive, Status
 from worlds.spec import Terrain, parse_world_spec
 
 # 4 x 2 cells, one void cell (7 real cells), a victim at (0, 3) and a decoy at (1, 2).
@@ -293,12 +298,6 @@ floor: |
 
 @pytest.fixture(scope="module")
 def wall_run(tmp_path_factory):
-    from diagrams.driver import PrimitiveDriver
-    from diagrams.mission import MakeMissionDiagram
-    from diagrams.rescue import MakeSimulator
-    from diagrams.scenario import RobotConfig, Scenario
-    from systems.primitives import Primitive
-
     path = tmp_path_factory.mktemp("worlds") / "corridor3.yaml"
     path.write_text(CORRIDOR)
     scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east")])
@@ -334,10 +333,6 @@ def test_collision_counted_when_driving_into_a_wall(wall_run):
 
 
 def test_collision_labels_name_obstacles_robots_and_skip_what_is_driven_on(tmp_path):
-    from diagrams.rescue import MakeRescueDiagram
-    from diagrams.scenario import RobotConfig, Scenario
-    from systems.mission_monitor import collision_labels
-
     text = """name: labels
 cell_size: 0.6
 wall_height: 1.0

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from pydrake.math import RigidTransform, RollPitchYaw
 
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
@@ -13,10 +14,9 @@ from systems.move_controller import (
     MoveController,
     MoveControllerConfig,
     snap_heading,
-    snap_to_cell_center,
     speed_profile,
 )
-from systems.primitives import Primitive, Status, command, primitive_by_name
+from systems.primitives import SCAN_END, Primitive, Status, command, primitive_by_name
 from worlds.spec import parse_world_spec
 
 ROOM = """name: room
@@ -142,8 +142,7 @@ def test_snapping_agrees_with_the_world_spec_grid():
     rng = np.random.default_rng(0)
     for _ in range(200):
         x, y = rng.uniform(0, 3.0), rng.uniform(0, 1.8)
-        assert snap_to_cell_center(x, y, spec.cell_size) == pytest.approx(
-            spec.cell_center(*spec.cell_at(x, y)))
+        assert spec.grid.snap(x, y) == pytest.approx(spec.cell_center(*spec.cell_at(x, y)))
     assert snap_heading(0.7) == 0.0
     assert snap_heading(0.9) == pytest.approx(math.pi / 2)
     assert snap_heading(-3.0) == pytest.approx(math.pi)  # BACK is +pi, not -pi
@@ -199,8 +198,6 @@ def test_rotations_in_a_corner_cell_reach_each_heading(tmp_path):
 
 @pytest.mark.parametrize("dx, dy, yaw", [(0.1, -0.15, 0.1), (-0.12, 0.08, 1.4)])
 def test_centre_brings_a_robot_pushed_off_its_cell_back_to_the_centre(tmp_path, dx, dy, yaw):
-    from pydrake.math import RigidTransform, RollPitchYaw
-
     path = tmp_path / "room.yaml"
     path.write_text(ROOM)
     scenario = load_scenario(scenario_text=f"{{world: {path}}}")
@@ -390,8 +387,6 @@ def test_a_turn_creeping_on_rubble_is_stuck(rate_deg_s, stuck):
 
 
 def test_a_scan_that_cannot_turn_ends_stuck_and_signals_its_end():
-    from systems.primitives import SCAN_END
-
     ctrl, context = _controller("default")  # the INS yaw never moves: the sweep is jammed
     period = ctrl.config.period
     captures, status = [], None

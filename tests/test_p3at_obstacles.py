@@ -16,9 +16,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import DiagramBuilder
 
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
+from diagrams.robot import AddP3at
 from diagrams.scenario import load_scenario
 from systems.primitives import Primitive, Status, command
 from worlds.spec import make_world_spec
@@ -114,11 +117,6 @@ def test_wheel_torque_limit_against_the_p3at_geometry():
     weight's component down the slope; and four stalled wheels pushing at axle height put a
     pitch-up moment of 4 tau on the chassis about the rear contact line that exceeds gravity's
     restoring moment m g x_rear by less than 20 % (12 N m wheels: 2.7 times)."""
-    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
-    from pydrake.systems.framework import DiagramBuilder
-
-    from diagrams.robot import AddP3at
-
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.005,
                                                       discrete_contact_approximation="lagged"),
                                  DiagramBuilder())

@@ -3,13 +3,20 @@
 
 import numpy as np
 import pytest
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.math import RollPitchYaw, RotationMatrix
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import DiagramBuilder
 
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
+from diagrams.robot import AddP3at
 from diagrams.scenario import load_scenario
+from systems.ground_truth import quaternion_to_rpy
 from systems.primitives import Primitive, Status
 from systems.wheel_drive import WheelDrive
-from systems.wheel_sensors import WheelSensorsConfig
+from systems.wheel_sensors import WheelSensors, WheelSensorsConfig
 
 HALL = """name: hall
 cell_size: 0.6
@@ -28,7 +35,6 @@ floor: |
 def _build(tmp_path, text="{}"):
     path = tmp_path / "hall.yaml"
     path.write_text(HALL)
-    from pydrake.common.yaml import yaml_load_typed
 
     scenario = yaml_load_typed(data=text, defaults=load_scenario(
         scenario_text=f"{{world: {path}}}"))
@@ -72,10 +78,6 @@ def test_ground_truth_tachometer_and_encoders(tmp_path):
 
 def test_battery_drains_with_motor_power():
     config = WheelSensorsConfig()
-    from systems.wheel_sensors import WheelSensors
-    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
-    from pydrake.systems.framework import DiagramBuilder
-    from diagrams.robot import AddP3at
 
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.01), builder)
@@ -136,11 +138,6 @@ def test_wheel_drive_maps_sides_clamps_and_stops_on_empty_battery(tmp_path):
 
 
 def test_quaternion_to_rpy_matches_drake():
-    from pydrake.common.eigen_geometry import Quaternion
-    from pydrake.math import RollPitchYaw, RotationMatrix
-
-    from systems.ground_truth import quaternion_to_rpy
-
     rng = np.random.default_rng(0)
     for _ in range(500):
         q = rng.standard_normal(4)

@@ -4,14 +4,30 @@ import math
 
 import numpy as np
 import pytest
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    AddMultibodyPlantSceneGraph,
+    MultibodyPlantConfig,
+)
+from pydrake.systems.framework import DiagramBuilder
 
+from diagrams.robot import AddP3at, AddRobotSystems
+from diagrams.senses import AddRobotSenses
+from models import PACKAGE_XML
+from systems.ins import InsConfig
+from systems.kinematic_scan import KinematicScanRig
+from systems.move_controller import MoveControllerConfig
 from systems.range_scanner import (
+    AddRangeScanners,
+    AddSensorRenderers,
     RangeScannerConfig,
     depth_to_range,
     ray_directions,
     ray_elevations,
 )
-from systems.scan_assembler import KinematicScanRig
+from systems.wheel_sensors import WheelSensorsConfig
+from worlds.sdf import AddWorld
 from worlds.spec import parse_world_spec
 
 # Robot 1 in the west cell of a 3 x 1 corridor: the east wall's face is at x = 1.8 - 0.015.
@@ -136,13 +152,6 @@ def test_config_errors_name_the_field(field, value):
 
 
 def test_missing_scanner_frame_lists_the_frames():
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
-    from pydrake.systems.framework import DiagramBuilder
-
-    from models import PACKAGE_XML
-    from systems.range_scanner import AddRangeScanners, AddSensorRenderers
-
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
     parser = Parser(plant)
@@ -171,19 +180,6 @@ floor: |
 
 @pytest.fixture(scope="module")
 def two_robots():
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
-    from pydrake.systems.framework import DiagramBuilder
-
-    from diagrams.robot import AddP3at, AddRobotSystems
-    from models import PACKAGE_XML
-    from systems.ins import InsConfig
-    from systems.move_controller import MoveControllerConfig
-    from systems.range_scanner import AddSensorRenderers
-    from systems.scan_assembler import AddRobotSenses
-    from systems.wheel_sensors import WheelSensorsConfig
-    from worlds.sdf import AddWorld
-
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=0.005, discrete_contact_approximation="lagged"), builder)

@@ -18,7 +18,7 @@ from systems.replay_interface import (
     ReplayRescue,
     snap_pose,
 )
-from systems.terrain_categorizer import OBS_FIELDS, OBS_HEADER, OBS_SIZE
+from systems.observations import OBS_FIELDS, OBS_HEADER, OBS_SIZE
 from worlds.spec import parse_world_spec
 
 ROOM = parse_world_spec("""name: replay_room

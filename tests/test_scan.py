@@ -1,14 +1,32 @@
 """The rotating scan: 20 x 100 images per direction, capture poses, and a SCAN through physics."""
 
+import dataclasses
+import importlib.util
 import math
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from systems.range_scanner import SCANNER_DIRECTIONS
-from systems.scan_assembler import DepthScan, KinematicScanRig, PoseError, ScanConfig, \
-    scan_step_yaws
-from worlds.spec import parse_world_spec
+import diagrams.static_geometry as SG
+from diagrams.driver import PrimitiveDriver
+from diagrams.rescue import MakeRescueDiagram, MakeSimulator
+from diagrams.scenario import load_scenario
+from models.p3at import SCANNER_DIRECTIONS
+from systems.depth_scan import DepthScan, ScanConfig, scan_step_yaws
+from systems.kinematic_scan import KinematicScanRig, PoseError
+from systems.move_controller import SCAN_CAPTURES, MoveControllerConfig
+from systems.observations import decode_observations
+from systems.primitives import SCAN_END, Primitive, Status
+from systems.scan_assembler import ScanAssembler
+from systems.terrain_categorizer import (
+    CategorizerConfig,
+    TerrainCategorizer,
+    TerrainThresholds,
+    categorize_scan,
+)
+from worlds.spec import Terrain, parse_world_spec
 
 ROOM = parse_world_spec("""name: room
 cell_size: 0.6
@@ -35,7 +53,6 @@ def test_step_yaws_are_the_centres_of_the_twenty_one_degree_bins():
     np.testing.assert_allclose(np.rad2deg(yaws), np.arange(-9.5, 10.0, 1.0))
     np.testing.assert_allclose(yaws, -yaws[::-1])  # symmetric about the heading
     # The same offsets as the move controller's SCAN targets.
-    from systems.move_controller import SCAN_CAPTURES, MoveControllerConfig
     assert SCAN_CAPTURES == MoveControllerConfig().scan_captures == ScanConfig().num_steps == 20
 
 
@@ -84,9 +101,6 @@ def test_config_validation():
 
 
 def _depth_profile_module():
-    import importlib.util
-    from pathlib import Path
-
     path = Path(__file__).resolve().parents[1] / "scripts" / "depth_profile.py"
     spec = importlib.util.spec_from_file_location("depth_profile", path)
     module = importlib.util.module_from_spec(spec)
@@ -97,9 +111,6 @@ def _depth_profile_module():
 def test_scan_primitive_through_the_physics():
     """The move controller's SCAN drives the P3AT through the 20 steps; the assembler captures
     each one with the INS pose, and the categorizer classifies the neighbours."""
-    from systems.terrain_categorizer import CategorizerConfig, TerrainThresholds, categorize_scan
-    from worlds.spec import Terrain
-
     spec = parse_world_spec("""name: scan_room
 cell_size: 0.6
 wall_height: 1.0
@@ -157,17 +168,6 @@ def test_rays_ending_on_a_teammate_are_not_terrain():
     """Robot 2 stands in robot 1's east neighbour cell. Robot 1's scan sees it; with the
     teammate's INS poses the categorizer drops those rays (the cell is open floor or unseen,
     never an obstacle or a wall), without them the same scan reads an obstacle."""
-    from diagrams.driver import PrimitiveDriver
-    from diagrams.rescue import MakeRescueDiagram, MakeSimulator
-    from diagrams.scenario import load_scenario
-    from systems.primitives import Primitive, Status
-    from systems.terrain_categorizer import TerrainThresholds, categorize_scan
-    import dataclasses
-    import tempfile
-    from pathlib import Path
-
-    from worlds.spec import Terrain
-
     text = """name: teammate_room
 cell_size: 0.6
 wall_height: 1.0
@@ -215,9 +215,6 @@ def _step_assembler(assembler, context, k, t):
 
 
 def test_a_scan_that_ends_early_is_finished_with_the_steps_it_captured():
-    from systems.primitives import SCAN_END
-    from systems.scan_assembler import ScanAssembler
-
     assembler = ScanAssembler(ScanConfig())
     context = assembler.CreateDefaultContext()
     assembler.GetInputPort("ins_pose").FixValue(context, np.zeros(6))
@@ -246,9 +243,6 @@ def test_a_scan_that_ends_early_is_finished_with_the_steps_it_captured():
 
 
 def test_the_categorizer_reads_a_scan_cut_short_if_it_has_enough_steps(rig):
-    from systems.terrain_categorizer import CategorizerConfig, TerrainCategorizer, \
-        decode_observations
-
     full = rig.scan((1, 1), heading=0.0)
     for steps, read in ((6, True), (3, False)):
         partial = DepthScan(ranges=full.ranges.copy(), poses=full.poses.copy(),
@@ -271,8 +265,6 @@ def test_the_categorizer_reads_a_scan_cut_short_if_it_has_enough_steps(rig):
 def test_merged_perception_boxes_render_the_same_depth_images(monkeypatch):
     """The anchored boxes' perception role is one mesh (diagrams.static_geometry): a scan next
     to rubble, a chair and a victim reads the same ranges as with every box on its own."""
-    import diagrams.static_geometry as SG
-
     spec = parse_world_spec("""name: merge_room
 cell_size: 0.6
 wall_height: 1.0

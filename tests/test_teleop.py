@@ -2,20 +2,37 @@
 hand-over (the operator takes the robot, drives it, hands it back), and the arbiter routing the
 robot's commands by source on the 3D P3AT."""
 
+import importlib.util
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
+from diagrams.mission_runner import load_mission_learner
 from diagrams.scenario import RobotConfig, Scenario
 from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
-from systems.command_arbiter import (AUTONOMY, OPERATOR, HelpReason, decode_seq, encode_seq,
-                                     help_request, request_pending, request_served)
+from maxq.domains.usar.task import TaskConfig
+from systems.command_arbiter import (
+    AUTONOMY,
+    OPERATOR,
+    HelpReason,
+    decode_seq,
+    encode_seq,
+    help_request,
+    request_pending,
+    request_served,
+)
+from systems.frontier_map import VictimTag
+from systems.map_visualizer import Tile
+from systems.maxq_executive import MaxqExecutiveConfig
 from systems.mission_monitor import read_timeseries
 from systems.primitives import Primitive, Status, command
 from systems.teleop import MeshcatTeleop, TeleopConfig, cell_ahead, rotation_for
+from systems.victim_sensor import DETECTION_FIELDS
+from worlds.grid import Grid
 from worlds.spec import Terrain, parse_world_spec
 
 
@@ -101,9 +118,6 @@ def _executive_kwargs(mode: str) -> dict:
     an untrained MaxqExecutive that the person serves as its operator."""
     if mode != "semi-autonomous":
         return {}
-    from diagrams.mission_runner import load_mission_learner
-    from maxq.domains.usar.task import TaskConfig
-    from systems.maxq_executive import MaxqExecutiveConfig
 
     return dict(learner=load_mission_learner(None, mode), task=TaskConfig(control_mode=mode),
                 executive=MaxqExecutiveConfig(control_mode=mode))
@@ -224,7 +238,7 @@ def test_tag_marks_the_cell_in_front_of_the_selected_robot():
     x, y = spec.cell_center(1, 1)
     for yaw, expected in ((0.05, (1, 2)), (math.pi / 2, (0, 1)), (-math.pi / 2, (2, 1)),
                           (math.pi, (1, 0))):
-        assert cell_ahead([x, y, 0, 0, 0, yaw], cell_size=CELL, num_rows=ROWS) == expected
+        assert cell_ahead([x, y, 0, 0, 0, yaw], Grid(CELL, ROWS)) == expected
         assert spec.cell_at(x + CELL * math.cos(yaw), y + CELL * math.sin(yaw)) == expected
     rig.set_pose("robot1", x + 0.04, y - 0.03, math.pi / 2 + 0.1)
     rig.press("tag")
@@ -281,8 +295,6 @@ def test_clicking_a_help_label_selects_and_takes_the_robot():
 
 def test_selected_robot_feedback_is_drawn():
     """The INS marker, the detections, the label and the following camera."""
-    from systems.victim_sensor import DETECTION_FIELDS
-
     size = 2 + 3 * len(DETECTION_FIELDS)
     rig = Rig(initial_human=True, detection_size=size)
     rig.set_pose("robot1", 0.9, 1.5, math.pi / 2)
@@ -417,9 +429,6 @@ def test_hand_over_on_the_p3at_routes_commands_by_source(tmp_path):
 
 
 def _teleop_script():
-    import importlib.util
-    from pathlib import Path
-
     path = Path(__file__).resolve().parents[1] / "scripts" / "teleop.py"
     spec = importlib.util.spec_from_file_location("teleop_script", path)
     module = importlib.util.module_from_spec(spec)
@@ -522,8 +531,6 @@ def test_a_persons_tags_reach_the_team_map_and_are_scored(tmp_path, mode):
     no executive (the teleop drives robotK.victim_tags) and with the MaxqExecutive driving (the
     person's tags go to robotK.operator_victim_tags beside the executive's own): robot 1 faces
     the victim (a true tag), robot 2 an open cell two cells from it (a false tag)."""
-    from systems.frontier_map import VictimTag
-
     path = tmp_path / "teleop_tags.yaml"
     path.write_text(TAG_WORLD)
     scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east"),
@@ -660,8 +667,6 @@ def test_map_tiles_grow_and_the_depth_scan_is_drawn(tmp_path, mode):
     first scan) grows the team map, whose tiles are drawn in the teleop's Meshcat, and the
     robot's latest depth points are drawn as a cloud; the selected robot's label shows its INS
     cell and the camera follows it."""
-    from systems.map_visualizer import Tile
-
     spec = parse_world_spec(TELEOP_WORLD)
     path = tmp_path / f"{spec.name}.yaml"
     path.write_text(TELEOP_WORLD)

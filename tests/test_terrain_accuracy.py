@@ -1,10 +1,13 @@
 """Every cell class is categorized on a scanned test world (scripts/categorize_accuracy.py)."""
 
 import importlib.util
+import math
 from pathlib import Path
 
 import pytest
 
+from systems.depth_scan import ScanConfig
+from systems.move_controller import MoveControllerConfig
 from worlds.spec import Terrain
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "categorize_accuracy.py"
@@ -43,10 +46,7 @@ def test_physics_scans_categorize_every_class_at_95_percent():
     # The sweep turns through the capture bins 1 deg apart at MoveControllerConfig's
     # scan_sweep_rate (10 deg/s): (num_steps - 1) deg take 1.9 s. (The thesis's stop-and-go scan
     # took about 10 s; this bound was 5-20 s before the continuous sweep.)
-    import math
 
-    from systems.move_controller import MoveControllerConfig
-    from systems.scan_assembler import ScanConfig
 
     sweep_s = math.radians(ScanConfig().num_steps - 1) / MoveControllerConfig().scan_sweep_rate
     assert result["mean_scan_sweep_s"] == pytest.approx(sweep_s, rel=0.15)

@@ -4,24 +4,19 @@ import math
 
 import numpy as np
 import pytest
+from pydrake.math import RigidTransform, RollPitchYaw
 
-from systems.scan_assembler import KinematicScanRig, PoseError
+from systems.kinematic_scan import KinematicScanRig, PoseError
+from systems.observations import OBS_SIZE, UNKNOWN, decode_observations, encode_observations
+from systems.plane_fit import MAX_SLOPE, PLANE_FITS, fit_plane, voxel_downsample
+from systems.scan_points import pose_to_matrix
 from systems.terrain_categorizer import (
-    MAX_SLOPE,
-    OBS_SIZE,
-    PLANE_FITS,
-    UNKNOWN,
     CategorizerConfig,
     CellFeatures,
     TerrainCategorizer,
     TerrainThresholds,
     categorize_scan,
     classify,
-    decode_observations,
-    encode_observations,
-    fit_plane,
-    pose_to_matrix,
-    voxel_downsample,
 )
 from worlds.spec import EAST, NORTH, SOUTH, WEST, Terrain, parse_world_spec
 
@@ -147,8 +142,6 @@ def test_categorizer_config_validation():
 
 
 def test_pose_matrix_matches_drake():
-    from pydrake.math import RigidTransform, RollPitchYaw
-
     pose = [0.1, -0.2, 0.3, 0.2, -0.1, 2.5]
     X = RigidTransform(RollPitchYaw(pose[3:]), pose[:3]).GetAsMatrix4()
     np.testing.assert_allclose(pose_to_matrix(pose), X, atol=1e-12)

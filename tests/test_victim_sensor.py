@@ -4,9 +4,22 @@ import math
 
 import numpy as np
 import pytest
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.sensors import ImageDepth32F, ImageLabel16I
 
-from systems.scan_assembler import KinematicScanRig
-from systems.victim_sensor import AddVictimSensor, VictimSensorConfig, decode_detections
+from systems.kinematic_scan import KinematicScanRig
+from systems.victim_sensor import (
+    PART_LABEL_BASE,
+    AddVictimSensor,
+    LabelVictimParts,
+    VictimSensor,
+    VictimSensorConfig,
+    decode_detections,
+)
+from worlds.sdf import AddWorld
 from worlds.spec import parse_world_spec
 
 # A corridor of five cells: robot positions in columns 0..3, a victim in column 4.
@@ -123,12 +136,6 @@ def test_detections_are_deterministic_under_a_seed():
 def test_periodic_updates_in_a_simulation(corridor):
     """The sensor alone in a Simulator, fed a synthetic image whose every trace hits the
     victim's body at 1 m: it updates every period and reports the victim each time."""
-    from pydrake.math import RigidTransform
-    from pydrake.systems.analysis import Simulator
-    from pydrake.systems.sensors import ImageDepth32F, ImageLabel16I
-
-    from systems.victim_sensor import VictimSensor
-
     cfg = VictimSensorConfig(period=0.25, traces_horizontal=8, traces_vertical=6)
     sensor = VictimSensor({20000: ("victim", 0, 4, "head"), 20001: ("victim", 0, 4, "torso")},
                           RigidTransform(), cfg, seed=1)
@@ -160,12 +167,6 @@ def test_config_errors_name_the_field(field, value):
 
 
 def test_victim_parts_get_their_own_labels_once():
-    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
-    from pydrake.systems.framework import DiagramBuilder
-
-    from systems.victim_sensor import PART_LABEL_BASE, LabelVictimParts
-    from worlds.sdf import AddWorld
-
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
     AddWorld(plant, DECOY)

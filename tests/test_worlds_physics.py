@@ -16,6 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from diagrams.driver import PrimitiveDriver
+from diagrams.rescue import MakeRescueDiagram, MakeSimulator
+from diagrams.scenario import load_scenario
+from systems.move_controller import Status
+from systems.primitives import Primitive
+
 _spec = importlib.util.spec_from_file_location(
     "world_physics", Path(__file__).resolve().parents[1] / "scripts" / "world_physics.py")
 world_physics = importlib.util.module_from_spec(_spec)
@@ -45,12 +51,6 @@ def test_small_rubble_is_climbed(seed):
 def test_non_climbable_cells_stop_the_move_controller(char, seed, tmp_path):
     """Through the project's stack (MoveController, WheelDrive): a FORWARD into the obstacle
     ends STUCK with the robot still in the cell before it."""
-    from diagrams.driver import PrimitiveDriver
-    from diagrams.rescue import MakeRescueDiagram, MakeSimulator
-    from diagrams.scenario import load_scenario
-    from systems.move_controller import Status
-    from systems.primitives import Primitive
-
     spec = room_with(char)
     path = tmp_path / "probe.yaml"
     spec.save(path)

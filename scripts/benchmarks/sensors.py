@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from systems.scan_assembler import KinematicScanRig
+from systems.kinematic_scan import KinematicScanRig
 from systems.terrain_categorizer import CategorizerConfig, TerrainThresholds, categorize_scan
 from systems.victim_sensor import AddVictimSensor
 
