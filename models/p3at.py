@@ -29,10 +29,12 @@ WHEEL_RADIUS = 0.11  # m: the four wheels' radius
 WHEEL_WIDTH = 0.075  # m: the wheels' width
 WHEEL_X = 0.135  # m: the axles ahead of and behind the chassis frame
 WHEEL_Y = 0.197  # m: the wheels left and right of the chassis frame (half the track)
+TRACK_WIDTH = 2 * WHEEL_Y  # m: between the left and right wheels' centres
 #: m: the chassis frame above a flat floor (it sits on the axles, so: the wheel radius).
 CHASSIS_HEIGHT = WHEEL_RADIUS
-#: m: length and width of the robot's footprint, wheels included.
-FOOTPRINT = (0.51, 0.497)
+#: m: length and width of the robot's footprint (the real P3AT's 508 x 497 mm; the model's
+#: wheels and top plate lie inside it).
+FOOTPRINT = (0.508, 0.497)
 
 # ---- sensors -------------------------------------------------------------------------------------
 

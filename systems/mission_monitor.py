@@ -471,9 +471,8 @@ class MissionMonitor(LeafSystem):
     def write(self, context, out_dir, *, extra: dict | None = None,
               **metrics_kwargs) -> tuple[Path, Path]:
         """Writes ``metrics.json`` and ``timeseries.csv`` into ``out_dir`` (created), each
-        atomically (a temporary file renamed over the target). Returns both paths.
-        ``metrics_kwargs`` go to :meth:`metrics`; ``extra`` entries (the caller's own numbers)
-        are added to ``metrics.json``."""
+        atomically (:mod:`fileio`); returns both paths. ``metrics_kwargs`` go to :meth:`metrics`;
+        ``extra`` entries (the caller's own numbers) are added to ``metrics.json``."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         data = {"format_version": FORMAT_VERSION, **self.metrics(context, **metrics_kwargs),

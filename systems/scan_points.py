@@ -104,8 +104,9 @@ def drop_teammate_rays(pts: ScanPoints, teammates: np.ndarray, *,
     """``pts`` without the rays that end on a teammate: a finite hit point inside a teammate's
     footprint box (``half_extents`` (half length, half width, in m) around its INS x, y, along
     its INS yaw; ``z_range`` (bottom, top, in m) around its INS z) at the ray's capture step.
-    ``teammates``: (num_steps, M, 6) INS poses per capture step (NaN rows: unknown). A dropped ray has no range (NaN: not a
-    point, not a missing return) and no floor hit (it is no floor ray of any cell)."""
+    ``teammates``: (num_steps, M, 6) INS poses per capture step (NaN rows: unknown). A dropped
+    ray has no range (NaN: not a point, not a missing return) and no floor hit (it is no floor
+    ray of any cell)."""
     teammates = np.asarray(teammates, dtype=float)
     if teammates.size == 0 or len(pts.ranges) == 0:
         return pts

@@ -85,8 +85,8 @@ Why a voxel grid, and why the plane is solved in the points' principal axes:
   (floors, ramps, small rubble) nearly the same; for a vertical surface it is well-posed and
   finds the face. The plane is reported in Equation (6)'s form ``z = A x + B y + C`` (``B`` is
   bounded at :data:`systems.plane_fit.MAX_SLOPE` for an exactly vertical plane) and ``R`` sums
-  the distances ``|n . (p_i - centroid)|`` to it, which is Equation (7)'s ``|z_i - (A x_i + B y_i + C)|``
-  for a horizontal plane. So a wall has a high slope and a low roughness, as in the thesis's
+  the distances ``|n . (p_i - centroid)|`` to it, which is Equation (7)'s
+  ``|z_i - (A x_i + B y_i + C)|`` for a horizontal plane. So a wall has a high slope and a low roughness, as in the thesis's
   Table 5 (``scripts/terrain_table.py`` compares the numbers).
 
 The thresholds are *state* (a discrete state vector, :class:`TerrainThresholds` layout) so that
@@ -94,6 +94,10 @@ the MAXQ Navigate subtask can adapt them online from climb outcomes (section 4.1
 connect its output to the optional ``thresholds`` input (NaN entries keep the current value), or
 set the state in the context. Their defaults come from ``scripts/calibrate_terrain.py``, which
 scans every terrain kind of the world spec and puts each threshold between the classes.
+
+The pieces live in modules of their own: the points of a scan in :mod:`systems.scan_points`, the
+plane fits and the voxel grid in :mod:`systems.plane_fit`, and the ``observations`` vector's
+codec (which the FrontierMap and the executive read) in :mod:`systems.observations`.
 """
 
 from __future__ import annotations
@@ -203,8 +207,9 @@ class CategorizerConfig:
     # from the steps it captured when it has at least this many (of 20).
     min_scan_steps: int = 5
     # A teammate's footprint box around its INS pose: half length and half width (in metres;
-    # the P3AT's FOOTPRINT (models.p3at) with 5 cm for INS error, rounded) and the box's bottom and top relative
-    # to the INS z (in metres; the floor is 0.11 m below it, the scanner cap 0.22 m above).
+    # the P3AT's FOOTPRINT (models.p3at) with 5 cm for INS error, rounded) and the box's
+    # bottom and top relative to the INS z (in metres; the floor is CHASSIS_HEIGHT = 0.11 m
+    # below it, the scanner cap 0.22 m above).
     teammate_half_extents: tuple[float, float] = (0.31, 0.30)
     teammate_z_range: tuple[float, float] = (-0.2, 0.35)
 
@@ -407,7 +412,8 @@ class TerrainCategorizer(LeafSystem):
     :data:`OBS_FIELDS` (row, col, terrain class (:class:`Terrain` value, -1 unknown), slope B,
     tilt (rad), roughness R (m), mean residual (m), points, drop fraction, top and median height
     above the floor (m), blocked flag, far-wall flag); serial 0 = no scan categorized yet.
-    Decode it with :func:`systems.observations.decode_observations`. ``thresholds`` (output): the current thresholds.
+    Decode it with :func:`systems.observations.decode_observations`. ``thresholds`` (output):
+    the current thresholds.
 
     State (discrete): the observation vector and the threshold vector. A periodic update every
     ``poll_period`` s categorizes a scan whose serial is new.

@@ -12,6 +12,20 @@ from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
 from diagrams.robot import AddP3at
 from diagrams.scenario import load_scenario
+from models.p3at import (
+    CAMERA_MOUNT,
+    CHASSIS_HEIGHT,
+    FOOTPRINT,
+    SCANNER_DIRECTIONS,
+    SCANNER_HEIGHT,
+    SCANNER_MOUNT_Z,
+    SCANNER_YAWS,
+    TRACK_WIDTH,
+    WHEEL_RADIUS,
+    WHEEL_WIDTH,
+    WHEEL_X,
+    WHEEL_Y,
+)
 from systems.primitives import Primitive, Status
 
 
@@ -42,10 +56,11 @@ def test_mass_wheels_and_actuators(p3at):
         (gid,) = plant.GetCollisionGeometriesForBody(wheel)
         shape = inspector.GetShape(gid)
         assert isinstance(shape, Cylinder)
-        assert shape.radius() == 0.11 and shape.length() == 0.075
+        assert shape.radius() == WHEEL_RADIUS and shape.length() == WHEEL_WIDTH
         p = plant.CalcRelativeTransform(context, plant.GetFrameByName("chassis", instance),
                                         wheel.body_frame()).translation()
-        assert abs(p[0]) == pytest.approx(0.135) and abs(p[1]) == pytest.approx(0.197)
+        assert abs(p[0]) == pytest.approx(WHEEL_X) and 2 * abs(p[1]) == pytest.approx(TRACK_WIDTH)
+        assert p[2] == pytest.approx(0.0)  # the chassis frame is at axle height: CHASSIS_HEIGHT
     # Box chassis + four cylinder wheels: the contact-robust, fast collision model.
     assert inspector.NumGeometriesWithRole(Role.kProximity) == 5
 
@@ -54,16 +69,23 @@ def test_scanner_and_camera_frames(p3at):
     plant, _, instance = p3at
     context = plant.CreateDefaultContext()
     X_WC = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("chassis", instance))
-    floor_z = X_WC.translation()[2] - 0.11  # the chassis frame is at axle height
-    for name, yaw in [("scanner_front", 0), ("scanner_left", math.pi / 2),
-                      ("scanner_back", math.pi), ("scanner_right", -math.pi / 2)]:
-        X_WS = plant.GetFrameByName(name, instance).CalcPoseInWorld(context)
+    floor_z = X_WC.translation()[2] - CHASSIS_HEIGHT  # the chassis frame is at axle height
+    assert CHASSIS_HEIGHT == WHEEL_RADIUS
+    assert CHASSIS_HEIGHT + SCANNER_MOUNT_Z == pytest.approx(SCANNER_HEIGHT)
+    for direction, yaw in zip(SCANNER_DIRECTIONS, SCANNER_YAWS):
+        X_WS = plant.GetFrameByName(f"scanner_{direction}", instance).CalcPoseInWorld(context)
         np.testing.assert_allclose(X_WS.translation()[:2], X_WC.translation()[:2], atol=1e-12)
-        assert X_WS.translation()[2] - floor_z == pytest.approx(0.30)
+        assert X_WS.translation()[2] - X_WC.translation()[2] == pytest.approx(SCANNER_MOUNT_Z)
+        assert X_WS.translation()[2] - floor_z == pytest.approx(SCANNER_HEIGHT)
         relative = X_WC.rotation().inverse() @ X_WS.rotation()
         assert math.remainder(math.atan2(relative.matrix()[1, 0], relative.matrix()[0, 0])
                               - yaw, 2 * math.pi) == pytest.approx(0, abs=1e-12)
-    assert plant.HasFrameNamed("camera", instance)
+    X_CK = plant.CalcRelativeTransform(context, plant.GetFrameByName("chassis", instance),
+                                       plant.GetFrameByName("camera", instance))
+    np.testing.assert_allclose(X_CK.translation(), CAMERA_MOUNT, atol=1e-12)
+    # The footprint holds the wheels.
+    assert 2 * (WHEEL_X + WHEEL_RADIUS) <= FOOTPRINT[0]
+    assert 2 * WHEEL_Y + WHEEL_WIDTH <= FOOTPRINT[1]
 
 
 RUBBLE = """name: rubble_test
