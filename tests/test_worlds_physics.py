@@ -19,6 +19,7 @@ import pytest
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
 from diagrams.scenario import load_scenario
+from models.p3at import CHASSIS_HEIGHT
 from systems.move_controller import Status
 from systems.primitives import Primitive
 
@@ -27,7 +28,6 @@ _spec = importlib.util.spec_from_file_location(
 world_physics = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(world_physics)
 
-AXLE_HEIGHT = world_physics.AXLE_HEIGHT
 room_with = world_physics.probe_spec
 drive = world_physics.drive
 
@@ -43,7 +43,7 @@ def test_small_rubble_is_climbed(seed):
     # 12 N m wheels (1-13 deg at 4 N m, 5-13 deg over 6 seeds at the model's 5 N m; DESIGN.md's
     # prototype ~13 deg).
     assert 3.0 < pitch < world_physics.OVER_DEG
-    assert rows[:, 3].max() < AXLE_HEIGHT + 0.08
+    assert rows[:, 3].max() < CHASSIS_HEIGHT + 0.08
 
 
 @pytest.mark.parametrize("char", ["R", "c", "d", "v", "x"])
@@ -68,7 +68,7 @@ def test_ramp_is_driven_down_to_its_wall():
     rows = drive(spec, duration=5.0)
     i = np.argmin(rows[:, 3])
     # The chassis is 0.15 m x (position along the ramp) lower, pitched nose-down ~14 deg.
-    assert rows[i, 3] == pytest.approx(AXLE_HEIGHT - 0.08, abs=0.03)
+    assert rows[i, 3] == pytest.approx(CHASSIS_HEIGHT - 0.08, abs=0.03)
     assert np.degrees(rows[i, 5]) == pytest.approx(14.0, abs=2.0)
     assert spec.cell_at(rows[i, 1], rows[i, 2]) == (0, 3)
 
