@@ -1,6 +1,6 @@
 """TerrainCategorizer: classify the scanned neighbour cells (thesis section 4.1, Figure 14).
 
-From a complete rotating scan (:class:`~systems.scan_assembler.DepthScan`) the categorizer
+From a complete rotating scan (:class:`~systems.depth_scan.DepthScan`) the categorizer
 
 1. turns every finite range into a point in the world frame through the *INS* pose of its capture
    (so INS error shows up exactly as it would on the robot; :func:`scan_points`);
