@@ -79,6 +79,9 @@ wheel pressed against it by the drive climbs it and the robot goes over backward
 
 Randomness: every object cell draws from its own ``numpy.random.default_rng([seed, row, col,
 kind])``, so editing one cell of a plan does not change the others.
+
+The shapes, their text and the objects' geometry are in :mod:`worlds.sdf_shapes`; this module
+lays out the floor, the ramps and the walls, places the objects and writes the SDF.
 """
 
 from __future__ import annotations
@@ -97,6 +100,16 @@ from pydrake.multibody.tree import ModelInstanceIndex
 
 from fileio import write_text
 from models import PACKAGE_XML
+from worlds.sdf_shapes import (
+    FLOOR_MU,
+    WALL_MU,
+    Shape,
+    box,
+    fmt_float,
+    fmt_rgba,
+    fmt_vector,
+    object_shapes,
+)
 from worlds.spec import (
     CELL_KINDS,
     EAST,
@@ -122,39 +135,13 @@ WALL_THICKNESS = 0.03  # m
 POST_SIZE = 0.03  # m; flush with the walls, so a wheel sliding along a wall cannot catch on a post
 RAMP_DROP = 0.15  # m; height difference across a ramp cell
 RAMP_THICKNESS = 0.05  # m
-SMALL_RUBBLE_MAX_HEIGHT = 0.06  # m
-SMALL_RUBBLE_SINK = 0.01  # m
-LARGE_RUBBLE_MIN_HEIGHT = 0.32  # m
-LARGE_RUBBLE_MAX_HEIGHT = 0.50  # m
-DESK_HEIGHT = 0.72  # m
 
-# ---- surface friction (Drake combines mu_a, mu_b as 2 mu_a mu_b / (mu_a + mu_b)) -------------
-# Drivable surfaces grip (mu = 1, rubber on concrete); the faces of walls and non-climbable
-# objects are slippery, so a wheel pressed against them by the drive cannot climb them (with mu = 1
-# on a vertical face the P3AT's front wheels climb a wall and the robot flips over backwards).
-FLOOR_MU = 1.0
-SMALL_RUBBLE_MU = 1.0
-LARGE_RUBBLE_MU = 0.1
-WALL_MU = 0.1
-FURNITURE_MU = 0.1
-BODY_MU = 0.1
-
-# ---- colours (RGBA) ---------------------------------------------------------------------------
+# ---- colours (RGBA) of the structure -------------------------------------------------------
 _TILE_RGBA = ((0.62, 0.60, 0.56, 1.0), (0.55, 0.53, 0.50, 1.0))
 _PIT_RGBA = (0.20, 0.18, 0.16, 1.0)
 _RAMP_RGBA = (0.48, 0.46, 0.42, 1.0)
 _WALL_RGBA = (0.90, 0.89, 0.85, 1.0)
 _POST_RGBA = (0.70, 0.69, 0.66, 1.0)
-_RUBBLE_RGBA = ((0.58, 0.57, 0.55, 1.0), (0.50, 0.48, 0.46, 1.0), (0.66, 0.62, 0.56, 1.0))
-_CHAIR_RGBA = (0.08, 0.08, 0.10, 1.0)
-_CHAIR_CLOTH_RGBA = (0.15, 0.25, 0.55, 1.0)
-_WOOD_RGBA = (0.55, 0.38, 0.22, 1.0)
-_DRAWER_RGBA = (0.45, 0.30, 0.18, 1.0)
-_SKIN_RGBA = (0.87, 0.68, 0.55, 1.0)
-_SHIRT_RGBA = (0.80, 0.30, 0.10, 1.0)
-_TROUSERS_RGBA = (0.15, 0.20, 0.35, 1.0)
-_CARPET_RGBA = (0.45, 0.10, 0.12, 1.0)
-_CARDBOARD_RGBA = (0.72, 0.56, 0.36, 1.0)
 
 # Object kinds that become their own model instance (cell character -> kind name).
 OBJECT_KINDS = ("small_rubble", "large_rubble", "chair", "desk", "victim", "decoy")
@@ -178,57 +165,16 @@ def parse_object_name(name: str) -> tuple[str, int, int] | None:
     return m["kind"], int(m["row"]), int(m["col"])
 
 
-# ---- text helpers -----------------------------------------------------------------------------
-def _f(x: float) -> str:
-    """Stable float text: 5 decimals, no negative zero."""
-    s = f"{x:.5f}"
-    return "0.00000" if s == "-0.00000" else s
-
-
-def _v(*xs: float) -> str:
-    return " ".join(_f(x) for x in xs)
-
-
-def _rgba(c: tuple[float, ...]) -> str:
-    return " ".join(f"{x:.2f}" for x in c)
-
-
-@dataclasses.dataclass(frozen=True)
-class _Shape:
-    """One piece of geometry: collision + visual of the same shape."""
-
-    name: str
-    geometry: str  # the inner XML of <geometry>
-    pose: tuple[float, float, float, float, float, float]
-    rgba: tuple[float, ...]
-    mu: float
-    collision: bool = True
-    visual: bool = True
-
-
-def _box(name, size, pose, rgba, mu, **kw) -> _Shape:
-    return _Shape(name, f"<box><size>{_v(*size)}</size></box>", tuple(pose), rgba, mu, **kw)
-
-
-def _cylinder(name, radius, length, pose, rgba, mu) -> _Shape:
-    geometry = f"<cylinder><radius>{_f(radius)}</radius><length>{_f(length)}</length></cylinder>"
-    return _Shape(name, geometry, tuple(pose), rgba, mu)
-
-
-def _sphere(name, radius, pose, rgba, mu) -> _Shape:
-    return _Shape(name, f"<sphere><radius>{_f(radius)}</radius></sphere>", tuple(pose), rgba, mu)
-
-
-def _shape_xml(s: _Shape, indent: str) -> list[str]:
+def _shape_xml(s: Shape, indent: str) -> list[str]:
     out = []
-    pose = f"<pose>{_v(*s.pose)}</pose>"
+    pose = f"<pose>{fmt_vector(*s.pose)}</pose>"
     if s.collision:
         out += [
             f'{indent}<collision name="{s.name}">',
             f"{indent}  {pose}",
             f"{indent}  <geometry>{s.geometry}</geometry>",
-            f"{indent}  <drake:proximity_properties><drake:mu_dynamic>{_f(s.mu)}</drake:mu_dynamic>"
-            f"<drake:mu_static>{_f(s.mu)}</drake:mu_static></drake:proximity_properties>",
+            f"{indent}  <drake:proximity_properties><drake:mu_dynamic>{fmt_float(s.mu)}</drake:mu_dynamic>"
+            f"<drake:mu_static>{fmt_float(s.mu)}</drake:mu_static></drake:proximity_properties>",
             f"{indent}</collision>",
         ]
     if s.visual:
@@ -236,14 +182,14 @@ def _shape_xml(s: _Shape, indent: str) -> list[str]:
             f'{indent}<visual name="{s.name}">',
             f"{indent}  {pose}",
             f"{indent}  <geometry>{s.geometry}</geometry>",
-            f"{indent}  <material><diffuse>{_rgba(s.rgba)}</diffuse></material>",
+            f"{indent}  <material><diffuse>{fmt_rgba(s.rgba)}</diffuse></material>",
             f"{indent}</visual>",
         ]
     return out
 
 
-def _model_xml(name: str, links: dict[str, list[_Shape]], pose=(0, 0, 0, 0, 0, 0)) -> list[str]:
-    out = [f'  <model name="{name}">', "    <static>true</static>", f"    <pose>{_v(*pose)}</pose>"]
+def _model_xml(name: str, links: dict[str, list[Shape]], pose=(0, 0, 0, 0, 0, 0)) -> list[str]:
+    out = [f'  <model name="{name}">', "    <static>true</static>", f"    <pose>{fmt_vector(*pose)}</pose>"]
     for link, shapes in links.items():
         out.append(f'    <link name="{link}">')
         for s in shapes:
@@ -268,7 +214,7 @@ def ramp_heading(spec: WorldSpec, row: int, col: int) -> int:
     return walled[0] if walled else EAST
 
 
-def _ramp_shape(spec: WorldSpec, row: int, col: int) -> _Shape:
+def _ramp_shape(spec: WorldSpec, row: int, col: int) -> Shape:
     cs = spec.cell_size
     x, y = spec.cell_center(row, col)
     heading = ramp_heading(spec, row, col)
@@ -281,7 +227,7 @@ def _ramp_shape(spec: WorldSpec, row: int, col: int) -> _Shape:
     cz = -RAMP_DROP / 2 - math.cos(angle) * RAMP_THICKNESS / 2
     cx = x + n_horizontal * math.cos(yaw)
     cy = y + n_horizontal * math.sin(yaw)
-    return _box(f"ramp_r{row}_c{col}", (length, cs, RAMP_THICKNESS), (cx, cy, cz, 0, angle, yaw),
+    return box(f"ramp_r{row}_c{col}", (length, cs, RAMP_THICKNESS), (cx, cy, cz, 0, angle, yaw),
                 _RAMP_RGBA, FLOOR_MU)
 
 
@@ -309,9 +255,9 @@ def _floor_rectangles(solid: np.ndarray) -> list[tuple[int, int, int, int]]:
     return out
 
 
-def _structure_links(spec: WorldSpec) -> dict[str, list[_Shape]]:
+def _structure_links(spec: WorldSpec) -> dict[str, list[Shape]]:
     cs, grid = spec.cell_size, spec.grid
-    floor: list[_Shape] = []
+    floor: list[Shape] = []
     solid = np.zeros((spec.height, spec.width), dtype=bool)
     for r, c in spec.cells():
         kind = spec.kind(r, c)
@@ -320,20 +266,20 @@ def _structure_links(spec: WorldSpec) -> dict[str, list[_Shape]]:
         elif kind != "hole":
             solid[r, c] = True
             x, y = spec.cell_center(r, c)
-            floor.append(_box(f"tile_r{r}_c{c}", (cs, cs, TILE_THICKNESS),
+            floor.append(box(f"tile_r{r}_c{c}", (cs, cs, TILE_THICKNESS),
                               (x, y, -TILE_THICKNESS / 2, 0, 0, 0), _TILE_RGBA[(r + c) % 2],
                               FLOOR_MU, collision=False))
     for r0, r1, c0, c1 in _floor_rectangles(solid):
         size = ((c1 - c0) * cs, (r1 - r0) * cs, TILE_THICKNESS)
         centre = (*grid.plan_point(r0 + r1, c0 + c1), -TILE_THICKNESS / 2)
-        floor.append(_box(f"floor_r{r0}-{r1 - 1}_c{c0}-{c1 - 1}", size, (*centre, 0, 0, 0),
+        floor.append(box(f"floor_r{r0}-{r1 - 1}_c{c0}-{c1 - 1}", size, (*centre, 0, 0, 0),
                           _TILE_RGBA[0], FLOOR_MU, visual=False))
     ex, ey = spec.extent
-    floor.append(_box("pit_bottom", (ex, ey, PIT_BOTTOM_THICKNESS),
+    floor.append(box("pit_bottom", (ex, ey, PIT_BOTTOM_THICKNESS),
                       (ex / 2, ey / 2, -TILE_THICKNESS - PIT_BOTTOM_THICKNESS / 2, 0, 0, 0),
                       _PIT_RGBA, FLOOR_MU))
 
-    walls: list[_Shape] = []
+    walls: list[Shape] = []
     z_bottom, z_top = -TILE_THICKNESS, spec.wall_height
     zc, zh = (z_bottom + z_top) / 2, z_top - z_bottom
     def touches_scene(pr: int, pc: int) -> bool:  # a real cell at a corner/side of this point
@@ -355,173 +301,17 @@ def _structure_links(spec: WorldSpec) -> dict[str, list[_Shape]]:
             size, centre = (WALL_THICKNESS, length, zh), (x, y - shift)
         else:
             size, centre = (length, WALL_THICKNESS, zh), (x + shift, y)
-        walls.append(_box(f"wall_p{pr}_{pc}", size, (*centre, zc, 0, 0, 0), _WALL_RGBA, WALL_MU))
+        walls.append(box(f"wall_p{pr}_{pc}", size, (*centre, zc, 0, 0, 0), _WALL_RGBA, WALL_MU))
     for pr, pc in spec.posts():
         if not touches_scene(pr, pc):
             continue
         x, y = grid.plan_point(pr, pc)
-        walls.append(_box(f"post_p{pr}_{pc}", (POST_SIZE, POST_SIZE, zh), (x, y, zc, 0, 0, 0),
+        walls.append(box(f"post_p{pr}_{pc}", (POST_SIZE, POST_SIZE, zh), (x, y, zc, 0, 0, 0),
                           _POST_RGBA, WALL_MU))
     return {"floor": floor, "walls": walls}
 
 
 # ---- objects ----------------------------------------------------------------------------------
-def _half_height(half_extents, roll: float, pitch: float) -> float:
-    """Vertical half-extent of a box rotated by SDF roll-pitch-yaw (independent of yaw)."""
-    a, b, c = half_extents
-    return (abs(math.sin(pitch)) * a + abs(math.cos(pitch) * math.sin(roll)) * b
-            + abs(math.cos(pitch) * math.cos(roll)) * c)
-
-
-def _small_rubble(rng: np.random.Generator, s: float) -> list[_Shape]:
-    shapes = []
-    for k in range(int(rng.integers(6, 9))):
-        half = np.array([rng.uniform(0.10, 0.22) * s, rng.uniform(0.08, 0.18) * s,
-                         rng.uniform(0.02, 0.04)]) / 2
-        roll, pitch = rng.uniform(-0.35, 0.35, size=2)
-        yaw = rng.uniform(-math.pi, math.pi)
-        hz = _half_height(half, roll, pitch)
-        limit = (SMALL_RUBBLE_MAX_HEIGHT + SMALL_RUBBLE_SINK) / 2
-        if hz > limit:  # flatten the tilt until the piece's top is below the height limit
-            roll, pitch = roll * limit / hz, pitch * limit / hz
-            hz = _half_height(half, roll, pitch)
-            while hz > limit:  # (terminates: untilted, every piece is low enough)
-                roll, pitch = 0.9 * roll, 0.9 * pitch
-                hz = _half_height(half, roll, pitch)
-        x, y = rng.uniform(-0.14 * s, 0.14 * s, size=2)
-        z = hz - SMALL_RUBBLE_SINK
-        shapes.append(_box(f"piece{k}", 2 * half, (x, y, z, roll, pitch, yaw),
-                           _RUBBLE_RGBA[k % 3], SMALL_RUBBLE_MU))
-    return shapes
-
-
-def _large_rubble(rng: np.random.Generator, s: float) -> list[_Shape]:
-    side = rng.uniform(0.30, 0.40, size=2) * s
-    height = rng.uniform(LARGE_RUBBLE_MIN_HEIGHT, LARGE_RUBBLE_MAX_HEIGHT - 0.05)
-    roll, pitch = rng.uniform(-0.14, 0.14, size=2)
-    yaw = rng.uniform(-math.pi, math.pi)
-    half = np.array([side[0], side[1], height]) / 2
-    hz = _half_height(half, roll, pitch)
-    if 2 * hz - 0.02 > LARGE_RUBBLE_MAX_HEIGHT:
-        half[2] -= (2 * hz - 0.02 - LARGE_RUBBLE_MAX_HEIGHT) / 2
-        hz = _half_height(half, roll, pitch)
-    shapes = [_box("core", 2 * half, (0, 0, hz - 0.02, roll, pitch, yaw), _RUBBLE_RGBA[1],
-                   LARGE_RUBBLE_MU)]
-    n = int(rng.integers(4, 6))
-    for k in range(n):
-        bearing = 2 * math.pi * (k + rng.uniform(-0.2, 0.2)) / n
-        r = rng.uniform(0.12, 0.16) * s
-        w = rng.uniform(0.10, 0.16) * s
-        hh = rng.uniform(0.16, 0.28)
-        cr, cp = rng.uniform(-0.17, 0.17, size=2)
-        chalf = np.array([w, rng.uniform(0.08, 0.14) * s, hh]) / 2
-        chz = _half_height(chalf, cr, cp)
-        shapes.append(_box(f"chunk{k}", 2 * chalf,
-                           (r * math.cos(bearing), r * math.sin(bearing), chz - 0.02, cr, cp,
-                            rng.uniform(-math.pi, math.pi)),
-                           _RUBBLE_RGBA[k % 3], LARGE_RUBBLE_MU))
-    return shapes
-
-
-def _chair(rng: np.random.Generator, s: float) -> list[_Shape]:
-    yaw = rng.uniform(-math.pi, math.pi)
-    shapes = []
-    leg_len = 0.25 * s
-    for k in range(5):
-        a = yaw + 2 * math.pi * k / 5
-        # Legs 0.09-0.15 high on upright caster cylinders: vertical faces reaching above a
-        # wheel's axle (0.11), so no wheel rolls onto them, and into the chassis' way (0.10 m
-        # clearance) between them.
-        shapes.append(_box(f"leg{k}", (leg_len, 0.04, 0.06),
-                           (leg_len / 2 * math.cos(a), leg_len / 2 * math.sin(a), 0.12, 0, 0, a),
-                           _CHAIR_RGBA, FURNITURE_MU))
-        shapes.append(_cylinder(f"caster{k}", 0.03, 0.09,
-                                ((leg_len - 0.03) * math.cos(a), (leg_len - 0.03) * math.sin(a),
-                                 0.045, 0, 0, 0), _CHAIR_RGBA, FURNITURE_MU))
-    shapes.append(_cylinder("column", 0.025, 0.42 - 0.15, (0, 0, (0.42 + 0.15) / 2, 0, 0, 0),
-                            _CHAIR_RGBA, FURNITURE_MU))
-    shapes.append(_cylinder("seat", 0.22 * s, 0.07, (0, 0, 0.455, 0, 0, 0), _CHAIR_CLOTH_RGBA,
-                            FURNITURE_MU))
-    back = 0.18 * s
-    shapes.append(_box("backrest", (0.05, 0.34 * s, 0.40),
-                       (-back * math.cos(yaw), -back * math.sin(yaw), 0.72, 0, 0, yaw),
-                       _CHAIR_CLOTH_RGBA, FURNITURE_MU))
-    return shapes
-
-
-def _desk(rng: np.random.Generator, s: float) -> tuple[list[_Shape], float]:
-    """A collapsed desk built along +x (pedestal at +x); returns the shapes and the model yaw."""
-    yaw = float(rng.integers(4)) * math.pi / 2
-    ped_w, ped_d, ped_h = 0.20 * s, 0.50 * s, 0.70
-    ped_x = 0.28 * s - ped_w / 2
-    drawer_w, drawer_h = 0.25 * s, 0.16
-    drawer_x = -0.28 * s + drawer_w / 2
-    shapes = [
-        _box("pedestal", (ped_w, ped_d, ped_h), (ped_x, 0, ped_h / 2, 0, 0, 0), _WOOD_RGBA,
-             FURNITURE_MU),
-        _box("drawers", (drawer_w, 0.50 * s, drawer_h), (drawer_x, 0, drawer_h / 2, 0, 0, 0),
-             _DRAWER_RGBA, FURNITURE_MU),
-    ]
-    # The broken top leans from the pedestal's top edge down onto the fallen drawer unit.
-    t = 0.03
-    x_hi, z_hi = 0.255 * s, DESK_HEIGHT
-    x_lo, z_lo = -0.24 * s, drawer_h + t
-    angle = math.atan2(z_hi - z_lo, x_hi - x_lo)
-    length = math.hypot(x_hi - x_lo, z_hi - z_lo)
-    cx = (x_hi + x_lo) / 2 + math.sin(angle) * t / 2
-    cz = (z_hi + z_lo) / 2 - math.cos(angle) * t / 2
-    shapes.append(_box("top", (length, 0.50 * s, t), (cx, 0, cz, 0, -angle, 0), _WOOD_RGBA,
-                       FURNITURE_MU))
-    return shapes, yaw
-
-
-def _victim(rng: np.random.Generator, s: float) -> tuple[list[_Shape], float]:
-    """A person lying on the back along +x (head at +x)."""
-    yaw = float(rng.integers(4)) * math.pi / 2
-    shapes = [
-        # The head is an upright cylinder: a sphere's lower half would be a wedge that lifts
-        # the chassis of a robot driving into it.
-        _cylinder("head", 0.075, 0.15, (0.185 * s, 0, 0.075, 0, 0, 0), _SKIN_RGBA, BODY_MU),
-        _box("torso", (0.24 * s, 0.22 * s, 0.16), (0.0, 0, 0.08, 0, 0, 0), _SHIRT_RGBA, BODY_MU),
-    ]
-    for side, sign in (("left", 1.0), ("right", -1.0)):
-        shapes.append(_box(f"{side}_leg", (0.16 * s, 0.09 * s, 0.12),
-                           (-0.19 * s, sign * 0.05 * s, 0.06, 0, 0, 0), _TROUSERS_RGBA, BODY_MU))
-        shapes.append(_box(f"{side}_arm", (0.20 * s, 0.055 * s, 0.08),
-                           (0.0, sign * 0.1375 * s, 0.04, 0, 0, 0), _SHIRT_RGBA, BODY_MU))
-        shapes.append(_sphere(f"{side}_hand", 0.035, (0.12 * s, sign * 0.1375 * s, 0.035, 0,
-                                                          0, 0), _SKIN_RGBA, BODY_MU))
-    return shapes, yaw
-
-
-def _decoy(rng: np.random.Generator, s: float) -> tuple[list[_Shape], float]:
-    """A rolled-up carpet and a crate along +x: victim-sized, not a person."""
-    yaw = float(rng.integers(4)) * math.pi / 2
-    return [
-        _cylinder("carpet_roll", 0.09, 0.36 * s, (-0.09 * s, 0, 0.09, 0, math.pi / 2, 0),
-                  _CARPET_RGBA, BODY_MU),
-        _box("crate", (0.16 * s, 0.24 * s, 0.20), (0.18 * s, 0, 0.10, 0, 0, 0), _CARDBOARD_RGBA,
-             BODY_MU),
-    ], yaw
-
-
-def _object_shapes(kind: str, rng: np.random.Generator, s: float) -> tuple[list[_Shape], float]:
-    """The shapes of an object in its cell frame and the yaw of that frame."""
-    if kind == "small_rubble":
-        return _small_rubble(rng, s), 0.0
-    if kind == "large_rubble":
-        return _large_rubble(rng, s), 0.0
-    if kind == "chair":
-        return _chair(rng, s), 0.0
-    if kind == "desk":
-        return _desk(rng, s)
-    if kind == "victim":
-        return _victim(rng, s)
-    assert kind == "decoy", kind
-    return _decoy(rng, s)
-
-
-# ---- the world --------------------------------------------------------------------------------
 def _check_seed(seed: int) -> int:
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
@@ -545,7 +335,7 @@ def WorldSdf(spec: WorldSpec, *, seed: int = 0) -> str:
         if kind not in OBJECT_KINDS:
             continue
         rng = np.random.default_rng([seed, r, c, _KIND_IDS[kind]])
-        shapes, yaw = _object_shapes(kind, rng, s)
+        shapes, yaw = object_shapes(kind, rng, s)
         name = object_model_name(kind, r, c)
         x, y = spec.cell_center(r, c)
         lines += _model_xml(name, {name: shapes}, pose=(x, y, 0, 0, 0, yaw))
@@ -565,8 +355,10 @@ def checked_in_sdf_path(name: str) -> Path:
     return WORLDS_DIR / f"{name}.sdf"
 
 
-# The cache key includes this file's text, so an edited generator never serves a stale file.
-_GENERATOR_HASH = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
+# The cache key includes the generator's text (this file and its shapes), so an edited generator
+# never serves a stale file.
+_GENERATOR_HASH = hashlib.sha256(Path(__file__).read_bytes() + Path(__file__).with_name(
+    "sdf_shapes.py").read_bytes()).hexdigest()
 
 
 def cache_dir() -> Path:
