@@ -12,19 +12,8 @@ measured).
 from __future__ import annotations
 
 import concurrent.futures
-import os
 from pathlib import Path
 from typing import Callable, Sequence
-
-
-def write_atomic(path: Path, text: str) -> Path:
-    """Writes ``text`` to ``path`` through a temporary file renamed over it (a reader never
-    sees a half-written file). Returns ``path``."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-    return path
 
 
 def run_jobs(fn: Callable, args: Sequence[tuple], *, jobs: int = 2, desc: str = "missions",
@@ -54,4 +43,4 @@ def run_jobs(fn: Callable, args: Sequence[tuple], *, jobs: int = 2, desc: str = 
     return [results[i] for i in range(len(args))]
 
 
-__all__ = ["run_jobs", "write_atomic"]
+__all__ = ["run_jobs"]

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from diagrams.mission import MakeMissionDiagram
-from diagrams.mission_batch import write_atomic
+from fileio import write_text
 from diagrams.rescue import MakeSimulator, resolve_world
 from diagrams.scenario import RobotConfig, Scenario
 from maxq.domains.usar.task_config import CONTROL_MODES, TaskConfig
@@ -197,7 +197,7 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
         meshcat.PublishRecording()
         html = Path(options.html)
         html.parent.mkdir(parents=True, exist_ok=True)
-        paths["html"] = write_atomic(html, meshcat.StaticHtml())
+        paths["html"] = write_text(html, meshcat.StaticHtml())
     return MissionResult(metrics=metrics, finished=finished, paths=paths, mission=mission,
                          simulator=simulator)
 

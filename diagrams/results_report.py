@@ -33,7 +33,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from diagrams.mission_batch import write_atomic
+from fileio import write_text
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS_DIR = Path("docs") / "results"
@@ -94,7 +94,7 @@ def write_report(path: str | Path, *, title: str, body: str, script: str | Path,
     path.parent.mkdir(parents=True, exist_ok=True)
     text = render_report(title=title, body=body, command=command_line(script, argv, repo),
                          commit=commit_stamp(repo), script=script_path(script, repo))
-    return write_atomic(path, text)
+    return write_text(path, text)
 
 
 def report_body(text: str) -> str:

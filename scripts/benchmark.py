@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 from diagrams.results_report import markdown_table, write_report
+from fileio import write_text
 
 HERE = Path(__file__).resolve().parent
 FORMAT_VERSION = 1
@@ -96,9 +97,7 @@ def main(argv: list[str] | None = None) -> int:
         for key, value in numbers.items():
             print(f"   {key}: {value}")
     path = args.out / "benchmark.json"
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(results, indent=2) + "\n")
-    os.replace(tmp, path)
+    write_text(path, json.dumps(results, indent=2) + "\n")
     if args.report:
         write_report(args.report, title="Speed benchmarks", body=report_markdown(results),
                      script=__file__, argv=argv)

@@ -36,13 +36,13 @@ import argparse
 import csv
 import io
 import json
-import os
 import sys
 from pathlib import Path
 
-from diagrams.mission_batch import run_jobs, write_atomic
+from diagrams.mission_batch import run_jobs
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
 from diagrams.results_report import write_report
+from fileio import atomic_path, write_text
 from systems.mission_monitor import read_timeseries
 
 # Thesis Table 7: teleoperated time (s) and explored fraction per world (each fraction is one of
@@ -95,8 +95,8 @@ def write_table(rows: list[dict], out: Path) -> None:
     w = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
     w.writeheader()
     w.writerows(rows)
-    write_atomic(out / "table7.csv", text.getvalue())
-    write_atomic(out / "table7.md", table_markdown(rows))
+    write_text(out / "table7.csv", text.getvalue())
+    write_text(out / "table7.md", table_markdown(rows))
 
 
 def table_markdown(rows: list[dict], *, real_time_factor: bool = True) -> str:
@@ -171,8 +171,8 @@ def write_seed_summary(rows: list[dict], out: Path, *, bound: float = 0.5) -> No
     writer = csv.DictWriter(text, fieldnames=fields, lineterminator="\n")
     writer.writeheader()
     writer.writerows(table)
-    write_atomic(out / "table7_seeds.csv", text.getvalue())
-    write_atomic(out / "table7_seeds.md", seed_summary_markdown(rows, bound=bound))
+    write_text(out / "table7_seeds.csv", text.getvalue())
+    write_text(out / "table7_seeds.md", seed_summary_markdown(rows, bound=bound))
 
 
 def seed_summary_markdown(rows: list[dict], *, bound: float = 0.5) -> str:
@@ -222,10 +222,9 @@ def plot(rows: list[dict], out: Path) -> Path:
     axes[0][-1].legend(fontsize=8)
     fig.tight_layout()
     path = out / "table7_explored.png"
-    tmp = out / "table7_explored.tmp.png"
-    fig.savefig(tmp, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
-    os.replace(tmp, path)
     return path
 
 

@@ -32,7 +32,7 @@ import math
 from maxq.domains.usar.interface import Detection, Observation, Outcome, Primitive
 from maxq.domains.usar.task_config import TaskConfig
 from maxq.domains.usar.team import UsarTeam
-from systems.terrain_categorizer import cell_of
+from worlds.grid import cell_of
 from worlds.spec import WorldSpec
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from diagrams.mission_batch import run_jobs, write_atomic
+from diagrams.mission_batch import run_jobs
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "experiments.py"
 TINY = """name: exp_tiny
@@ -242,8 +242,6 @@ def test_run_jobs_keeps_the_order_in_and_out_of_process(tmp_path):
     assert sorted(seen) == [(0, 9), (1, 2), (2, 6)]
     with pytest.raises(ValueError, match="jobs"):
         run_jobs(_square, args, jobs=0)
-    path = write_atomic(tmp_path / "x.txt", "hello")
-    assert path.read_text() == "hello" and not (tmp_path / "x.txt.tmp").exists()
 
 
 def test_the_report_holds_the_table_and_claims_and_repeats_exactly(ex, tmp_path):

@@ -13,19 +13,17 @@ import numpy as np
 from maxq.domains.usar.interface import neighbour
 from systems.primitives import Primitive
 from systems.replay_interface import snap_pose
+from worlds.grid import Grid
 
 
 @dataclasses.dataclass(frozen=True)
-class ExecutiveGrid:
-    """The grid: ``cell_size`` (in m) and ``num_rows`` (the spec's height)."""
-
-    cell_size: float
-    num_rows: int
+class ExecutiveGrid(Grid):
+    """The spec's :class:`~worlds.grid.Grid` (``cell_size`` in m, ``num_rows``) with the two
+    conversions the executive makes: a cell's centre as an array, and an INS pose's task pose."""
 
     def centre(self, cell) -> np.ndarray:
         """World (x, y) of the centre of ``cell`` = (row, col) (in metres)."""
-        return np.array([(cell[1] + 0.5) * self.cell_size,
-                         (self.num_rows - cell[0] - 0.5) * self.cell_size])
+        return np.array(self.center(cell[0], cell[1]))
 
     def snapped(self, pose) -> tuple[int, int, int]:
         """The task pose under an INS pose [x, y, z, roll, pitch, yaw]."""

@@ -20,7 +20,7 @@ from maxq.domains.usar.interface import Observation, Outcome
 from systems.executive.config import MaxqExecutiveConfig
 from systems.executive.geometry import ExecutiveGrid, move_target
 from systems.primitives import Primitive
-from systems.terrain_categorizer import decode_observations
+from systems.observations import decode_observations
 
 MOVES = (Primitive.FORWARD, Primitive.BACKWARD)
 

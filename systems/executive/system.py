@@ -35,6 +35,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from maxq.domains.usar.operator import ScriptedOperator
 from maxq.domains.usar.task_config import TaskConfig
+from models.p3at import POSE_SIZE
 from systems.executive.config import MaxqExecutiveConfig
 from systems.executive.geometry import ExecutiveGrid
 from systems.executive.phases import ExecutiveParts, PhaseMachine
@@ -43,12 +44,12 @@ from systems.executive.readings import Readings, RobotInputs
 from systems.executive.run import INIT_ACTION, Phase, RobotRun
 from systems.executive.state import Decision, ExecutiveState
 from systems.executive.statistics import SUMMARY_FIELDS, summary_row
+from systems.observations import OBS_SIZE
 from systems.primitives import COMMAND_SIZE, STATUS_SIZE, Primitive
 from systems.replay_interface import RemoteOperator, replay_team
-from systems.terrain_categorizer import OBS_SIZE
+
 from systems.victim_sensor import VictimSensorConfig, detection_size
 
-POSE_SIZE = 6
 
 
 class MaxqExecutive(LeafSystem):

@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses
 
 from maxq.domains.usar.interface import Detection
-from systems.terrain_categorizer import cell_of
+from worlds.grid import cell_of
 from systems.victim_sensor import decode_detections
 
 
