@@ -1,9 +1,11 @@
 """Running one 3D mission end to end: the code behind ``scripts/run_mission.py`` and
 ``scripts/table7.py``.
 
-:func:`run_mission` builds the mission diagram of :class:`MissionOptions` (a world, a team, a
-control mode, a policy file or an untrained learner), advances it until every robot's mission
-is over or the time limit passes, and writes the results into ``options.out``:
+:func:`run_mission` builds the mission diagram of a :class:`MissionOptions` (a
+:class:`~diagrams.scenario.Scenario`, which holds the world, the team, the control mode, the
+time limit ``simulation_duration`` and every system's settings, plus a policy file or an
+untrained learner), advances it until every robot's mission is over or the time limit passes,
+and writes the results into ``options.out``:
 
 * ``metrics.json`` and ``timeseries.csv`` of the :class:`~systems.mission_monitor.MissionMonitor`
   (ground truth: coverage, victims, collisions, incapacitations), plus the executive's own
@@ -12,7 +14,12 @@ is over or the time limit passes, and writes the results into ``options.out``:
 * with ``html``, a self-contained Meshcat replay (``StartRecording`` / ``PublishRecording`` /
   ``StaticHtml``) that opens in a browser without a server.
 
-A run that hits the time limit still writes everything (``"finished": false``).
+A run that hits the time limit still writes everything (``"finished": false``). A scenario
+comes from ``diagrams/scenarios.yaml`` (:func:`diagrams.scenario.load_scenario`) or from the
+command-line shorthand of :func:`mission_scenario`::
+
+    options = MissionOptions(scenario=mission_scenario(world="world4", robots=3), out=Path("o"))
+    result = run_mission(options)
 """
 
 from __future__ import annotations
@@ -24,57 +31,50 @@ import time
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
+from tqdm import tqdm
 
 from diagrams.mission import MakeMissionDiagram
 from diagrams.mission_batch import write_atomic
 from diagrams.rescue import MakeSimulator, resolve_world
-from diagrams.scenario import RobotConfig, Scenario
-from maxq.domains.usar.task import CONTROL_MODES, TaskConfig
-from systems.human_operator import HumanOperatorConfig
+from diagrams.scenario import RobotConfig, Scenario, load_scenario, with_control_mode
+from maxq.domains.usar.experiments import load_policy, make_learner
+from systems.maxq_executive import SUMMARY_FIELDS
 from worlds.spec import load_world_spec
-from systems.maxq_executive import MaxqExecutiveConfig, SUMMARY_FIELDS
 
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "policies" / "usar_maxq.npz"
+# The named scenario of a mission run with no other choice (World 3, one robot, autonomous,
+# 1500 simulated s): diagrams/scenarios.yaml.
+DEFAULT_SCENARIO = "Mission"
+
+
+def default_mission_scenario() -> Scenario:
+    """The :data:`DEFAULT_SCENARIO` of ``diagrams/scenarios.yaml``."""
+    return load_scenario(scenario_name=DEFAULT_SCENARIO)
 
 
 @dataclasses.dataclass
 class MissionOptions:
-    """What :func:`run_mission` runs.
+    """What :func:`run_mission` runs (loadable with :func:`diagrams.typed_yaml.load_typed`).
 
     Attributes:
-        world: a world name (world1..world4) or a world-spec file.
-        robots: team size (robots 1..K start on the spec's cells 1..K).
-        mode: "autonomous" or "semi-autonomous".
+        scenario: the world, the team, the control mode (``scenario.executive.control_mode``),
+            the seed, the time limit (``scenario.simulation_duration``, in simulated seconds),
+            online learning (``scenario.executive.learn``) and every system's settings.
         policy: a policy file of ``scripts/train_maxq.py``; None starts untrained.
-        seed: the scenario's random seed (sensor noise, exploration streams).
-        max_sim_time: time limit (in simulated seconds).
-        learn: keep learning online during the mission.
         out: output folder (None: write nothing).
-        meshcat: draw in a localhost Meshcat; html: also save a replay to this file.
+        html: also save a self-contained Meshcat replay to this file (draws in a Meshcat).
         progress: print a progress bar in simulated time.
-        heading: the robots' start heading.
     """
 
-    world: str = "world3"
-    robots: int = 1
-    mode: str = "autonomous"
+    scenario: Scenario = dataclasses.field(default_factory=default_mission_scenario)
     policy: Path | None = DEFAULT_POLICY
-    seed: int = 0
-    max_sim_time: float = 1500.0
-    learn: bool = True
     out: Path | None = None
-    meshcat: bool = False
     html: Path | None = None
     progress: bool = True
-    heading: str = "east"
 
     def validate(self) -> None:
-        if self.mode not in CONTROL_MODES:
-            raise ValueError(f"mode must be one of {', '.join(CONTROL_MODES)}, got {self.mode!r}")
-        if int(self.robots) != self.robots or not 1 <= self.robots <= 9:
-            raise ValueError(f"robots must be an integer in 1..9, got {self.robots!r}")
-        if not self.max_sim_time > 0:
-            raise ValueError(f"max_sim_time must be > 0 (in seconds), got {self.max_sim_time!r}")
+        self.scenario.validate()
         if self.policy is not None and not Path(self.policy).is_file():
             raise FileNotFoundError(f"policy file {self.policy} does not exist (train one with "
                                     "scripts/train_maxq.py, or run untrained)")
@@ -82,23 +82,44 @@ class MissionOptions:
 
 def load_mission_learner(policy: Path | None, mode: str):
     """The MAXQ learner of a policy file (or a fresh, untrained one) for control ``mode``."""
-    from maxq.domains.usar.experiments import load_policy, make_learner
-
     if policy is None:
         return make_learner("maxq", control_mode=mode)
     learner, _ = load_policy(Path(policy), "maxq", control_mode=mode)
     return learner
 
 
-def mission_scenario(options: MissionOptions) -> Scenario:
-    spec = load_world_spec(resolve_world(options.world))
-    missing = [k for k in range(1, options.robots + 1) if k not in spec.starts]
-    if missing:
-        raise ValueError(f"world {spec.name!r} has starts for robots "
-                         f"{sorted(spec.starts)}, not for {missing} (--robots {options.robots})")
-    return Scenario(world=options.world, robots=[RobotConfig(number=k, heading=options.heading)
-                                                 for k in range(1, options.robots + 1)],
-                    random_seed=options.seed, meshcat=options.meshcat or options.html is not None)
+def mission_scenario(base: Scenario | None = None, *, world: str | None = None,
+                     robots: int | None = None, heading: str | None = None,
+                     mode: str | None = None, seed: int | None = None,
+                     max_sim_time: float | None = None, learn: bool | None = None,
+                     meshcat: bool | None = None) -> Scenario:
+    """``base`` (default: :func:`default_mission_scenario`; not modified) with the shorthand
+    fields of the command line set (None: keep the base's): ``world``; ``robots`` K (robots
+    1..K, all with ``heading``, default the base's first robot's); ``mode`` (the executive's
+    and the task's, with the scripted operator when semi-autonomous:
+    :func:`diagrams.scenario.with_control_mode`); ``seed`` (``random_seed``); ``max_sim_time``
+    (``simulation_duration``); ``learn`` (``executive.learn``); ``meshcat``."""
+    s = default_mission_scenario() if base is None else base
+    fields = {k: v for k, v in (("world", world), ("random_seed", seed),
+                                ("simulation_duration", max_sim_time), ("meshcat", meshcat))
+              if v is not None}
+    if robots is not None or heading is not None:
+        heading = heading or s.robots[0].heading
+        numbers = range(1, robots + 1) if robots is not None else [r.number for r in s.robots]
+        fields["robots"] = [RobotConfig(number=k, heading=heading) for k in numbers]
+    if learn is not None:
+        fields["executive"] = dataclasses.replace(s.executive, learn=learn)
+    s = dataclasses.replace(s, **fields)
+    if mode is not None:
+        s = with_control_mode(s, mode, operator=True)
+    if robots is not None:
+        spec = load_world_spec(resolve_world(s.world))
+        missing = [k for k in range(1, robots + 1) if k not in spec.starts]
+        if missing:
+            raise ValueError(f"world {spec.name!r} has starts for robots "
+                             f"{sorted(spec.starts)}, not for {missing} (--robots {robots})")
+    s.validate()
+    return s
 
 
 @dataclasses.dataclass
@@ -117,37 +138,62 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
     """Runs the mission of ``options`` (see the module docstring). ``learner`` overrides the
     policy file (its tables are copied; the caller's learner is not changed)."""
     options.validate()
-    scenario = mission_scenario(options)
+    scenario = options.scenario
+    if options.html is not None:
+        scenario = dataclasses.replace(scenario, meshcat=True)
+    mode, limit = scenario.control_mode, scenario.simulation_duration
     if learner is None:
-        learner = load_mission_learner(options.policy, options.mode)
-    semi = options.mode == "semi-autonomous"
-    task = TaskConfig(control_mode=options.mode)
-    mission = MakeMissionDiagram(
-        scenario=scenario, learner=learner, task=task,
-        executive=MaxqExecutiveConfig(control_mode=options.mode, learn=options.learn),
-        operator=HumanOperatorConfig(delay_s=task.operator_delay_s,
-                                     max_steps=task.operator_steps) if semi else None)
+        learner = load_mission_learner(options.policy, mode)
+    mission = MakeMissionDiagram(scenario=scenario, learner=learner)
     simulator = MakeSimulator(rescue=mission, scenario=scenario)
     context = simulator.get_mutable_context()
-    if not semi:
+    if scenario.operator is None:
         for name in mission.robots:
             for signal in ("operator_command", "operator_status"):
                 mission.diagram.GetInputPort(f"{name}.{signal}").FixValue(context, [0.0, 0.0])
     meshcat = mission.meshcat
     if options.html is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
+    wall, finished = _advance(mission, simulator, limit, options.progress)
+    # One more monitor poll so the metrics see the final map.
+    simulator.AdvanceTo(context.get_time() + mission.monitor.config.period)
+    metrics, series = _metrics(mission, context, options, wall=wall, finished=finished)
+    paths = {}
+    if options.out is not None:
+        out = Path(options.out)
+        extra = {k: metrics[k] for k in ("real_time_factor", "finished", "executive", "policy",
+                                         "seed", "time_to_coverage_s")}
+        m_path, s_path = mission.write_metrics(
+            context, out, wall_time_s=wall, control_mode=mode,
+            human_requests=_human_requests(mission, context), extra=extra)
+        paths = {"metrics": m_path, "timeseries": s_path,
+                 "figure": plot_explored(series, out / "explored.png",
+                                         title=f"{mission.spec.name}, {len(mission.robots)} "
+                                               f"robot(s), {mode}")}
+    if options.html is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        html = Path(options.html)
+        html.parent.mkdir(parents=True, exist_ok=True)
+        paths["html"] = write_atomic(html, meshcat.StaticHtml())
+    return MissionResult(metrics=metrics, finished=finished, paths=paths, mission=mission,
+                         simulator=simulator)
+
+
+def _advance(mission, simulator, limit: float, progress: bool) -> tuple[float, bool]:
+    """Advances the mission in 2 s chunks until ``mission_done`` or the time ``limit``;
+    returns (wall time in s, finished)."""
+    context = simulator.get_mutable_context()
     done_port = mission.diagram.GetOutputPort("mission_done")
     simulator.Initialize()
     bar = None
-    if options.progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=round(options.max_sim_time), unit="sim s", desc=mission.spec.name)
+    if progress:
+        bar = tqdm(total=round(limit), unit="sim s", desc=mission.spec.name)
     wall0 = time.perf_counter()
     finished = False
     chunk = 2.0
-    while context.get_time() < options.max_sim_time - 1e-9:
-        simulator.AdvanceTo(min(options.max_sim_time, context.get_time() + chunk))
+    while context.get_time() < limit - 1e-9:
+        simulator.AdvanceTo(min(limit, context.get_time() + chunk))
         if bar is not None:
             bar.n = round(context.get_time())
             bar.refresh()
@@ -157,17 +203,25 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
     wall = time.perf_counter() - wall0
     if bar is not None:
         bar.close()
-    # One more monitor poll so the metrics see the final map.
-    simulator.AdvanceTo(context.get_time() + mission.monitor.config.period)
+    return wall, finished
+
+
+def _human_requests(mission, context) -> tuple[int, int]:
     state = mission.executive.get_state(mission.executive.GetMyContextFromRoot(context))
-    log = state.team.log
+    return state.team.log.human_necessary, state.team.log.human_unnecessary
+
+
+def _metrics(mission, context, options, *, wall: float, finished: bool):
+    """The monitor's metrics plus the executive's per-robot numbers; and the monitor series."""
+    state = mission.executive.get_state(mission.executive.GetMyContextFromRoot(context))
     summary = np.asarray(mission.diagram.GetOutputPort("executive_summary").Eval(context))
-    per_robot = {name: dict(zip(SUMMARY_FIELDS, summary[i * len(SUMMARY_FIELDS):
-                                                       (i + 1) * len(SUMMARY_FIELDS)].tolist()))
+    n = len(SUMMARY_FIELDS)
+    per_robot = {name: dict(zip(SUMMARY_FIELDS, summary[i * n:(i + 1) * n].tolist()))
                  for i, name in enumerate(mission.robots)}
     metrics = mission.monitor.metrics(
-        mission.monitor_context(context), wall_time_s=wall, control_mode=options.mode,
-        human_requests=(log.human_necessary, log.human_unnecessary))
+        mission.monitor_context(context), wall_time_s=wall,
+        control_mode=options.scenario.control_mode,
+        human_requests=_human_requests(mission, context))
     metrics["real_time_factor"] = context.get_time() / wall if wall > 0 else math.nan
     metrics["finished"] = finished
     for name, run in zip(mission.robots, state.runs):
@@ -177,29 +231,10 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
         per_robot[name]["outcomes"] = dict(sorted(run.outcomes.items()))
     metrics["executive"] = per_robot
     metrics["policy"] = str(options.policy) if options.policy is not None else None
-    metrics["seed"] = options.seed
+    metrics["seed"] = options.scenario.random_seed
     series = mission.monitor.series(mission.monitor_context(context))
     metrics["time_to_coverage_s"] = time_to_coverage(series)
-    paths = {}
-    if options.out is not None:
-        out = Path(options.out)
-        extra = {k: metrics[k] for k in ("real_time_factor", "finished", "executive", "policy",
-                                         "seed", "time_to_coverage_s")}
-        m_path, s_path = mission.write_metrics(
-            context, out, wall_time_s=wall, control_mode=options.mode,
-            human_requests=(log.human_necessary, log.human_unnecessary), extra=extra)
-        paths = {"metrics": m_path, "timeseries": s_path,
-                 "figure": plot_explored(series, out / "explored.png",
-                                         title=f"{mission.spec.name}, {options.robots} robot(s), "
-                                               f"{options.mode}")}
-    if options.html is not None:
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
-        html = Path(options.html)
-        html.parent.mkdir(parents=True, exist_ok=True)
-        paths["html"] = write_atomic(html, meshcat.StaticHtml())
-    return MissionResult(metrics=metrics, finished=finished, paths=paths, mission=mission,
-                         simulator=simulator)
+    return metrics, series
 
 
 # Coverage marks of ``time_to_coverage_s`` (0.925, 0.938, 1.0: the thesis's Table 7 coverages).
@@ -219,12 +254,8 @@ def time_to_coverage(series: dict, fractions=COVERAGE_MARKS) -> dict:
 
 def plot_explored(series: dict, path: Path, *, title: str = "") -> Path:
     """Figure 18 style: explored percentage against simulated time (atomic PNG write)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.5))
+    fig = Figure(figsize=(6, 3.5))
+    ax = fig.subplots()
     ax.plot(series["time_s"], 100 * series["explored_fraction"], color="tab:blue")
     ax.set_xlabel("simulated time (s)")
     ax.set_ylabel("explored (%)")
@@ -236,10 +267,10 @@ def plot_explored(series: dict, path: Path, *, title: str = "") -> Path:
     path = Path(path)
     tmp = path.with_name(path.stem + ".tmp.png")
     fig.savefig(tmp, dpi=120)
-    plt.close(fig)
     os.replace(tmp, path)
     return path
 
 
-__all__ = ["COVERAGE_MARKS", "DEFAULT_POLICY", "MissionOptions", "MissionResult", "load_mission_learner",
+__all__ = ["COVERAGE_MARKS", "DEFAULT_POLICY", "DEFAULT_SCENARIO", "MissionOptions",
+           "MissionResult", "default_mission_scenario", "load_mission_learner",
            "mission_scenario", "plot_explored", "run_mission", "time_to_coverage"]

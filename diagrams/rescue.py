@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from pathlib import Path
 
 from pydrake.geometry import (Meshcat, MeshcatParams, MeshcatVisualizer,
@@ -18,19 +17,15 @@ from diagrams.scenario import Scenario
 from diagrams.static_geometry import AnchorStaticGeometry
 from models import PACKAGE_XML
 from systems.primitives import Primitive, command
-from systems.victim_sensor import VictimSensorConfig
 from worlds.sdf import AddWorld, WorldModels
 from worlds.spec import NAMED_WORLDS, WORLDS_DIR, WorldSpec, load_world_spec
 
 REPO_DIR = WORLDS_DIR.parent
 
 
-# The robots' victim sensor looks all around, as the cell-level task's sensor does (its
-# Victim Identification also takes silence from a neighbour cell as evidence): four cameras on
-# the four scanner frames, 90 deg wide each, read during SCAN sweeps every 1 s (3-4 looks per
-# 3.2 s sweep; rendering four label images is the costly part).
+# The frames of the robots' four victim-sensor cameras (Scenario.victim_sensor: 90 deg wide
+# each, looking all around).
 ROBOT_VICTIM_FRAMES = ("scanner_front", "scanner_left", "scanner_back", "scanner_right")
-ROBOT_VICTIM_SENSOR = VictimSensorConfig(hfov=math.pi / 2, period=1.0)
 
 
 def resolve_world(world: str) -> Path | str:
@@ -161,7 +156,8 @@ def MakeRescueDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None) -> 
                 model_instance=instances[r.name], renderer_name=renderers[r.name],
                 scan_capture_port=robots[r.name].move_controller.GetOutputPort("scan_capture"),
                 scanning_port=robots[r.name].move_controller.GetOutputPort("scanning"),
-                victim=ROBOT_VICTIM_SENSOR, victim_frames=ROBOT_VICTIM_FRAMES,
+                categorizer=scenario.categorizer, victim=scenario.victim_sensor,
+                victim_frames=ROBOT_VICTIM_FRAMES,
                 ins_pose_port=robots[r.name].ins.GetOutputPort("ins_pose"),
                 cell_size=spec.cell_size, num_rows=spec.height, seed=scenario.random_seed,
                 stream=r.number,

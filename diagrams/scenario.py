@@ -1,22 +1,40 @@
-"""The typed Scenario of a simulation: world, robots, seed, simulator and plant settings, noise.
+"""The typed Scenario of a simulation: world, robots, seed, simulator and plant settings, noise,
+and every setting of a mission's systems (senses, team map, monitor, executive, task, operator).
 
-Loaded in layers with :func:`load_scenario` (``pydrake.common.yaml.yaml_load_typed``): a file, a
-named section of it (``diagrams/scenarios.yaml`` holds ``Defaults`` and ``OneOfEverything``),
-then an override string such as ``"{random_seed: 3}"``.
+Loaded in layers with :func:`load_scenario` (Drake's ``yaml_load_typed``, through
+:func:`diagrams.typed_yaml.load_typed`), as Drake's ``hardware_sim`` loads its Scenario: the
+defaults, then a named section of a file (``diagrams/scenarios.yaml`` names ``Defaults``,
+``OneOfEverything``, ``Mission``, the Table 7 and the section 6.1 configurations), then an
+override string such as ``"{random_seed: 3, executive: {learn: false}}"``::
+
+    scenario = load_scenario(scenario_name="Table7_3auto", scenario_text="{world: world4}")
+
+:func:`diagrams.rescue.MakeRescueDiagram` reads the world, robot, noise and sense fields;
+:func:`diagrams.mission.MakeMissionDiagram` also the mission fields. Neither writes to it.
 """
 
 
 import dataclasses
+import math
 import os
 from pathlib import Path
 from typing import List, Optional
 
-from pydrake.common.yaml import yaml_load_typed
+import yaml
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 
+from diagrams.typed_yaml import load_typed
+from maxq.domains.usar.task import TaskConfig
+from systems.frontier_map import FrontierMapConfig
+from systems.human_operator import HumanOperatorConfig
 from systems.ins import InsConfig
+from systems.map_visualizer import MapVisualizerConfig
+from systems.maxq_executive import MaxqExecutiveConfig
+from systems.mission_monitor import MissionMonitorConfig
 from systems.move_controller import MoveControllerConfig
+from systems.terrain_categorizer import CategorizerConfig
+from systems.victim_sensor import VictimSensorConfig
 from systems.wheel_sensors import WheelSensorsConfig
 
 SCENARIOS_FILE = Path(__file__).resolve().parent / "scenarios.yaml"
@@ -53,6 +71,14 @@ def _default_plant_config() -> MultibodyPlantConfig:
     # steps (scripts/calibrate_durations.py measures them all).
     return MultibodyPlantConfig(time_step=0.01, discrete_contact_approximation="lagged",
                                 contact_model="point", penetration_allowance=0.001)
+
+
+def _default_victim_sensor() -> VictimSensorConfig:
+    # The robots' victim sensor looks all around, as the cell-level task's sensor does (its
+    # Victim Identification also takes silence from a neighbour cell as evidence): four cameras
+    # on the four scanner frames (diagrams.rescue.ROBOT_VICTIM_FRAMES), 90 deg wide each, read
+    # during SCAN sweeps every 1 s (rendering four label images is the costly part).
+    return VictimSensorConfig(hfov=math.pi / 2, period=1.0)
 
 
 def _default_simulator_config() -> SimulatorConfig:
@@ -96,6 +122,31 @@ class Scenario:
     # Add every robot's senses (four range scanners + ScanAssembler, TerrainCategorizer, victim
     # sensor; systems.scan_assembler.AddRobotSenses) with one headless renderer per robot.
     senses: bool = False
+    # The senses' terrain categorizer (its cell_size and num_rows come from the world).
+    categorizer: CategorizerConfig = dataclasses.field(default_factory=CategorizerConfig)
+    # The senses' victim sensor (one per robot, four cameras).
+    victim_sensor: VictimSensorConfig = dataclasses.field(default_factory=_default_victim_sensor)
+
+    # The mission (diagrams.mission.MakeMissionDiagram): the team's FrontierMap, ...
+    frontier_map: FrontierMapConfig = dataclasses.field(default_factory=FrontierMapConfig)
+    # ... the ground-truth MissionMonitor, ...
+    monitor: MissionMonitorConfig = dataclasses.field(default_factory=MissionMonitorConfig)
+    # ... the team map drawn in Meshcat (when meshcat is on), ...
+    map_visualizer: MapVisualizerConfig = dataclasses.field(default_factory=MapVisualizerConfig)
+    # ... with every robot's latest depth scan as a point cloud.
+    point_clouds: bool = False
+    # The MaxqExecutive (when the mission has a learner); its control_mode is the mission's.
+    executive: MaxqExecutiveConfig = dataclasses.field(default_factory=MaxqExecutiveConfig)
+    # The USAR task the executive runs (control_mode must equal the executive's).
+    task: TaskConfig = dataclasses.field(default_factory=TaskConfig)
+    # A scripted HumanOperator answering the executive's Human Control requests; None: the
+    # operator ports are exported (no operator, or a person at diagrams.teleop).
+    operator: Optional[HumanOperatorConfig] = None
+
+    @property
+    def control_mode(self) -> str:
+        """The mission's control mode: ``"autonomous"`` or ``"semi-autonomous"``."""
+        return self.executive.control_mode
 
     def validate(self) -> None:
         """Checks fields that do not need the world; raises ValueError naming the field."""
@@ -129,6 +180,14 @@ class Scenario:
         self.ins.validate()
         self.wheel_sensors.validate()
         self.move.validate()
+        self.executive.validate()
+        self.task.validate()
+        if self.task.control_mode != self.executive.control_mode:
+            raise ValueError("Scenario.task.control_mode must equal "
+                             f"Scenario.executive.control_mode, got {self.task.control_mode!r} "
+                             f"and {self.executive.control_mode!r}")
+        if self.operator is not None:
+            self.operator.validate()
 
 
 def load_scenario(*, filename: Optional[str | os.PathLike] = None,
@@ -142,13 +201,30 @@ def load_scenario(*, filename: Optional[str | os.PathLike] = None,
         if not path.exists():
             raise ValueError(f"scenario file {str(path)!r} does not exist")
         if scenario_name is not None:
-            import yaml
-
-            names = list((yaml.safe_load(path.read_text()) or {}).keys())
+            names = scenario_names(path)
             if scenario_name not in names:
                 raise ValueError(f"unknown scenario {scenario_name!r} in {path}; expected one of "
                                  f"{', '.join(names)}")
-        result = yaml_load_typed(filename=str(path), child_name=scenario_name, defaults=result)
-    result = yaml_load_typed(data=scenario_text, defaults=result)
+        result = load_typed(result, filename=str(path), child_name=scenario_name)
+    result = load_typed(result, data=scenario_text)
     result.validate()
     return result
+
+
+def with_control_mode(scenario: Scenario, mode: str, *, operator: bool = False) -> Scenario:
+    """A copy of ``scenario`` whose executive and task run in control ``mode``; with
+    ``operator``, a semi-autonomous copy gets the scripted HumanOperator of the task's
+    ``operator_delay_s`` and ``operator_steps`` (and an autonomous one none)."""
+    human = scenario.operator
+    if operator:
+        human = (HumanOperatorConfig(delay_s=scenario.task.operator_delay_s,
+                                     max_steps=scenario.task.operator_steps)
+                 if mode == "semi-autonomous" else None)
+    return dataclasses.replace(
+        scenario, executive=dataclasses.replace(scenario.executive, control_mode=mode),
+        task=dataclasses.replace(scenario.task, control_mode=mode), operator=human)
+
+
+def scenario_names(filename: str | os.PathLike = SCENARIOS_FILE) -> list[str]:
+    """The names of the scenarios in a scenario file (its top-level keys), in file order."""
+    return list((yaml.safe_load(Path(filename).read_text()) or {}).keys())

@@ -1,4 +1,6 @@
-# Named scenarios for diagrams.load_scenario (layered over the Scenario defaults).
+# Named scenarios for diagrams.scenario.load_scenario (each layered over the Scenario
+# defaults). Run a mission of one: python scripts/run_mission.py --scenario
+# diagrams/scenarios.yaml --name Table7_3auto [--world world4 ...] (flags override it).
 Defaults: {}
 
 # Every field set, to keep the loader and builders honest.
@@ -37,6 +39,80 @@ OneOfEverything:
     stuck_timeout: 4.0
   meshcat: false
   max_wheel_speed: 6.0
+  senses: true
+  categorizer:
+    edge_margin: 0.05
+  victim_sensor:
+    hfov: 1.2
+    period: 0.5
+  frontier_map:
+    min_points_beyond_edge: 10
+  monitor:
+    period: 0.5
+  map_visualizer: {period: 1.0}
+  point_clouds: false
+  executive:
+    control_mode: semi-autonomous
+    learn: false
+    centre_offset: null
+  task:
+    control_mode: semi-autonomous
+    reclaim_margin: null
+    rewards: {step: -2.0}
+  operator:
+    delay_s: 5.0
+    max_steps: 3
+
+# The mission of scripts/run_mission.py with no other choice: World 3, one robot, autonomous,
+# the scripted operator off, 1500 simulated s.
+Mission:
+  world: world3
+  simulation_duration: 1500.0
+
+# Thesis Table 7 (scripts/table7.py runs each on Worlds 1-4; world3 here): one robot
+# autonomous, one robot semi-autonomous (the scripted operator answers Human Control), and a
+# team of three autonomous.
+Table7_1auto:
+  world: world3
+  simulation_duration: 2500.0
+
+Table7_1semi:
+  world: world3
+  simulation_duration: 2500.0
+  executive: {control_mode: semi-autonomous}
+  task: {control_mode: semi-autonomous}
+  operator: {delay_s: 30.0, max_steps: 6}
+
+Table7_3auto:
+  world: world3
+  simulation_duration: 2500.0
+  robots: [{number: 1}, {number: 2}, {number: 3}]
+
+# Section 6.1's four experiments (scripts/experiments.py runs each on its world kind:
+# structured Worlds 1-2, unstructured Worlds 3-4).
+Sec61_1auto_struct:
+  world: world1
+  simulation_duration: 1800.0
+
+Sec61_1semi_unstruct:
+  world: world3
+  simulation_duration: 1800.0
+  executive: {control_mode: semi-autonomous}
+  task: {control_mode: semi-autonomous}
+  operator: {delay_s: 30.0, max_steps: 6}
+
+Sec61_3auto_struct:
+  world: world1
+  simulation_duration: 1800.0
+  robots: [{number: 1}, {number: 2}, {number: 3}]
+
+Sec61_3semi_unstruct:
+  world: world3
+  simulation_duration: 1800.0
+  robots: [{number: 1}, {number: 2}, {number: 3}]
+  executive: {control_mode: semi-autonomous}
+  task: {control_mode: semi-autonomous}
+  operator: {delay_s: 30.0, max_steps: 6}
 
 # The Figure 13 experiment (scripts/error_convergence.py). Small rubble piles differ: the robot
 # straddles some (pieces between its wheel tracks) and hardly deviates; the pile of world_seed 4

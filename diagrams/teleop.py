@@ -66,14 +66,15 @@ class TeleopDiagram:
 
 def MakeTeleopDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
                       teleop: TeleopConfig | None = None, click_source=None,
-                      **mission_kwargs) -> TeleopDiagram:
+                      learner=None) -> TeleopDiagram:
     """The mission diagram of ``scenario`` driven by a :class:`MeshcatTeleop` in ``meshcat`` (a
     localhost Meshcat is made when none is given). ``click_source``: what the teleop reads keys
     from and draws in instead of ``meshcat`` (a stand-in with Meshcat's button methods, for tests).
-    ``mission_kwargs`` go to :func:`diagrams.mission.MakeMissionDiagram`."""
+    ``learner``: as for :func:`diagrams.mission.MakeMissionDiagram` (an executive drives the
+    robots and the person answers its help requests)."""
     if meshcat is None:
         meshcat = LocalMeshcat()
-    mission = MakeMissionDiagram(scenario=scenario, meshcat=meshcat, **mission_kwargs)
+    mission = MakeMissionDiagram(scenario=scenario, meshcat=meshcat, learner=learner)
     names = list(mission.robots)
     builder = DiagramBuilder()
     inner = builder.AddNamedSystem("mission", mission.diagram)
