@@ -131,3 +131,13 @@ Fig13Thesis:
   world: worlds/fig13_corridor.yaml
   world_seed: 4
   move: {speed_profile: thesis}
+
+# Section 6.1's controls: the autonomous runs in the unstructured worlds.
+Sec61_1auto_unstruct:
+  world: world3
+  simulation_duration: 1800.0
+
+Sec61_3auto_unstruct:
+  world: world3
+  simulation_duration: 1800.0
+  robots: [{number: 1}, {number: 2}, {number: 3}]

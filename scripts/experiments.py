@@ -103,8 +103,10 @@ import math
 import sys
 from pathlib import Path
 
+from diagrams.cli import REQUIRED, common, make_parser, positive_float, world_name
 from diagrams.mission_batch import run_jobs, write_atomic
-from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
+from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, mission_scenario, run_mission
+from diagrams.scenario import load_scenario
 from systems.mission_monitor import read_timeseries
 
 FORMAT_VERSION = 1
@@ -123,15 +125,19 @@ class Config:
     mode: str
     kind: str  # "structured" or "unstructured"
     experiment: str  # "1".."4" for section 6.1's list, "control" for the matching runs
+    scenario: str  # its named scenario in diagrams/scenarios.yaml (world set per mission)
 
 
 CONFIGS = (
-    Config("1-auto-struct", 1, "autonomous", "structured", "1"),
-    Config("1-semi-unstruct", 1, "semi-autonomous", "unstructured", "2"),
-    Config("3-auto-struct", TEAM, "autonomous", "structured", "3"),
-    Config("3-semi-unstruct", TEAM, "semi-autonomous", "unstructured", "4"),
-    Config("1-auto-unstruct", 1, "autonomous", "unstructured", "control"),
-    Config("3-auto-unstruct", TEAM, "autonomous", "unstructured", "control"),
+    Config("1-auto-struct", 1, "autonomous", "structured", "1", "Sec61_1auto_struct"),
+    Config("1-semi-unstruct", 1, "semi-autonomous", "unstructured", "2", "Sec61_1semi_unstruct"),
+    Config("3-auto-struct", TEAM, "autonomous", "structured", "3", "Sec61_3auto_struct"),
+    Config("3-semi-unstruct", TEAM, "semi-autonomous", "unstructured", "4",
+           "Sec61_3semi_unstruct"),
+    Config("1-auto-unstruct", 1, "autonomous", "unstructured", "control",
+           "Sec61_1auto_unstruct"),
+    Config("3-auto-unstruct", TEAM, "autonomous", "unstructured", "control",
+           "Sec61_3auto_unstruct"),
 )
 BY_NAME = {c.name: c for c in CONFIGS}
 # (claim, better row, baseline row): the like-for-like comparisons of the module docstring.
@@ -161,9 +167,10 @@ def run_trial(config: str, world: str, seed: int, policy, max_sim_time: float,
     """One mission of configuration ``config`` (a :data:`CONFIGS` name) as a trial row."""
     c = BY_NAME[config]
     folder = None if out is None else trial_folder(out, config, world, seed)
-    result = run_mission(MissionOptions(world=world, robots=c.robots, mode=c.mode,
-                                        policy=policy, seed=seed, max_sim_time=max_sim_time,
-                                        out=folder, progress=False))
+    scenario = mission_scenario(load_scenario(scenario_name=c.scenario), world=world, seed=seed,
+                                max_sim_time=max_sim_time)
+    result = run_mission(MissionOptions(scenario=scenario, policy=policy, out=folder,
+                                        progress=False))
     series = (read_timeseries(result.paths["timeseries"]) if "timeseries" in result.paths
               else None)
     return trial_row(c, world, seed, result.metrics, series)
@@ -383,25 +390,24 @@ def write_results(trials: list[dict], out: Path, *, settings: dict) -> dict:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--out", type=Path, required=True)
-    p.add_argument("--seeds", type=int, default=8, help="seeds 0..N-1 per world (default 8; "
-                   "1 for a quick look)")
-    p.add_argument("--max-sim-time", type=float, default=1800.0, help="simulated seconds")
-    p.add_argument("--jobs", type=int, default=2, help="missions at a time (processes)")
-    p.add_argument("--policy", type=Path, default=DEFAULT_POLICY)
-    p.add_argument("--worlds-structured", nargs="+", default=list(STRUCTURED),
-                   help="world names or world-spec files")
-    p.add_argument("--worlds-unstructured", nargs="+", default=list(UNSTRUCTURED))
+    p = make_parser(__doc__, parents=[common(seeds=list(range(8)), out=REQUIRED, quiet=True,
+                                             jobs=2)])
+    p.add_argument("--max-sim-time", type=positive_float, default=1800.0, metavar="T",
+                   help="time limit per mission (simulated seconds)")
+    p.add_argument("--policy", type=Path, default=DEFAULT_POLICY,
+                   help="policy file of scripts/train_maxq.py")
+    p.add_argument("--worlds-structured", nargs="+", type=world_name, default=list(STRUCTURED),
+                   metavar="WORLD", help="the structured worlds (names or world-spec files)")
+    p.add_argument("--worlds-unstructured", nargs="+", type=world_name,
+                   default=list(UNSTRUCTURED), metavar="WORLD",
+                   help="the unstructured worlds (names or world-spec files)")
     p.add_argument("--configs", nargs="+", default=[c.name for c in CONFIGS],
-                   choices=[c.name for c in CONFIGS])
+                   choices=[c.name for c in CONFIGS], help="the configurations to run")
     p.add_argument("--summarize-only", action="store_true",
                    help="run nothing: rebuild the tables from the missions already in --out")
     p.add_argument("--resume", action="store_true",
                    help="run only the missions without a metrics.json in --out")
     args = p.parse_args(argv)
-    if args.seeds < 1:
-        p.error(f"--seeds must be >= 1, got {args.seeds}")
     if not args.policy.is_file():
         p.error(f"--policy {args.policy} does not exist (train one with scripts/train_maxq.py)")
     worlds = {"structured": args.worlds_structured, "unstructured": args.worlds_unstructured}
@@ -410,7 +416,7 @@ def main(argv=None) -> int:
     chosen = sorted((BY_NAME[n] for n in args.configs),
                     key=lambda c: (c.kind != "unstructured", c.robots))
     jobs = [(c.name, w, s, args.policy, args.max_sim_time, args.out)
-            for c in chosen for w in worlds[c.kind] for s in range(args.seeds)]
+            for c in chosen for w in worlds[c.kind] for s in args.seeds]
     settings = {"seeds": args.seeds, "max_sim_time_s": args.max_sim_time,
                 "policy": str(args.policy), "worlds": worlds, "learn_online": True,
                 "command": "python scripts/experiments.py " + " ".join(
@@ -435,7 +441,7 @@ def main(argv=None) -> int:
 
         todo = [i for i in range(len(jobs)) if i not in done]
         run_jobs(run_trial, [jobs[i] for i in todo], jobs=args.jobs, desc="experiments",
-                 on_result=lambda k, row: partial(todo[k], row))
+                 progress=not args.quiet, on_result=lambda k, row: partial(todo[k], row))
         trials = [done[k] for k in sorted(done)]
     doc = write_results(trials, args.out, settings={**settings, "missions_done": len(trials)})
     print((args.out / "experiments.md").read_text())

@@ -21,36 +21,66 @@ import json
 import sys
 from pathlib import Path
 
-from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
+from diagrams.cli import common, make_parser, positive_float
+from diagrams.mission_runner import (DEFAULT_POLICY, DEFAULT_SCENARIO, MissionOptions,
+                                     mission_scenario, run_mission)
+from diagrams.scenario import HEADINGS, SCENARIOS_FILE, load_scenario
 
 PRINTED = ("explored_fraction", "victims_found", "victims_total", "false_tags", "collisions",
            "incapacitations", "stuck_at_end", "human_requests", "sim_time_s", "wall_time_s",
            "real_time_factor", "finished")
+GIVEN = argparse.SUPPRESS  # a scenario shorthand: overrides the scenario only when given
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--world", default="world3", help="world1..world4 or a world-spec file")
-    p.add_argument("--robots", type=int, default=1)
-    p.add_argument("--mode", default="autonomous", choices=("autonomous", "semi-autonomous"))
+def parser() -> argparse.ArgumentParser:
+    """The command line: a scenario (file and name, YAML overrides) and its shorthand flags."""
+    p = make_parser(__doc__, parents=[common(world=GIVEN, robots=GIVEN, mode=GIVEN, seed=GIVEN,
+                                             out=Path("out/mission"), quiet=True)])
+    p.epilog = ("--world, --robots, --heading, --mode, --seed, --max-sim-time, --no-learn and "
+                "--meshcat are shorthand for fields of the scenario: given, they override it.")
+    p.add_argument("--scenario", type=Path, default=SCENARIOS_FILE, metavar="FILE",
+                   help="scenario file (YAML; see diagrams/scenario.py)")
+    p.add_argument("--name", default=DEFAULT_SCENARIO,
+                   help="the scenario of --scenario to run (a top-level key of the file)")
+    p.add_argument("--scenario-text", default="{}", metavar="YAML",
+                   help="YAML overrides of the scenario, e.g. '{executive: {learn: false}}'")
+    p.add_argument("--heading", default=GIVEN, choices=HEADINGS,
+                   help="every robot's start heading (overrides the scenario)")
+    p.add_argument("--max-sim-time", type=positive_float, default=GIVEN, metavar="T",
+                   help="time limit in simulated seconds (the scenario's "
+                        "simulation_duration)")
+    p.add_argument("--no-learn", action="store_true", default=GIVEN,
+                   help="no online MAXQ-Q updates (the scenario's executive.learn)")
+    p.add_argument("--meshcat", action="store_true", default=GIVEN,
+                   help="draw in a localhost Meshcat (the scenario's meshcat)")
     p.add_argument("--policy", type=Path, default=DEFAULT_POLICY,
                    help="policy file of scripts/train_maxq.py")
     p.add_argument("--untrained", action="store_true", help="start from empty tables")
-    p.add_argument("--no-learn", action="store_true", help="no online MAXQ-Q updates")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--max-sim-time", type=float, default=1500.0, help="simulated seconds")
-    p.add_argument("--meshcat", action="store_true", help="draw in a localhost Meshcat")
-    p.add_argument("--html", type=Path, help="save a self-contained Meshcat replay here")
-    p.add_argument("--out", type=Path, default=Path("out/mission"))
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--html", type=Path, metavar="FILE",
+                   help="save a self-contained Meshcat replay here")
+    return p
+
+
+def options_of(args) -> MissionOptions:
+    """The MissionOptions of parsed ``args``: the named scenario of the file, the YAML
+    overrides, then every shorthand flag given; raises ValueError on a bad scenario."""
+    base = load_scenario(filename=args.scenario, scenario_name=args.name,
+                         scenario_text=args.scenario_text)
+    given = vars(args)
+    scenario = mission_scenario(
+        base, world=given.get("world"), robots=given.get("robots"),
+        heading=given.get("heading"), mode=given.get("mode"), seed=given.get("seed"),
+        max_sim_time=given.get("max_sim_time"),
+        learn=False if given.get("no_learn") else None, meshcat=given.get("meshcat"))
+    return MissionOptions(scenario=scenario, policy=None if args.untrained else args.policy,
+                          out=args.out, html=args.html, progress=not args.quiet)
+
+
+def main(argv=None) -> int:
+    p = parser()
     args = p.parse_args(argv)
-    options = MissionOptions(
-        world=args.world, robots=args.robots, mode=args.mode,
-        policy=None if args.untrained else args.policy, seed=args.seed,
-        max_sim_time=args.max_sim_time, learn=not args.no_learn, out=args.out,
-        meshcat=args.meshcat, html=args.html, progress=not args.quiet)
     try:
-        result = run_mission(options)
+        result = run_mission(options_of(args))
     except (ValueError, FileNotFoundError) as e:
         print(f"run_mission.py: error: {e}", file=sys.stderr)
         return 2

@@ -162,7 +162,6 @@ the machine of 2026-12-16; about a third of that on 2026-12-21's (``scripts/benc
 prints a machine reference).
 """
 
-import argparse
 import csv
 import io
 import json
@@ -170,8 +169,10 @@ import os
 import sys
 from pathlib import Path
 
+from diagrams.cli import REQUIRED, common, make_parser, positive_float
 from diagrams.mission_batch import run_jobs, write_atomic
-from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
+from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, mission_scenario, run_mission
+from diagrams.scenario import load_scenario
 from systems.mission_monitor import read_timeseries
 
 # Thesis Table 7: teleoperated time (s) and explored fraction per world (each fraction is one of
@@ -180,6 +181,8 @@ THESIS_TELEOP = {"world1": (432.0, 1.0), "world2": (526.0, 1.0), "world3": (920.
                  "world4": (1226.0, 0.925)}
 CONFIGS = {"1-auto": (1, "autonomous"), "1-semi": (1, "semi-autonomous"),
            "3-auto": (3, "autonomous")}
+# Each configuration's named scenario in diagrams/scenarios.yaml.
+SCENARIOS = {"1-auto": "Table7_1auto", "1-semi": "Table7_1semi", "3-auto": "Table7_3auto"}
 COLUMNS = ("world", "config", "seed", "robots", "mode", "explored_pct", "sim_time_s", "finished",
            "time_to_thesis_coverage_s", "thesis_teleop_time_s", "thesis_coverage_pct",
            "beats_teleop", "victims_found", "victims_total", "false_tags", "collisions",
@@ -189,8 +192,9 @@ COLUMNS = ("world", "config", "seed", "robots", "mode", "explored_pct", "sim_tim
 def run_one(world: str, config: str, policy, seed: int, max_sim_time: float, out: Path) -> dict:
     robots, mode = CONFIGS[config]
     folder = out / f"{world}_{config}"
-    result = run_mission(MissionOptions(world=world, robots=robots, mode=mode, policy=policy,
-                                        seed=seed, max_sim_time=max_sim_time, out=folder,
+    scenario = mission_scenario(load_scenario(scenario_name=SCENARIOS[config]), world=world,
+                                seed=seed, max_sim_time=max_sim_time)
+    result = run_mission(MissionOptions(scenario=scenario, policy=policy, out=folder,
                                         progress=False))
     m = result.metrics
     teleop_t, teleop_f = THESIS_TELEOP.get(world, (None, None))
@@ -314,23 +318,21 @@ def plot(rows: list[dict], out: Path) -> Path:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--worlds", nargs="+", default=list(THESIS_TELEOP))
-    p.add_argument("--configs", nargs="+", default=list(CONFIGS), choices=list(CONFIGS))
-    p.add_argument("--policy", type=Path, default=DEFAULT_POLICY)
-    p.add_argument("--seeds", "--seed", dest="seeds", type=int, nargs="+", default=[0],
-                   help="noise seeds (one or several; see the module docstring)")
-    p.add_argument("--max-sim-time", type=float, default=2500.0)
-    p.add_argument("--jobs", type=int, default=2)
-    p.add_argument("--out", type=Path, required=True)
+    p = make_parser(__doc__, parents=[common(world=list(THESIS_TELEOP), worlds=True, seeds=[0],
+                                             out=REQUIRED, quiet=True, jobs=2)])
+    p.add_argument("--configs", nargs="+", default=list(CONFIGS), choices=list(CONFIGS),
+                   help="Table 7 configurations (robots-mode; scenarios Table7_* of "
+                        "diagrams/scenarios.yaml)")
+    p.add_argument("--policy", type=Path, default=DEFAULT_POLICY,
+                   help="policy file of scripts/train_maxq.py")
+    p.add_argument("--max-sim-time", type=positive_float, default=2500.0, metavar="T",
+                   help="time limit per mission (simulated seconds)")
     args = p.parse_args(argv)
-    if len(set(args.seeds)) != len(args.seeds):
-        p.error(f"--seeds has a seed twice: {args.seeds}")
     many = len(args.seeds) > 1
     folders = {s: args.out / f"s{s}" if many else args.out for s in args.seeds}
     for folder in folders.values():
         folder.mkdir(parents=True, exist_ok=True)
-    jobs = [(w, c, s) for s in args.seeds for w in args.worlds for c in args.configs]
+    jobs = [(w, c, s) for s in args.seeds for w in args.world for c in args.configs]
     done = {}
 
     def tables(rows):
@@ -346,8 +348,8 @@ def main(argv=None) -> int:
         tables([done[j] for j in sorted(done)])
 
     ordered = run_jobs(run_one, [(w, c, args.policy, s, args.max_sim_time, folders[s])
-                                 for w, c, s in jobs], jobs=max(1, args.jobs), desc="table 7",
-                       on_result=partial)
+                                 for w, c, s in jobs], jobs=args.jobs, desc="table 7",
+                       progress=not args.quiet, on_result=partial)
     tables(ordered)
     wrote = []
     for s, folder in folders.items():

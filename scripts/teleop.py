@@ -38,9 +38,12 @@ import sys
 import time
 from pathlib import Path
 
-from diagrams.mission_runner import DEFAULT_POLICY, plot_explored, time_to_coverage
+from diagrams.cli import common, make_parser, positive_float
+from diagrams.mission_runner import (DEFAULT_POLICY, load_mission_learner, plot_explored,
+                                     time_to_coverage)
 from diagrams.rescue import resolve_world
-from diagrams.scenario import HEADINGS, RobotConfig, Scenario
+from diagrams.scenario import HEADINGS, RobotConfig, Scenario, with_control_mode
+from maxq.persistence import PolicyFileError
 from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
 from systems.teleop import TeleopConfig
 from worlds.spec import load_world_spec
@@ -50,31 +53,25 @@ STEP = 0.1  # s of simulated time between checks of the Finish button and the ti
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--world", default="world3",
-                   help="world name (world1..world4), spec stem in worlds/, or spec file")
-    p.add_argument("--robots", type=int, default=1,
-                   help="team size K: robots 1..K start on the plan's digits 1..K")
+    p = make_parser(__doc__, parents=[common(
+        world="world3", robots=1, seed=0, out=Path("out/teleop"), mode="teleoperated",
+        mode_choices=("teleoperated", "semi-autonomous"))])
     p.add_argument("--heading", default="east", choices=HEADINGS,
                    help="every robot's start heading")
-    p.add_argument("--out", default="out/teleop", help="directory for metrics.json etc.")
-    p.add_argument("--max-sim-time", type=float, default=1800.0,
+    p.add_argument("--max-sim-time", type=positive_float, default=1800.0, metavar="T",
                    help="time limit (in simulated seconds)")
-    p.add_argument("--seed", type=int, default=0, help="the scenario's random seed")
     p.add_argument("--no-wait", action="store_true",
                    help="start at once instead of waiting for a browser to connect")
-    p.add_argument("--mode", default="teleoperated", choices=("teleoperated", "semi-autonomous"),
-                   help="teleoperated: the person drives every robot; semi-autonomous: the "
-                        "MAXQ executive drives them and the person answers its help requests")
     p.add_argument("--policy", type=Path, default=None,
                    help="semi-autonomous: policy file of scripts/train_maxq.py (default: the "
                         "shipped policy); --untrained starts from empty tables")
     p.add_argument("--untrained", action="store_true", help="semi-autonomous: empty tables")
     p.add_argument("--no-point-clouds", action="store_true",
                    help="do not draw the robots' latest depth scans as point clouds")
-    p.add_argument("--realtime-rate", type=float, default=1.0,
+    p.add_argument("--realtime-rate", type=positive_float, default=1.0,
                    help="target real-time rate (1 = real time, as a person drives)")
+    p.epilog = ("--mode teleoperated: the person drives every robot; semi-autonomous: the MAXQ "
+                "executive drives them and the person answers its help requests")
     return p
 
 
@@ -89,9 +86,13 @@ def build_scenario(args) -> Scenario:
                          f"robot(s) {missing} (its plan has starts {sorted(spec.starts)})")
     if not args.max_sim_time > 0:
         raise ValueError(f"--max-sim-time must be > 0 (in s), got {args.max_sim_time}")
-    return Scenario(world=args.world, random_seed=args.seed,
-                    robots=[RobotConfig(number=k, heading=args.heading)
-                            for k in range(1, args.robots + 1)])
+    scenario = Scenario(world=args.world, random_seed=args.seed,
+                        robots=[RobotConfig(number=k, heading=args.heading)
+                                for k in range(1, args.robots + 1)],
+                        point_clouds=not args.no_point_clouds)
+    if args.mode == "semi-autonomous":
+        scenario = with_control_mode(scenario, args.mode)
+    return scenario
 
 
 def main(argv=None) -> dict:
@@ -101,27 +102,18 @@ def main(argv=None) -> dict:
     except ValueError as e:
         _parser().error(str(e))
     semi = args.mode == "semi-autonomous"
-    mission_kwargs = {}
+    learner = None
     if semi:
-        from diagrams.mission_runner import load_mission_learner
-        from maxq.domains.usar.task import TaskConfig
-        from systems.maxq_executive import MaxqExecutiveConfig
-
         policy = None if args.untrained else (args.policy or DEFAULT_POLICY)
         if policy is not None and not Path(policy).is_file():
             _parser().error(f"--policy {policy}: no such file (train one with "
                             "scripts/train_maxq.py, or pass --untrained)")
-        from maxq.persistence import PolicyFileError
-
         try:
             learner = load_mission_learner(policy, args.mode)
         except PolicyFileError as e:
             _parser().error(f"--policy: {e} (retrain it, or pass --untrained)")
-        mission_kwargs = dict(learner=learner,
-                              task=TaskConfig(control_mode=args.mode),
-                              executive=MaxqExecutiveConfig(control_mode=args.mode))
     teleop = MakeTeleopDiagram(scenario=scenario, teleop=TeleopConfig(initial_human=not semi),
-                               point_clouds=not args.no_point_clouds, **mission_kwargs)
+                               learner=learner)
     meshcat = teleop.meshcat
     meshcat.AddButton(FINISH)
     simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)

@@ -183,7 +183,7 @@ def test_main_runs_real_tiny_missions(ex, tmp_path, capsys, monkeypatch):
     out = tmp_path / "out"
     code = ex.main(["--out", str(out), "--worlds-structured", str(world),
                     "--worlds-unstructured", str(world), "--max-sim-time", "20", "--jobs", "1",
-                    "--seeds", "1", "--configs", "1-auto-struct", "1-semi-unstruct"])
+                    "--seeds", "0", "--configs", "1-auto-struct", "1-semi-unstruct"])
     assert code == 0
     data = json.loads((out / "experiments.json").read_text())
     assert [r["config"] for r in data["table"]] == ["1-auto-struct", "1-semi-unstruct"]
@@ -205,13 +205,13 @@ def test_main_runs_real_tiny_missions(ex, tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(ex, "run_trial", no_run)
     assert ex.main(["--out", str(out), "--worlds-structured", str(world), "--worlds-unstructured",
-                    str(world), "--resume", "--jobs", "1", "--seeds", "1", "--configs",
+                    str(world), "--resume", "--jobs", "1", "--seeds", "0", "--configs",
                     "1-auto-struct", "1-semi-unstruct"]) == 0
     assert json.loads((out / "experiments.json").read_text())["table"] == data["table"]
     # --summarize-only rebuilds the same tables from the missions' metrics.json files.
     (out / "experiments.json").unlink()
     assert ex.main(["--out", str(out), "--worlds-structured", str(world), "--worlds-unstructured",
-                    str(world), "--summarize-only", "--seeds", "1", "--configs",
+                    str(world), "--summarize-only", "--seeds", "0", "--configs",
                     "1-auto-struct", "1-semi-unstruct", "3-auto-struct"]) == 0
     rebuilt = json.loads((out / "experiments.json").read_text())
     assert rebuilt["trials"] == data["trials"] and rebuilt["table"] == data["table"]
@@ -222,7 +222,7 @@ def test_main_runs_real_tiny_missions(ex, tmp_path, capsys, monkeypatch):
 
 def test_main_rejects_bad_arguments(ex, tmp_path):
     with pytest.raises(SystemExit):
-        ex.main(["--out", str(tmp_path), "--seeds", "0"])
+        ex.main(["--out", str(tmp_path), "--seeds", "3-1"])
     with pytest.raises(SystemExit):
         ex.main(["--out", str(tmp_path), "--policy", str(tmp_path / "missing.npz")])
     with pytest.raises(SystemExit):

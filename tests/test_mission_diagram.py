@@ -248,7 +248,8 @@ def test_meshcat_draws_the_map_and_updates_only_changed_tiles(tmp_path_factory):
                                                  RobotConfig(number=2, heading="west")])
     meshcat = LocalMeshcat()
     assert meshcat.web_url().startswith(("http://localhost", "http://127.0.0.1"))
-    mission = MakeMissionDiagram(scenario=scenario, meshcat=meshcat, point_clouds=True)
+    scenario.point_clouds = True
+    mission = MakeMissionDiagram(scenario=scenario, meshcat=meshcat)
     assert mission.visualizer is not None and mission.meshcat is meshcat
     assert mission.visualizer.HasInputPort("robot2.depth_scan")
     simulator = MakeSimulator(rescue=mission, scenario=scenario)

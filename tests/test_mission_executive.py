@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from diagrams.mission_runner import MissionOptions, run_mission
+from diagrams.mission_runner import MissionOptions, mission_scenario, run_mission
 from systems.command_arbiter import AUTONOMY, decode_seq
 from systems.primitives import Primitive, Status
 from worlds.spec import parse_world_spec
@@ -51,10 +51,10 @@ def _world(tmp_path_factory, text) -> str:
     return str(path)
 
 
-def _run(world, out, **kwargs):
-    options = MissionOptions(world=world, out=out, progress=False,
-                             max_sim_time=kwargs.pop("max_sim_time", 400.0), **kwargs)
-    return run_mission(options)
+def _run(world, out, *, html=None, **kwargs):
+    scenario = mission_scenario(world=world, max_sim_time=kwargs.pop("max_sim_time", 400.0),
+                                **kwargs)
+    return run_mission(MissionOptions(scenario=scenario, out=out, progress=False, html=html))
 
 
 @pytest.fixture(scope="module")

@@ -77,7 +77,7 @@ def test_several_seeds_write_each_seed_and_the_summary(t7, tmp_path, monkeypatch
 
     monkeypatch.setattr(t7, "run_one", recorded)
     out = tmp_path / "t7"
-    assert t7.main(["--worlds", "world3", "world4", "--configs", "1-auto", "3-auto",
+    assert t7.main(["--world", "world3", "world4", "--configs", "1-auto", "3-auto",
                     "--seeds", "0", "1", "--jobs", "1", "--out", str(out)]) == 0
     for seed in (0, 1):
         with open(out / f"s{seed}" / "table7.csv", newline="") as f:
@@ -88,7 +88,7 @@ def test_several_seeds_write_each_seed_and_the_summary(t7, tmp_path, monkeypatch
     assert "at most 0.5 at 2 of 2 seeds" in (out / "table7_seeds.md").read_text()
     # One seed keeps the one-folder layout and writes no summary.
     one = tmp_path / "one"
-    assert t7.main(["--worlds", "world3", "--configs", "1-auto", "3-auto", "--seed", "0",
+    assert t7.main(["--world", "world3", "--configs", "1-auto", "3-auto", "--seeds", "0",
                     "--jobs", "1", "--out", str(one)]) == 0
     assert (one / "table7.csv").exists() and not (one / "table7_seeds.md").exists()
     with pytest.raises(SystemExit):

@@ -2,6 +2,7 @@
 hand-over (the operator takes the robot, drives it, hands it back), and the arbiter routing the
 robot's commands by source on the 3D P3AT."""
 
+import dataclasses
 import json
 import math
 
@@ -9,7 +10,8 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from diagrams.scenario import RobotConfig, Scenario
+from diagrams.mission_runner import load_mission_learner
+from diagrams.scenario import RobotConfig, Scenario, with_control_mode
 from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
 from systems.command_arbiter import (AUTONOMY, OPERATOR, HelpReason, decode_seq, encode_seq,
                                      help_request, request_pending, request_served)
@@ -98,15 +100,16 @@ class Rig:
 
 def _executive_kwargs(mode: str) -> dict:
     """MakeTeleopDiagram arguments of ``mode``: none for pure teleoperation; semi-autonomously
-    an untrained MaxqExecutive that the person serves as its operator."""
+    an untrained MaxqExecutive that the person serves as its operator (the scenario must be in
+    that mode: :func:`_in_mode`)."""
     if mode != "semi-autonomous":
         return {}
-    from diagrams.mission_runner import load_mission_learner
-    from maxq.domains.usar.task import TaskConfig
-    from systems.maxq_executive import MaxqExecutiveConfig
+    return dict(learner=load_mission_learner(None, mode))
 
-    return dict(learner=load_mission_learner(None, mode), task=TaskConfig(control_mode=mode),
-                executive=MaxqExecutiveConfig(control_mode=mode))
+
+def _in_mode(scenario, mode: str):
+    """``scenario`` with its executive and task in ``mode`` (unchanged when teleoperated)."""
+    return scenario if mode != "semi-autonomous" else with_control_mode(scenario, mode)
 
 def test_buttons_have_the_documented_keys():
     rig = Rig()
@@ -461,6 +464,7 @@ def test_person_is_the_operator_of_the_maxq_executive(tmp_path):
     path = tmp_path / f"{spec.name}.yaml"
     path.write_text(TELEOP_WORLD)
     scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east")])
+    scenario = _in_mode(scenario, "semi-autonomous")
     fake = FakeClicks()
     teleop = MakeTeleopDiagram(
         scenario=scenario, click_source=fake, teleop=TeleopConfig(initial_human=False),
@@ -528,6 +532,7 @@ def test_a_persons_tags_reach_the_team_map_and_are_scored(tmp_path, mode):
     path.write_text(TAG_WORLD)
     scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east"),
                                                  RobotConfig(number=2, heading="east")])
+    scenario = _in_mode(scenario, mode)
     fake = FakeClicks()
     kwargs = _executive_kwargs(mode)
     teleop = MakeTeleopDiagram(scenario=scenario, click_source=fake,
@@ -597,6 +602,7 @@ def test_a_help_request_of_the_executive_is_served_by_the_person_and_learned_fro
     path = tmp_path / "teleop_room2.yaml"
     path.write_text(ROOM_1X2)
     scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east")])
+    scenario = _in_mode(scenario, "semi-autonomous")
     fake = FakeClicks()
     teleop = MakeTeleopDiagram(
         scenario=scenario, click_source=fake, teleop=TeleopConfig(initial_human=False),
@@ -666,9 +672,10 @@ def test_map_tiles_grow_and_the_depth_scan_is_drawn(tmp_path, mode):
     path = tmp_path / f"{spec.name}.yaml"
     path.write_text(TELEOP_WORLD)
     scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east")])
+    scenario = dataclasses.replace(_in_mode(scenario, mode), point_clouds=True)
     fake = FakeClicks()
     kwargs = _executive_kwargs(mode)
-    teleop = MakeTeleopDiagram(scenario=scenario, click_source=fake, point_clouds=True,
+    teleop = MakeTeleopDiagram(scenario=scenario, click_source=fake,
                                teleop=TeleopConfig(initial_human=mode == "teleoperated"),
                                **kwargs)
     simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)

@@ -48,7 +48,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, run_mission
+from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, mission_scenario, run_mission
 from diagrams.rescue import AddRescuePlant
 from diagrams.scenario import Scenario
 
@@ -79,8 +79,9 @@ def plant_only_real_time_factor(scenario: Scenario | None = None,
 
 def run(out_dir) -> dict:
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    result = run_mission(MissionOptions(world=WORLD, robots=1, policy=DEFAULT_POLICY, seed=0,
-                                        max_sim_time=MAX_SIM_TIME, out=None, progress=False))
+    scenario = mission_scenario(world=WORLD, robots=1, seed=0, max_sim_time=MAX_SIM_TIME)
+    result = run_mission(MissionOptions(scenario=scenario, policy=DEFAULT_POLICY, out=None,
+                                        progress=False))
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     m = result.metrics
     sim = float(m["sim_time_s"])

@@ -1,0 +1,158 @@
+"""The command-line vocabulary every script in ``scripts/`` shares: one parent parser.
+
+Each option means the same in every script that takes it:
+
+* ``--world W [W ...]``: world names (world1..world4, a spec stem in ``worlds/``) or world-spec
+  files; a script that runs one world takes exactly one.
+* ``--seeds S [S ...]``: a list of seeds; each item a number or an inclusive range ``A-B``
+  (``--seeds 0-7`` is seeds 0 to 7, ``--seeds 0 3 5-6`` is 0, 3, 5, 6). ``--seed N`` is one seed.
+* ``--robots K`` (``K [K ...]`` where a script compares team sizes): team sizes 1..9.
+* ``--mode M`` (``M [M ...]`` where a script compares modes): ``autonomous`` or
+  ``semi-autonomous``.
+* ``--out DIR``: the output directory (created when missing).
+* ``--quiet``: no progress bars. ``--jobs N``: missions run at a time (processes).
+
+Use::
+
+    parser = make_parser(__doc__, parents=[common(out=None, seeds=[0], jobs=2)])
+    parser.add_argument("--policy", type=Path, default=DEFAULT_POLICY, help="policy file")
+    args = parser.parse_args(argv)
+
+:func:`make_parser` shows every default in ``--help``; a bad value is an argparse error naming
+the flag (``argument --seeds: ...``). Reads and writes nothing.
+"""
+
+import argparse
+import re
+from pathlib import Path
+
+from diagrams.rescue import resolve_world
+
+MODES = ("autonomous", "semi-autonomous")
+REQUIRED = object()  # a default meaning "the option must be given"
+_OMIT = object()
+
+
+def seed_items(text: str) -> list[int]:
+    """The seeds of one ``--seeds`` item: ``"3"`` -> [3], ``"0-7"`` -> [0, ..., 7]."""
+    first, sep, last = text.partition("-")
+    try:
+        low = int(first)
+        high = int(last) if sep else low
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a seed or a seed range (expected N or A-B, e.g. 3 or 0-7)")
+    if low < 0 or high < low:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: a seed range A-B needs 0 <= A <= B (e.g. 0-7)")
+    return list(range(low, high + 1))
+
+
+class _SeedList(argparse.Action):
+    """Flattens the items of ``--seeds`` (each a list of :func:`seed_items`) into one list."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        seeds = [s for item in values for s in item]
+        if len(set(seeds)) != len(seeds):
+            parser.error(f"argument {option_string}: a seed is given twice: {seeds}")
+        setattr(namespace, self.dest, seeds)
+
+
+def world_name(text: str) -> str:
+    """A ``--world`` item, checked to name a world (the name is returned unchanged)."""
+    try:
+        resolve_world(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e).removeprefix("Scenario.world: "))
+    return text
+
+
+def team_size(text: str) -> int:
+    """A ``--robots`` item: an integer 1..9."""
+    try:
+        k = int(text)
+    except ValueError:
+        k = 0
+    if not 1 <= k <= 9:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a team size (expected 1..9)")
+    return k
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1 (``--jobs``, counts)."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer >= 1")
+    return n
+
+
+def positive_float(text: str) -> float:
+    """A number > 0 (times in seconds)."""
+    try:
+        x = float(text)
+    except ValueError:
+        x = 0.0
+    if not x > 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number > 0")
+    return x
+
+
+def _add(p, flag: str, default, *, many: bool, **kwargs) -> None:
+    if default is _OMIT:
+        return
+    if default is REQUIRED:
+        kwargs["required"] = True
+    else:
+        kwargs["default"] = default
+    if many:
+        kwargs["nargs"] = "+"
+    p.add_argument(flag, **kwargs)
+
+
+def common(*, world=_OMIT, worlds: bool = False, seeds=_OMIT, seed=_OMIT, robots=_OMIT,
+           teams: bool = False, mode=_OMIT, modes: bool = False, mode_choices=MODES,
+           out=_OMIT, quiet: bool = False, jobs=_OMIT) -> argparse.ArgumentParser:
+    """A parent parser (``parents=[...]``) holding the shared options a script takes: each one
+    whose default is given (:data:`REQUIRED` makes it required; None is a default too).
+    ``worlds`` / ``teams`` / ``modes``: ``--world`` / ``--robots`` / ``--mode`` take one or more
+    values (a list) instead of one. ``quiet``: add ``--quiet``."""
+    p = argparse.ArgumentParser(add_help=False)
+    _add(p, "--world", world, many=worlds, type=world_name, metavar="WORLD",
+         help="world name (world1..world4, a spec stem in worlds/) or world-spec file"
+              + ("s" if worlds else ""))
+    _add(p, "--seeds", seeds, many=True, type=seed_items, action=_SeedList, metavar="SEED",
+         help="seeds: numbers and inclusive ranges A-B (e.g. 0-7, or 0 3 5-6)")
+    _add(p, "--seed", seed, many=False, type=int, help="the random seed")
+    _add(p, "--robots", robots, many=teams, type=team_size, metavar="K",
+         help="team size" + ("s" if teams else "") + ": robots 1..K start on the world's "
+              "start cells 1..K")
+    _add(p, "--mode", mode, many=modes, choices=mode_choices,
+         help="control mode" + ("s" if modes else ""))
+    _add(p, "--out", out, many=False, type=Path, metavar="DIR", help="output directory")
+    if quiet:
+        p.add_argument("--quiet", action="store_true", help="no progress bars")
+    _add(p, "--jobs", jobs, many=False, type=positive_int, metavar="N",
+         help="missions run at a time (processes)")
+    return p
+
+
+def plain(text: str) -> str:
+    """``text`` without reST roles and literals (``:func:`x``` -> x, ````x```` -> x)."""
+    return re.sub(r"`+([^`]*)`+", r"\1", re.sub(r":[a-z]+:(?=`)", "", text))
+
+
+def make_parser(doc: str, *, parents=()) -> argparse.ArgumentParser:
+    """A script's parser: the first line of its docstring ``doc`` (reST markup removed) as the
+    description, every default shown in ``--help``. An option whose default is
+    ``argparse.SUPPRESS`` (a shorthand that only overrides when given) shows none."""
+    line = (doc or "").strip().splitlines()[0] if (doc or "").strip() else ""
+    return argparse.ArgumentParser(description=plain(line),
+                                   parents=list(parents),
+                                   formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+
+
+__all__ = ["MODES", "REQUIRED", "common", "make_parser", "plain", "positive_float", "positive_int",
+           "seed_items", "team_size", "world_name"]
