@@ -100,9 +100,10 @@ def positive_float(text: str) -> float:
     return x
 
 
-def _add(p, flag: str, default, *, many: bool, **kwargs) -> None:
+def _add(p, flag: str, default, *, many: bool, helps: dict, **kwargs) -> None:
     if default is _OMIT:
         return
+    kwargs["help"] = helps.get(flag, kwargs["help"])
     if default is REQUIRED:
         kwargs["required"] = True
     else:
@@ -114,27 +115,31 @@ def _add(p, flag: str, default, *, many: bool, **kwargs) -> None:
 
 def common(*, world=_OMIT, worlds: bool = False, seeds=_OMIT, seed=_OMIT, robots=_OMIT,
            teams: bool = False, mode=_OMIT, modes: bool = False, mode_choices=MODES,
-           out=_OMIT, quiet: bool = False, jobs=_OMIT) -> argparse.ArgumentParser:
+           out=_OMIT, quiet: bool = False, jobs=_OMIT,
+           helps: dict | None = None) -> argparse.ArgumentParser:
     """A parent parser (``parents=[...]``) holding the shared options a script takes: each one
     whose default is given (:data:`REQUIRED` makes it required; None is a default too).
     ``worlds`` / ``teams`` / ``modes``: ``--world`` / ``--robots`` / ``--mode`` take one or more
-    values (a list) instead of one. ``quiet``: add ``--quiet``."""
+    values (a list) instead of one. ``quiet``: add ``--quiet``. ``helps``: flag -> the help
+    text of that option in this script (e.g. what ``--seed`` seeds)."""
+    helps = helps or {}
     p = argparse.ArgumentParser(add_help=False)
-    _add(p, "--world", world, many=worlds, type=world_name, metavar="WORLD",
+    _add(p, "--world", world, many=worlds, helps=helps, type=world_name, metavar="WORLD",
          help="world name (world1..world4, a spec stem in worlds/) or world-spec file"
               + ("s" if worlds else ""))
-    _add(p, "--seeds", seeds, many=True, type=seed_items, action=_SeedList, metavar="SEED",
+    _add(p, "--seeds", seeds, many=True, helps=helps, type=seed_items, action=_SeedList, metavar="SEED",
          help="seeds: numbers and inclusive ranges A-B (e.g. 0-7, or 0 3 5-6)")
-    _add(p, "--seed", seed, many=False, type=int, help="the random seed")
-    _add(p, "--robots", robots, many=teams, type=team_size, metavar="K",
+    _add(p, "--seed", seed, many=False, helps=helps, type=int, help="the random seed")
+    _add(p, "--robots", robots, many=teams, helps=helps, type=team_size, metavar="K",
          help="team size" + ("s" if teams else "") + ": robots 1..K start on the world's "
               "start cells 1..K")
-    _add(p, "--mode", mode, many=modes, choices=mode_choices,
-         help="control mode" + ("s" if modes else ""))
-    _add(p, "--out", out, many=False, type=Path, metavar="DIR", help="output directory")
+    _add(p, "--mode", mode, many=modes, helps=helps, choices=mode_choices, metavar="MODE",
+         help="control mode" + ("s" if modes else "") + ": " + " or ".join(mode_choices))
+    _add(p, "--out", out, many=False, helps=helps, type=Path, metavar="DIR",
+         help="output directory")
     if quiet:
         p.add_argument("--quiet", action="store_true", help="no progress bars")
-    _add(p, "--jobs", jobs, many=False, type=positive_int, metavar="N",
+    _add(p, "--jobs", jobs, many=False, helps=helps, type=positive_int, metavar="N",
          help="missions run at a time (processes)")
     return p
 
@@ -144,6 +149,17 @@ def plain(text: str) -> str:
     return re.sub(r"`+([^`]*)`+", r"\1", re.sub(r":[a-z]+:(?=`)", "", text))
 
 
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows a default only where there is one to show (not for required options, flags or
+    options without a default)."""
+
+    def _get_help_string(self, action):
+        if (action.required or any(action.default is x for x in (None, False, argparse.SUPPRESS))
+                or "%(default)" in (action.help or "")):
+            return action.help
+        return super()._get_help_string(action)
+
+
 def make_parser(doc: str, *, parents=()) -> argparse.ArgumentParser:
     """A script's parser: the first line of its docstring ``doc`` (reST markup removed) as the
     description, every default shown in ``--help``. An option whose default is
@@ -151,7 +167,7 @@ def make_parser(doc: str, *, parents=()) -> argparse.ArgumentParser:
     line = (doc or "").strip().splitlines()[0] if (doc or "").strip() else ""
     return argparse.ArgumentParser(description=plain(line),
                                    parents=list(parents),
-                                   formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                   formatter_class=_HelpFormatter)
 
 
 __all__ = ["MODES", "REQUIRED", "common", "make_parser", "plain", "positive_float", "positive_int",

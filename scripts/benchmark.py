@@ -11,7 +11,6 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import json
 import os
@@ -20,6 +19,8 @@ import platform
 import sys
 import time
 from pathlib import Path
+
+from diagrams.cli import REQUIRED, common, make_parser
 
 HERE = Path(__file__).resolve().parent
 FORMAT_VERSION = 1
@@ -46,9 +47,9 @@ def python_reference_s(repeats: int = 3) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
-    parser.add_argument("--only", default="", help="comma-separated sections (default: all)")
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED)])
+    parser.add_argument("--only", default="", help="comma-separated sections (empty: all of "
+                        + ", ".join(available_sections()) + ")")
     args = parser.parse_args(argv)
     sections = available_sections()
     chosen = [s for s in args.only.split(",") if s] or sections

@@ -16,7 +16,6 @@ Writes ``durations.json`` (per kind: n, mean, min, max, the samples) and prints 
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
@@ -26,6 +25,7 @@ import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
+from diagrams.cli import REQUIRED, common, make_parser  # noqa: E402
 from diagrams.driver import PrimitiveDriver  # noqa: E402
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator  # noqa: E402
 from diagrams.scenario import load_scenario  # noqa: E402
@@ -129,9 +129,7 @@ def measure(world: str = "world3", senses: bool = True) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=pathlib.Path, required=True)
-    ap.add_argument("--world", default="world3")
+    ap = make_parser(__doc__, parents=[common(out=REQUIRED, world="world3")])
     ap.add_argument("--no-senses", action="store_true", help="drive without the sensors")
     args = ap.parse_args(argv)
     result = measure(args.world, senses=not args.no_senses)

@@ -15,7 +15,6 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
 import math
@@ -27,6 +26,7 @@ import numpy as np
 import yaml
 from tqdm import tqdm
 
+from diagrams.cli import REQUIRED, common, make_parser
 from systems.ins import InsConfig
 from systems.scan_assembler import KinematicScanRig, PoseError
 from systems.terrain_categorizer import (
@@ -61,14 +61,14 @@ floor: |
 """)
 
 
-def survey(seeds: int, *, thresholds: TerrainThresholds | None = None, rng_seed: int = 0,
+def survey(seeds, *, thresholds: TerrainThresholds | None = None, rng_seed: int = 0,
            progress: bool = True) -> list[dict]:
     """Features of every neighbour cell of every calibration scan."""
     thresholds = thresholds or TerrainThresholds()
     ins = InsConfig()
     rng = np.random.default_rng(rng_seed)
     rows = []
-    jobs = [(ch, seed) for ch in CELL_KINDS for seed in range(seeds)]
+    jobs = [(ch, seed) for ch in CELL_KINDS for seed in seeds]
     for ch, seed in tqdm(jobs, desc="calibration scans", disable=not progress):
         spec = kind_world(ch)
         rig = KinematicScanRig(spec, seed=seed)
@@ -142,12 +142,8 @@ def write_csv(path: Path, rows: list[dict], fields) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
-    parser.add_argument("--seeds", type=int, default=5, help="object layouts per kind")
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(5)))])
     args = parser.parse_args(argv)
-    if args.seeds < 1:
-        parser.error("--seeds must be >= 1")
     args.out.mkdir(parents=True, exist_ok=True)
     rows = survey(args.seeds)
     write_csv(args.out / "terrain_features.csv", rows, FEATURES)

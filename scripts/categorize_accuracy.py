@@ -21,7 +21,6 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
@@ -31,6 +30,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from diagrams.cli import REQUIRED, common, make_parser
 from systems.ins import InsConfig
 from systems.scan_assembler import KinematicScanRig, PoseError
 from systems.terrain_categorizer import UNKNOWN, CategorizerConfig, TerrainThresholds, \
@@ -63,7 +63,7 @@ def _add_victim_sensor(builder, plant, scene_graph, robot, renderer):
                            model_instance=robot, renderer_name=renderer, seed=0, stream=1)
 
 
-def evaluate(*, seeds: int = 3, travel: float = 20.0, turn: float = 4 * math.pi,
+def evaluate(*, seeds=(0, 1, 2), travel: float = 20.0, turn: float = 4 * math.pi,
              victim_certainty: float = 0.7, spec_text: str = ACCURACY_WORLD,
              progress: bool = True) -> dict:
     """Scans every open cell of the world for each layout seed; returns counts and accuracy."""
@@ -73,7 +73,7 @@ def evaluate(*, seeds: int = 3, travel: float = 20.0, turn: float = 4 * math.pi,
     thresholds = TerrainThresholds()
     confusion = np.zeros((len(CLASSES), len(CLASSES) + 1), dtype=int)  # last column: unknown
     positions = [c for c in spec.cells() if spec.terrain(*c) == Terrain.OPEN]
-    jobs = [(seed, cell) for seed in range(seeds) for cell in positions]
+    jobs = [(seed, cell) for seed in seeds for cell in positions]
     rigs = {}
     for seed, cell in tqdm(jobs, desc="scans", disable=not progress):
         if seed not in rigs:
@@ -93,13 +93,13 @@ def evaluate(*, seeds: int = 3, travel: float = 20.0, turn: float = 4 * math.pi,
             truth = spec.terrain(f.row, f.col)
             label = Terrain.VICTIM if (f.row, f.col) in victims else f.terrain
             confusion[int(truth), len(CLASSES) if label == UNKNOWN else int(label)] += 1
-    result = _summary(confusion, seeds=seeds, travel_m=travel, turn_rad=turn,
+    result = _summary(confusion, seeds=list(seeds), travel_m=travel, turn_rad=turn,
                       victim_certainty=victim_certainty, scan_positions=len(jobs))
     result["mode"] = "kinematic"
     return result
 
 
-def evaluate_physics(*, seeds: int = 1, spec_text: str = ACCURACY_WORLD,
+def evaluate_physics(*, seeds=(0,), spec_text: str = ACCURACY_WORLD,
                      progress: bool = True) -> dict:
     """Like :func:`evaluate`, each scan through the physics SCAN primitive and the real INS."""
     import importlib.util
@@ -113,7 +113,7 @@ def evaluate_physics(*, seeds: int = 1, spec_text: str = ACCURACY_WORLD,
     thresholds = TerrainThresholds()
     confusion = np.zeros((len(CLASSES), len(CLASSES) + 1), dtype=int)
     positions = [c for c in spec.cells() if spec.terrain(*c) == Terrain.OPEN]
-    jobs = [(seed, cell) for seed in range(seeds) for cell in positions]
+    jobs = [(seed, cell) for seed in seeds for cell in positions]
     durations = []
     for seed, cell in tqdm(jobs, desc="physics scans", disable=not progress):
         rng = np.random.default_rng([seed, cell[0], cell[1]])
@@ -132,7 +132,7 @@ def evaluate_physics(*, seeds: int = 1, spec_text: str = ACCURACY_WORLD,
             if truth == Terrain.VICTIM and label == Terrain.NON_CLIMBABLE:
                 label = Terrain.VICTIM  # terrain only: a lying person is non-climbable
             confusion[int(truth), len(CLASSES) if label == UNKNOWN else int(label)] += 1
-    result = _summary(confusion, seeds=seeds, scan_positions=len(jobs))
+    result = _summary(confusion, seeds=list(seeds), scan_positions=len(jobs))
     result.update({"mode": "physics", "mean_scan_sweep_s": float(np.mean(durations))})
     return result
 
@@ -174,9 +174,7 @@ def _victim_cells(rig, cell, error: PoseError, certainty: float) -> set:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
-    parser.add_argument("--seeds", type=int, default=3, help="object layouts (world seeds)")
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(3)))])
     parser.add_argument("--travel", type=float, default=20.0,
                         help="metres travelled before each scan (sets the INS error)")
     parser.add_argument("--turn", type=float, default=4 * math.pi,
@@ -186,8 +184,8 @@ def main(argv=None) -> int:
     parser.add_argument("--physics", action="store_true",
                         help="scan through the physics SCAN primitive and the real INS")
     args = parser.parse_args(argv)
-    if args.seeds < 1 or args.travel < 0 or args.turn < 0:
-        parser.error("--seeds must be >= 1 and --travel, --turn >= 0")
+    if args.travel < 0 or args.turn < 0:
+        parser.error("--travel and --turn must be >= 0")
     args.out.mkdir(parents=True, exist_ok=True)
     if args.physics:
         result = evaluate_physics(seeds=args.seeds)

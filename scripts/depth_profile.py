@@ -21,7 +21,6 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
@@ -32,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from diagrams.cli import REQUIRED, common, make_parser
+from diagrams.rescue import resolve_world
 from systems.range_scanner import SCANNER_DIRECTIONS, RangeScannerConfig
 from worlds.spec import WorldSpec, load_world_spec, parse_world_spec
 
@@ -158,17 +159,16 @@ def write_png(path: Path, image: np.ndarray, max_range: float, title: str) -> No
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
-    parser.add_argument("--world", default=None,
-                        help="world spec (named world or .yaml); default: the pillar room")
+    parser = make_parser(__doc__, parents=[common(
+        out=REQUIRED, world=None, seed=0,
+        helps={"--world": "world name or world-spec file (default: the pillar room)",
+               "--seed": "noise and layout seed"})])
     parser.add_argument("--heading", default="east", choices=HEADINGS,
                         help="direction robot 1 faces while scanning")
     parser.add_argument("--direction", default="front", choices=SCANNER_DIRECTIONS,
                         help="scanner whose image is written")
-    parser.add_argument("--seed", type=int, default=0, help="noise and layout seed")
     args = parser.parse_args(argv)
-    spec = pillar_world() if args.world is None else load_world_spec(args.world)
+    spec = pillar_world() if args.world is None else load_world_spec(resolve_world(args.world))
     yaw = HEADINGS.index(args.heading) * math.pi / 2
     yaw = math.atan2(math.sin(yaw), math.cos(yaw))
     args.out.mkdir(parents=True, exist_ok=True)

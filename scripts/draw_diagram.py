@@ -8,7 +8,6 @@ Usage:
 larger depths expand nested diagrams. Needs Graphviz's ``dot`` (Debian package ``graphviz``).
 """
 
-import argparse
 import os
 import shutil
 import sys
@@ -16,6 +15,7 @@ from pathlib import Path
 
 import pydot
 
+from diagrams.cli import REQUIRED, common, make_parser
 from diagrams.rescue import MakeRescueDiagram
 from diagrams.scenario import load_scenario
 
@@ -37,12 +37,11 @@ def draw(diagram, out_dir: Path, *, max_depth: int = 1) -> tuple[Path, Path]:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED)])
     parser.add_argument("--max-depth", type=int, default=1,
-                        help="depth of nested diagrams to expand (default 1)")
+                        help="depth of nested diagrams to expand")
     parser.add_argument("--scenario", default="Defaults",
-                        help="scenario name in diagrams/scenarios.yaml (default Defaults)")
+                        help="scenario name in diagrams/scenarios.yaml")
     parser.add_argument("--scenario-text", default="{}", help="YAML overrides of the scenario")
     args = parser.parse_args(argv)
     if args.max_depth < 0:

@@ -6,24 +6,23 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import sys
-from pathlib import Path
 
+from diagrams.cli import REQUIRED, common, make_parser
 from maxq.domains.usar.hierarchy import build_hierarchy, draw_hierarchy
-from maxq.domains.usar.task import CONTROL_MODES
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", type=Path, required=True, help=".png, .svg or .dot")
-    p.add_argument("--control-mode", default="semi-autonomous", choices=CONTROL_MODES)
+    p = make_parser(__doc__, parents=[common(mode="semi-autonomous", out=REQUIRED)])
+    p.add_argument("--format", default="png", choices=("png", "svg", "dot"),
+                   help="file format of DIR/usar_hierarchy.FORMAT")
     args = p.parse_args(argv)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    h = build_hierarchy(args.control_mode)
-    draw_hierarchy(h, args.out)
+    args.out.mkdir(parents=True, exist_ok=True)
+    path = args.out / f"usar_hierarchy.{args.format}"
+    h = build_hierarchy(args.mode)
+    draw_hierarchy(h, path)
     print(h.describe())
-    print(f"wrote {args.out}")
+    print(f"wrote {path}")
     return 0
 
 

@@ -24,7 +24,6 @@ turning wheel speed of each run (Table 4 uses 0.3 rad/s for both; 0.3 rad/s take
 minutes per run).
 """
 
-import argparse
 import csv
 import io
 import math
@@ -34,8 +33,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+from pydrake.common.yaml import yaml_load_typed
 from tqdm import tqdm
 
+from diagrams.cli import REQUIRED, common, make_parser
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
 from diagrams.scenario import Scenario, load_scenario
@@ -278,22 +279,18 @@ def print_summary(s: dict, label: str = "") -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED, quiet=True)])
     parser.add_argument("--speeds", default="",
                         help="comma-separated wheel speeds (rad/s) to compare, e.g. 0.3,1.5,3")
     parser.add_argument("--scenario", default="Fig13",
-                        help="scenario name in diagrams/scenarios.yaml (default Fig13; "
-                             "Fig13Thesis uses Table 4's 0.3 rad/s)")
+                        help="scenario name in diagrams/scenarios.yaml (Fig13Thesis uses "
+                             "Table 4's 0.3 rad/s)")
     parser.add_argument("--scenario-text", default="{}",
                         help="YAML overrides of the scenario, e.g. '{random_seed: 3}'")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
     args = parser.parse_args(argv)
-    from pydrake.common.yaml import yaml_load_typed
-
     base = load_scenario(scenario_name=args.scenario, scenario_text=args.scenario_text)
     if not args.speeds:
-        s = experiment(base, args.out, progress=not args.no_progress)
+        s = experiment(base, args.out, progress=not args.quiet)
         print_summary(s)
         print(f"wrote {args.out / 'error_convergence.csv'} and "
               f"{args.out / 'error_convergence.png'}")
@@ -310,7 +307,7 @@ def main(argv=None) -> int:
     for v in speeds:
         scenario = yaml_load_typed(
             data=f"{{move: {{forward_speed: {v!r}, rotate_speed: {v!r}}}}}", defaults=base)
-        s = experiment(scenario, args.out / f"speed_{v:g}", progress=not args.no_progress)
+        s = experiment(scenario, args.out / f"speed_{v:g}", progress=not args.quiet)
         print_summary(s, label=f"[{v:g} rad/s] ")
         writer.writerow([v, s["flat_mean_position_error_m"], s["rubble_peak_position_error_m"],
                          s["max_position_error_m"],

@@ -18,17 +18,17 @@ a tag (default the hierarchy's high certainty, 3; see :mod:`maxq.domains.usar.ba
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
+from diagrams.cli import REQUIRED, common, make_parser, positive_int
+from diagrams.rescue import resolve_world
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.baselines import GreedyFrontier
 from maxq.domains.usar.domain import DomainConfig
-from maxq.domains.usar.task import CONTROL_MODES
 from worlds.spec import load_world_spec
 
 
@@ -63,21 +63,22 @@ def plot_learning_curves(path: Path, files: list[Path], k: int = 25) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = make_parser(__doc__, parents=[common(
+        world=None, worlds=True, seed=0, robots=[1], teams=True,
+        helps={"--seed": "seed of the held-out maps and of the missions"},
+        mode=["semi-autonomous", "autonomous"], modes=True, out=REQUIRED)])
     p.add_argument("--policy", type=Path, help="MAXQ policy file (for maxq, maxq-frozen)")
     p.add_argument("--flat-policy", type=Path, help="flat-Q policy file (for flat-q)")
-    p.add_argument("--maps", type=int, default=100, help="held-out random maps")
-    p.add_argument("--world", nargs="*", default=[], help="world names or spec files instead")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--methods", nargs="+", default=None, choices=E.METHODS)
-    p.add_argument("--control-modes", nargs="+", default=["semi-autonomous", "autonomous"],
-                   choices=CONTROL_MODES)
-    p.add_argument("--robots", nargs="+", type=int, default=[1])
-    p.add_argument("--repeats", type=int, default=1, help="missions per world spec")
-    p.add_argument("--stuck-probability", type=float, default=DomainConfig().stuck_probability)
+    p.add_argument("--maps", type=positive_int, default=100,
+                   help="held-out random maps (made from --seed), unless --world is given")
+    p.add_argument("--methods", nargs="+", default=None, choices=E.METHODS,
+                   help="methods to compare (default: those whose policy files are given, and "
+                        "frontier)")
+    p.add_argument("--repeats", type=positive_int, default=1, help="missions per --world spec")
+    p.add_argument("--stuck-probability", type=float, default=DomainConfig().stuck_probability,
+                   help="chance that a move leaves the robot stuck (cell-level domain)")
     p.add_argument("--frontier-tag-llr", type=float, default=GreedyFrontier().tag_llr,
                    help="log-likelihood ratio from which the frontier baseline tags a candidate")
-    p.add_argument("--out", type=Path, required=True)
     p.add_argument("--curves", nargs="*", type=Path, default=[],
                    help="training curves (<policy>.curve.csv) to plot side by side")
     args = p.parse_args(argv)
@@ -89,7 +90,8 @@ def main(argv: list[str] | None = None) -> int:
     if "flat-q" in methods and not args.flat_policy:
         p.error("--flat-policy is needed for flat-q")
     if args.world:
-        scenes = [load_world_spec(w) for w in args.world for _ in range(args.repeats)]
+        scenes = [load_world_spec(resolve_world(w)) for w in args.world
+                  for _ in range(args.repeats)]
     else:
         scenes = E.held_out_scenes(args.maps, args.seed, robots=max(args.robots))
     dc = DomainConfig(stuck_probability=args.stuck_probability)
@@ -101,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
                                    "paired": {}}
     frontier = GreedyFrontier(tag_llr=args.frontier_tag_llr)
     batches = {}
-    for mode in args.control_modes:
+    for mode in args.mode:
         learners = {}
         for m in methods:
             if m.startswith("maxq"):
@@ -147,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     E._write_csv(args.out / "missions.csv", rows)
     E.write_json(args.out / "summary.json", summary)
     # Coverage plots: per control mode and team size, all methods.
-    for mode in args.control_modes:
+    for mode in args.mode:
         for robots in args.robots:
             keys = [k for k in logs if k.endswith(f"/{mode}/{robots}")]
             if not keys:
@@ -160,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
                             xlabel="mission time (s)",
                             title=f"{mode}, {robots} robot(s), {len(scenes)} missions")
     if len(args.robots) > 1:
-        for mode in args.control_modes:
+        for mode in args.mode:
             for m in methods:
                 keys = [f"{m}/{mode}/{r}" for r in args.robots if f"{m}/{mode}/{r}" in logs]
                 if len(keys) < 2:

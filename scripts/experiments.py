@@ -94,7 +94,6 @@ Under the old rule this run's incapacitations are 2 against 2 (the semi claim wo
 
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
 import io

@@ -9,25 +9,25 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import sys
 
+from diagrams.cli import common, make_parser
 from worlds.sdf import WorldSdf, checked_in_sdf_path, write_world_sdf
 from worlds.spec import NAMED_WORLDS, load_world_spec
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("worlds", nargs="*", default=list(NAMED_WORLDS),
-                        help=f"worlds to regenerate (default: all of {', '.join(NAMED_WORLDS)})")
+    parser = make_parser(__doc__, parents=[common(
+        world=list(NAMED_WORLDS), worlds=True,
+        helps={"--world": "named worlds to regenerate"})])
     parser.add_argument("--check", action="store_true",
                         help="write nothing; exit 1 if a checked-in SDF is out of date")
     args = parser.parse_args(argv)
-    unknown = [w for w in args.worlds if w not in NAMED_WORLDS]
+    unknown = [w for w in args.world if w not in NAMED_WORLDS]
     if unknown:
         parser.error(f"unknown world(s) {unknown}; valid: {', '.join(NAMED_WORLDS)}")
     stale = []
-    for name in args.worlds:
+    for name in args.world:
         spec = load_world_spec(name)
         path = checked_in_sdf_path(name)
         text = WorldSdf(spec, seed=0)

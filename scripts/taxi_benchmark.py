@@ -19,7 +19,6 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import json
@@ -31,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from diagrams.cli import REQUIRED, common, make_parser, positive_int
 from maxq.domains import taxi
 from maxq.flat_q import FlatQLearner
 from maxq.maxq_q import MaxqLearner
@@ -136,12 +136,12 @@ def plot(out: Path, rows: list[dict], optimum: float, title: str) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(5)))])
     parser.add_argument("--fuel", action="store_true", help="the fuel Taxi (section 2.2.2)")
-    parser.add_argument("--seeds", type=int, default=5, help="seeds per method (default 5)")
-    parser.add_argument("--steps", type=int, default=None, help="primitive steps per run")
-    parser.add_argument("--eval-every", type=int, default=None, help="evaluation period (steps)")
+    parser.add_argument("--steps", type=positive_int, default=None,
+                        help="primitive steps per run (default: by --fuel)")
+    parser.add_argument("--eval-every", type=positive_int, default=None,
+                        help="evaluation period in steps (default: by --fuel)")
     parser.add_argument("--methods", default=",".join(METHODS),
                         help=f"comma-separated subset of {','.join(METHODS)}")
     args = parser.parse_args(argv)
@@ -149,8 +149,6 @@ def main(argv: list[str] | None = None) -> int:
     bad = sorted(set(methods) - set(METHODS))
     if bad:
         parser.error(f"unknown method(s) {bad}; valid: {', '.join(METHODS)}")
-    if args.seeds < 1:
-        parser.error("--seeds must be >= 1")
     steps = args.steps or DEFAULT_STEPS[args.fuel]
     every = args.eval_every or DEFAULT_EVAL_EVERY[args.fuel]
     args.out.mkdir(parents=True, exist_ok=True)
@@ -167,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
         "config": {k: (list(v) if isinstance(v, tuple) else v)
                    for k, v in vars(config).items()},
         "n_start_states": len(mdp.model.start_states),
-        "steps_per_run": steps, "eval_every_steps": every, "seeds": list(range(args.seeds)),
+        "steps_per_run": steps, "eval_every_steps": every, "seeds": args.seeds,
         "optimal_mean_return": optimum,
         "optimal_policy": optimal_reward_per_step(mdp.model, solution),
         "methods": {},
@@ -175,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     t_start = time.perf_counter()
     for method in methods:
         per_seed = []
-        for seed in range(args.seeds):
+        for seed in args.seeds:
             learner = make_learner(method, config, mdp)
             curve = train(learner, mdp, RandomStream(seed), max_steps=steps, evaluator=evaluator,
                           eval_every_steps=every, progress=True, label=f"{method} seed {seed}")

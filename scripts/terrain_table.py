@@ -90,7 +90,6 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
 import math
@@ -100,6 +99,7 @@ from pathlib import Path
 
 import numpy as np
 
+from diagrams.cli import REQUIRED, common, make_parser
 from systems.scan_assembler import KinematicScanRig
 from systems.terrain_categorizer import (
     CategorizerConfig,
@@ -195,12 +195,12 @@ def measure(seed: int = 0, thresholds: TerrainThresholds | None = None, *,
     return rows
 
 
-def measure_mean(seeds: int, thresholds: TerrainThresholds | None = None, *,
+def measure_mean(seeds, thresholds: TerrainThresholds | None = None, *,
                  config: CategorizerConfig | None = None) -> list[dict]:
     """Like :func:`measure`, every number averaged over layout seeds 0..seeds-1, except the
     slope, tan(mean tilt) (a mean of tangents would be ruled by the most nearly vertical seed);
     the class is the most frequent one."""
-    return mean_rows([measure(seed, thresholds, config=config) for seed in range(seeds)])
+    return mean_rows([measure(seed, thresholds, config=config) for seed in seeds])
 
 
 def mean_rows(per_seed: list[list[dict]]) -> list[dict]:
@@ -242,7 +242,7 @@ def check_orderings(rows: list[dict]) -> list[tuple[str, bool]]:
     ]
 
 
-def compare_fits(seeds: int) -> list[dict]:
+def compare_fits(seeds) -> list[dict]:
     """Table 5 measured with every plane fit of :data:`FITS`: one row per (fit, terrain), with
     the number of the thesis's orderings (of :func:`check_orderings`) that hold for that fit."""
     out = []
@@ -266,17 +266,12 @@ def _write_csv(path: Path, rows: list[dict], fields) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
-    parser.add_argument("--seeds", type=int, default=1,
-                        help="average over this many object layouts (seeds 0..N-1)")
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=[0])])
     parser.add_argument("--compare-fits", action="store_true",
                         help="also measure the table with the other plane fits of FITS")
     args = parser.parse_args(argv)
-    if args.seeds < 1:
-        parser.error("--seeds must be >= 1")
     args.out.mkdir(parents=True, exist_ok=True)
-    per_seed = [measure(seed) for seed in range(args.seeds)]
+    per_seed = [measure(seed) for seed in args.seeds]
     rows = mean_rows(per_seed)
     _write_csv(args.out / "terrain_table.csv", rows, FIELDS)
     side = [{"terrain": r["terrain"], "slope_B": r["slope_B"], "slope": r["slope"],
@@ -293,10 +288,10 @@ def main(argv=None) -> int:
                      f"{r['thesis_roughness']:.2f} | {r['mean_residual']:.4f} | {r['class']} |")
     checks = check_orderings(rows)
     seed_checks = [dict(check_orderings(r)) for r in per_seed]
-    lines += ["", f"Thesis orderings (mean of {args.seeds} layout seeds; in brackets, for how "
+    lines += ["", f"Thesis orderings (mean of {len(args.seeds)} layout seeds; in brackets, for how "
               f"many single seeds):"]
     lines += [f"- {'holds' if ok else 'FAILS'}: {name} "
-              f"[{sum(c[name] for c in seed_checks)}/{args.seeds}]" for name, ok in checks]
+              f"[{sum(c[name] for c in seed_checks)}/{len(args.seeds)}]" for name, ok in checks]
     if args.compare_fits:
         comparison = compare_fits(args.seeds)
         _write_csv(args.out / "terrain_fit_comparison.csv", comparison, comparison[0].keys())

@@ -14,15 +14,14 @@ bit-identically), the learning curve ``<out>.curve.csv`` and its plot ``<out>.cu
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from diagrams.cli import REQUIRED, common, make_parser, positive_int
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.domain import DomainConfig
-from maxq.domains.usar.task import CONTROL_MODES
 
 
 def plot_curve(path: Path, curve: list[dict], label: str) -> None:
@@ -48,31 +47,39 @@ def plot_curve(path: Path, curve: list[dict], label: str) -> None:
     plt.close(fig)
 
 
+def policy_path(out: Path, method: str) -> Path:
+    """The policy file of ``method`` in directory ``out``: ``usar_maxq.npz``, ``usar_flat_q.npz``
+    (the names of the shipped policies in ``policies/``)."""
+    return Path(out) / f"usar_{method.replace('-', '_')}.npz"
+
+
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--method", default="maxq", choices=E.TRAINABLE)
-    p.add_argument("--maps", type=int, default=100, help="number of random training maps")
-    p.add_argument("--trials", type=int, default=500, help="training missions")
-    p.add_argument("--robots", type=int, default=1, help="team size while training")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--control-mode", default="semi-autonomous", choices=CONTROL_MODES)
-    p.add_argument("--stuck-probability", type=float, default=DomainConfig().stuck_probability)
-    p.add_argument("--out", type=Path, required=True, help="policy file (.npz)")
-    p.add_argument("--checkpoint-every", type=int, default=100)
-    p.add_argument("--resume", action="store_true", help="continue from <out>.ckpt.npz")
-    p.add_argument("--no-progress", action="store_true")
+    p = make_parser(__doc__, parents=[common(
+        robots=1, seed=0, mode="semi-autonomous", out=REQUIRED, quiet=True,
+        helps={"--robots": "team size while training", "--seed": "seed of the training maps "
+               "and of the learner's exploration", "--out": "output directory of the policy "
+               "file DIR/usar_METHOD.npz (flat-q: usar_flat_q.npz), its checkpoint and curve"})])
+    p.add_argument("--method", default="maxq", choices=E.TRAINABLE, help="what to train")
+    p.add_argument("--maps", type=positive_int, default=100,
+                   help="number of random training maps")
+    p.add_argument("--trials", type=positive_int, default=500, help="training missions")
+    p.add_argument("--stuck-probability", type=float, default=DomainConfig().stuck_probability,
+                   help="chance that a move leaves the robot stuck (cell-level domain)")
+    p.add_argument("--checkpoint-every", type=positive_int, default=100,
+                   help="trials between checkpoints")
+    p.add_argument("--resume", action="store_true",
+                   help="continue from the checkpoint DIR/usar_METHOD.ckpt.npz")
     args = p.parse_args(argv)
-    if args.out.suffix != ".npz":
-        p.error(f"--out must end in .npz, got {args.out}")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    ckpt = args.out.with_suffix(".ckpt.npz")
+    args.out.mkdir(parents=True, exist_ok=True)
+    policy = policy_path(args.out, args.method)
+    ckpt = policy.with_suffix(".ckpt.npz")
     result = E.train(args.method, maps=args.maps, trials=args.trials, robots=args.robots,
-                     seed=args.seed, control_mode=args.control_mode,
+                     seed=args.seed, control_mode=args.mode,
                      domain_config=DomainConfig(stuck_probability=args.stuck_probability),
                      checkpoint=ckpt, checkpoint_every=args.checkpoint_every,
-                     resume=args.resume, progress=not args.no_progress, out=args.out)
-    E.write_curve(args.out.with_suffix(".curve.csv"), result.curve)
-    plot_curve(args.out.with_suffix(".curve.png"), result.curve, args.method)
+                     resume=args.resume, progress=not args.quiet, out=policy)
+    E.write_curve(policy.with_suffix(".curve.csv"), result.curve)
+    plot_curve(policy.with_suffix(".curve.png"), result.curve, args.method)
     last = result.curve[-100:]
     print(f"{args.method}: {len(result.curve)} trials on {args.maps} maps, "
           f"{result.steps} primitive steps in {result.wall_time_s:.1f} s "
@@ -80,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"last 100 training trials (exploring): explored fraction "
           f"{np.mean([c['explored_fraction'] for c in last]):.3f}, victims found "
           f"{sum(c['victims_found'] for c in last) / max(1, sum(c['victims_total'] for c in last)):.3f}")
-    print(f"wrote {args.out}")
+    print(f"wrote {policy}")
     return 0
 
 

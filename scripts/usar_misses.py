@@ -7,22 +7,20 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
+from diagrams.cli import REQUIRED, common, make_parser, positive_int
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.diagnosis import diagnose
-from maxq.domains.usar.task import CONTROL_MODES
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--policy", type=Path, required=True)
-    p.add_argument("--maps", type=int, default=100)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--mode", default="semi-autonomous", choices=CONTROL_MODES)
-    p.add_argument("--out", type=Path, required=True)
+    p = make_parser(__doc__, parents=[common(
+        seed=0, mode="semi-autonomous", out=REQUIRED,
+        helps={"--seed": "seed of the held-out maps"})])
+    p.add_argument("--policy", type=Path, required=True, help="MAXQ policy file")
+    p.add_argument("--maps", type=positive_int, default=100, help="held-out random maps")
     args = p.parse_args(argv)
     res = diagnose(args.policy, args.maps, args.seed, args.mode)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -16,7 +16,6 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import math
@@ -28,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
+
+from diagrams.cli import REQUIRED, common, make_parser
 
 FORMAT_VERSION = 1
 AXLE_HEIGHT = 0.11  # m: the chassis frame's height on flat floor
@@ -114,10 +115,8 @@ def summarize(char: str, seed: int, rows: np.ndarray, spec) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, type=Path)
-    parser.add_argument("--seeds", type=int, default=12, help="world seeds per kind (default 12)")
-    parser.add_argument("--kinds", default=KINDS, help=f"cell characters (default {KINDS})")
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(12)))])
+    parser.add_argument("--kinds", default=KINDS, help="cell characters to drive onto")
     parser.add_argument("--speed", type=float, default=4.0, help="wheel speed (rad/s)")
     parser.add_argument("--duration", type=float, default=6.0, help="drive time (s)")
     parser.add_argument("--effort", type=float, help="override the wheel effort limit (N m)")
@@ -125,13 +124,11 @@ def main(argv: list[str] | None = None) -> int:
     bad = sorted(set(args.kinds) - set(KINDS))
     if bad:
         parser.error(f"unknown cell kind(s) {bad}; expected characters of {KINDS!r}")
-    if args.seeds < 1:
-        parser.error("--seeds must be >= 1")
     args.out.mkdir(parents=True, exist_ok=True)
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         p3at = p3at_with_effort(args.effort, Path(tmp)) if args.effort is not None else None
-        jobs = [(c, s) for c in args.kinds for s in range(args.seeds)]
+        jobs = [(c, s) for c in args.kinds for s in args.seeds]
         for char, seed in tqdm(jobs, desc="drives", unit="run"):
             spec = probe_spec(char)
             rows = drive(spec, seed=seed, wheel_speed=args.speed, duration=args.duration,

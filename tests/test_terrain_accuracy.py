@@ -15,7 +15,7 @@ def accuracy():
     spec = importlib.util.spec_from_file_location("categorize_accuracy", SCRIPT)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.evaluate(seeds=1, progress=False)
+    return module.evaluate(seeds=[0], progress=False)
 
 
 def test_every_class_is_present_and_categorized_at_95_percent(accuracy):
@@ -37,7 +37,7 @@ def test_physics_scans_categorize_every_class_at_95_percent():
     spec = importlib.util.spec_from_file_location("categorize_accuracy", SCRIPT)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    result = module.evaluate_physics(seeds=1, progress=False)
+    result = module.evaluate_physics(seeds=[0], progress=False)
     for name, r in result["per_class"].items():
         assert r["cells"] >= 4 and r["accuracy"] >= 0.95, (name, r)
     # The sweep turns through the capture bins 1 deg apart at MoveControllerConfig's

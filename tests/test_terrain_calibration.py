@@ -49,7 +49,7 @@ def test_thresholds_are_midpoints_between_the_classes(calibrate):
 
 @pytest.mark.slow
 def test_defaults_match_a_fresh_calibration(calibrate):
-    rows = calibrate.survey(5, progress=False)
+    rows = calibrate.survey(range(5), progress=False)
     fresh = calibrate.calibrate(rows)
     defaults = TerrainThresholds()
     for name, value in dataclasses.asdict(fresh).items():

@@ -74,7 +74,7 @@ def test_ramp_is_driven_down_to_its_wall():
 
 
 def test_script_tabulates_a_sweep(tmp_path, capsys):
-    assert world_physics.main(["--out", str(tmp_path), "--seeds", "1", "--kinds", "rR",
+    assert world_physics.main(["--out", str(tmp_path), "--seeds", "0", "--kinds", "rR",
                                "--duration", "4", "--effort", "4"]) == 0
     lines = (tmp_path / "world_physics.csv").read_text().splitlines()
     assert lines[0].startswith("# world_physics format 1; effort 4.0 N m")
