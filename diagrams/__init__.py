@@ -9,7 +9,7 @@
   ``MakeSimulator``.
 * :mod:`diagrams.static_geometry`: anchoring the static world's geometry (speed).
 * :mod:`diagrams.driver`: ``PrimitiveDriver``, scripted primitive execution without an executive.
-* :mod:`diagrams.mission`: ``MakeMissionDiagram(*, scenario, meshcat=None) -> MissionDiagram``:
+* :mod:`diagrams.mission`: ``MakeMissionDiagram(*, scenario, meshcat=None, learner=None) -> MissionDiagram``:
   the rescue diagram with senses, the team's ``FrontierMap``, the ``MissionMonitor`` and (with a
   Meshcat) the ``MapVisualizer``; ``LocalMeshcat`` (a Meshcat bound to localhost).
 """

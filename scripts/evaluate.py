@@ -62,7 +62,8 @@ def plot_learning_curves(path: Path, files: list[Path], k: int = 25) -> None:
     plt.close(fig)
 
 
-def main(argv: list[str] | None = None) -> int:
+def parser():
+    """The command line of this script."""
     p = make_parser(__doc__, parents=[common(
         world=None, worlds=True, seed=0, robots=[1], teams=True,
         helps={"--seed": "seed of the held-out maps and of the missions"},
@@ -81,6 +82,11 @@ def main(argv: list[str] | None = None) -> int:
                    help="log-likelihood ratio from which the frontier baseline tags a candidate")
     p.add_argument("--curves", nargs="*", type=Path, default=[],
                    help="training curves (<policy>.curve.csv) to plot side by side")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = parser()
     args = p.parse_args(argv)
     methods = args.methods or [m for m in E.METHODS
                                if (m.startswith("maxq") and args.policy)
@@ -94,61 +100,78 @@ def main(argv: list[str] | None = None) -> int:
                   for _ in range(args.repeats)]
     else:
         scenes = E.held_out_scenes(args.maps, args.seed, robots=max(args.robots))
-    dc = DomainConfig(stuck_probability=args.stuck_probability)
     args.out.mkdir(parents=True, exist_ok=True)
-    rows, logs, summary = [], {}, {"format_version": 1, "scenes": len(scenes),
-                                   "worlds": args.world or "held-out random maps",
-                                   "stuck_probability": args.stuck_probability,
-                                   "frontier_tag_llr": args.frontier_tag_llr, "results": {},
-                                   "paired": {}}
+    summary = {"format_version": 1, "scenes": len(scenes),
+               "worlds": args.world or "held-out random maps",
+               "stuck_probability": args.stuck_probability,
+               "frontier_tag_llr": args.frontier_tag_llr, "results": {}, "paired": {}}
+    rows, logs = [], {}
+    dc = DomainConfig(stuck_probability=args.stuck_probability)
     frontier = GreedyFrontier(tag_llr=args.frontier_tag_llr)
-    batches = {}
     for mode in args.mode:
-        learners = {}
-        for m in methods:
-            if m.startswith("maxq"):
-                learners[m], meta = E.load_policy(args.policy, "maxq", mode)
-                summary["maxq_policy"] = meta.get("extra", {}).get("how")
-            elif m == "flat-q":
-                learners[m], meta = E.load_policy(args.flat_policy, "flat-q", mode)
-                summary["flat_q_policy"] = meta.get("extra", {}).get("how")
-        for robots in args.robots:
-            for m in methods:
-                if m == "flat-q" and robots > 1:
-                    continue
-                L = learners.get(m)
-                tables = L.tables() if L is not None and m.startswith("maxq") else None
-                key = f"{m}/{mode}/{robots}"
-                batch = []
-                for k, spec in enumerate(tqdm(scenes, desc=key, unit="map", leave=False)):
-                    metrics, cov = E.run_mission(m, spec, robots=robots, seed=args.seed * 7919 + k,
-                                                 control_mode=mode, domain_config=dc,
-                                                 learner=L, trained_tables=tables,
-                                                 frontier=frontier)
-                    row = {"method": m, "robots": robots, "map": k, "world": spec.name, **metrics}
-                    rows.append(row)
-                    batch.append(metrics)
-                    logs.setdefault(key, []).append(cov)
-                s = E.summarize(batch)
-                summary["results"][key] = s
-                batches[key] = batch
-                print(f"{key:32s} explored {s['explored_fraction']:.3f} victims "
-                      f"{s['victims_identified']:.3f} collisions {s['collisions']:.2f} "
-                      f"t90 {s['time_to_90_s']:.0f} s ({s['missions_reaching_90']}/{s['missions']}) "
-                      f"sim {s['sim_time_s']:.0f} s human {s['human_requests']:.2f}")
-            a = batches.get(f"maxq/{mode}/{robots}")
-            b = batches.get(f"frontier/{mode}/{robots}")
-            if a and b:
-                pair = {k: E.paired_difference(a, b, k) for k in ("time_to_90_s",
-                                                                  "explored_fraction")}
-                summary["paired"][f"maxq-frontier/{mode}/{robots}"] = pair
-                t = pair["time_to_90_s"]
-                print(f"maxq - frontier, {mode}, {robots} robot(s): time to 90 % "
-                      f"{t['mean']:+.1f} +- {t['standard_error']:.1f} s (standard error, "
-                      f"{t['missions']} missions both reach 90 %)")
+        _evaluate_mode(args, mode, methods, scenes, (dc, frontier), summary, rows, logs)
     E._write_csv(args.out / "missions.csv", rows)
     E.write_json(args.out / "summary.json", summary)
-    # Coverage plots: per control mode and team size, all methods.
+    _plot_coverage(args, methods, logs, len(scenes))
+    if args.curves:
+        plot_learning_curves(args.out / "learning_curves.png", args.curves)
+    print(f"wrote {args.out / 'summary.json'}")
+    return 0
+
+
+def _evaluate_mode(args, mode: str, methods, scenes, domain, summary: dict, rows: list,
+                   logs: dict) -> None:
+    """Every method and team size in control ``mode`` on ``scenes`` (``domain``: the
+    DomainConfig and the GreedyFrontier of every mode): appends the missions to ``rows`` and
+    their coverage logs to ``logs``, the summaries to ``summary``."""
+    dc, frontier = domain
+    learners, batches = {}, {}
+    for m in methods:
+        if m.startswith("maxq"):
+            learners[m], meta = E.load_policy(args.policy, "maxq", mode)
+            summary["maxq_policy"] = meta.get("extra", {}).get("how")
+        elif m == "flat-q":
+            learners[m], meta = E.load_policy(args.flat_policy, "flat-q", mode)
+            summary["flat_q_policy"] = meta.get("extra", {}).get("how")
+    for robots in args.robots:
+        for m in methods:
+            if m == "flat-q" and robots > 1:
+                continue
+            L = learners.get(m)
+            tables = L.tables() if L is not None and m.startswith("maxq") else None
+            key = f"{m}/{mode}/{robots}"
+            batch = []
+            for k, spec in enumerate(tqdm(scenes, desc=key, unit="map", leave=False)):
+                metrics, cov = E.run_mission(m, spec, robots=robots, seed=args.seed * 7919 + k,
+                                             control_mode=mode, domain_config=dc,
+                                             learner=L, trained_tables=tables,
+                                             frontier=frontier)
+                rows.append({"method": m, "robots": robots, "map": k, "world": spec.name,
+                             **metrics})
+                batch.append(metrics)
+                logs.setdefault(key, []).append(cov)
+            s = E.summarize(batch)
+            summary["results"][key] = s
+            batches[key] = batch
+            print(f"{key:32s} explored {s['explored_fraction']:.3f} victims "
+                  f"{s['victims_identified']:.3f} collisions {s['collisions']:.2f} "
+                  f"t90 {s['time_to_90_s']:.0f} s ({s['missions_reaching_90']}/{s['missions']}) "
+                  f"sim {s['sim_time_s']:.0f} s human {s['human_requests']:.2f}")
+        a = batches.get(f"maxq/{mode}/{robots}")
+        b = batches.get(f"frontier/{mode}/{robots}")
+        if a and b:
+            pair = {k: E.paired_difference(a, b, k) for k in ("time_to_90_s",
+                                                              "explored_fraction")}
+            summary["paired"][f"maxq-frontier/{mode}/{robots}"] = pair
+            t = pair["time_to_90_s"]
+            print(f"maxq - frontier, {mode}, {robots} robot(s): time to 90 % "
+                  f"{t['mean']:+.1f} +- {t['standard_error']:.1f} s (standard error, "
+                  f"{t['missions']} missions both reach 90 %)")
+
+
+def _plot_coverage(args, methods, logs: dict, missions: int) -> None:
+    """Coverage plots: per control mode and team size all methods, and per method the team
+    sizes (when several were run)."""
     for mode in args.mode:
         for robots in args.robots:
             keys = [k for k in logs if k.endswith(f"/{mode}/{robots}")]
@@ -160,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
                       for k in keys}
             E.plot_coverage(args.out / f"coverage_time_{mode}_{robots}.png", curves,
                             xlabel="mission time (s)",
-                            title=f"{mode}, {robots} robot(s), {len(scenes)} missions")
+                            title=f"{mode}, {robots} robot(s), {missions} missions")
     if len(args.robots) > 1:
         for mode in args.mode:
             for m in methods:
@@ -173,10 +196,6 @@ def main(argv: list[str] | None = None) -> int:
                     logs[k], grid))) for k in keys}
                 E.plot_coverage(args.out / f"team_coverage_{m}_{mode}.png", curves,
                                 xlabel="mission time (s)", title=f"{m}, {mode}: team size")
-    if args.curves:
-        plot_learning_curves(args.out / "learning_curves.png", args.curves)
-    print(f"wrote {args.out / 'summary.json'}")
-    return 0
 
 
 if __name__ == "__main__":

@@ -135,8 +135,50 @@ def plot(out: Path, rows: list[dict], optimum: float, title: str) -> Path:
     return path
 
 
+def _run_method(method: str, args, problem, steps: int, every: int, optimum: float,
+                rows: list) -> dict:
+    """Trains ``method`` once per seed of ``args.seeds`` on ``problem`` (config, MDP, start
+    state evaluator); appends its learning curves to ``rows``; returns its summary."""
+    config, mdp, evaluator = problem
+    per_seed = []
+    for seed in args.seeds:
+        learner = make_learner(method, config, mdp)
+        curve = train(learner, mdp, RandomStream(seed), max_steps=steps, evaluator=evaluator,
+                      eval_every_steps=every, progress=not args.quiet,
+                      label=f"{method} seed {seed}")
+        online = _online_means(curve)
+        for k, s in enumerate(curve.eval_steps):
+            rows.append({"method": method, "seed": seed, "eval_index": k, "steps": s,
+                         "greedy_mean_return": curve.eval_mean_returns[k],
+                         "fraction_optimal": curve.eval_fraction_optimal[k],
+                         "online_mean_return": online[k]})
+        per_seed.append({"seed": seed, "steps_to_optimal": curve.steps_to_optimal,
+                         "final_greedy_mean_return": curve.eval_mean_returns[-1],
+                         "final_fraction_optimal": curve.eval_fraction_optimal[-1],
+                         "learning_steps_per_second": round(curve.steps_per_second)})
+        print(f"{method:24s} seed {seed}: optimal on every start after "
+              f"{curve.steps_to_optimal} steps; final greedy mean return "
+              f"{curve.eval_mean_returns[-1]:.3f} (optimum {optimum:.3f}); "
+              f"{curve.steps_per_second:,.0f} steps/s", flush=True)
+    reached = [p["steps_to_optimal"] for p in per_seed if p["steps_to_optimal"] is not None]
+    finals = [p["final_greedy_mean_return"] for p in per_seed]
+    return {
+        "label": LABELS[method],
+        "seeds_reaching_optimal": len(reached),
+        "steps_to_optimal_mean": float(np.mean(reached)) if reached else None,
+        "steps_to_optimal_median": float(np.median(reached)) if reached else None,
+        "steps_to_optimal_max": int(max(reached)) if reached else None,
+        "final_greedy_mean_return_mean": float(np.mean(finals)),
+        "final_gap_to_optimum_mean": float(optimum - np.mean(finals)),
+        "learning_steps_per_second_mean": float(np.mean(
+            [p["learning_steps_per_second"] for p in per_seed])),
+        "per_seed": per_seed,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(5)))])
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(5)),
+                                                  quiet=True)])
     parser.add_argument("--fuel", action="store_true", help="the fuel Taxi (section 2.2.2)")
     parser.add_argument("--steps", type=positive_int, default=None,
                         help="primitive steps per run (default: by --fuel)")
@@ -172,39 +214,8 @@ def main(argv: list[str] | None = None) -> int:
     }
     t_start = time.perf_counter()
     for method in methods:
-        per_seed = []
-        for seed in args.seeds:
-            learner = make_learner(method, config, mdp)
-            curve = train(learner, mdp, RandomStream(seed), max_steps=steps, evaluator=evaluator,
-                          eval_every_steps=every, progress=True, label=f"{method} seed {seed}")
-            online = _online_means(curve)
-            for k, s in enumerate(curve.eval_steps):
-                rows.append({"method": method, "seed": seed, "eval_index": k, "steps": s,
-                             "greedy_mean_return": curve.eval_mean_returns[k],
-                             "fraction_optimal": curve.eval_fraction_optimal[k],
-                             "online_mean_return": online[k]})
-            per_seed.append({"seed": seed, "steps_to_optimal": curve.steps_to_optimal,
-                             "final_greedy_mean_return": curve.eval_mean_returns[-1],
-                             "final_fraction_optimal": curve.eval_fraction_optimal[-1],
-                             "learning_steps_per_second": round(curve.steps_per_second)})
-            print(f"{method:24s} seed {seed}: optimal on every start after "
-                  f"{curve.steps_to_optimal} steps; final greedy mean return "
-                  f"{curve.eval_mean_returns[-1]:.3f} (optimum {optimum:.3f}); "
-                  f"{curve.steps_per_second:,.0f} steps/s", flush=True)
-        reached = [p["steps_to_optimal"] for p in per_seed if p["steps_to_optimal"] is not None]
-        finals = [p["final_greedy_mean_return"] for p in per_seed]
-        summary["methods"][method] = {
-            "label": LABELS[method],
-            "seeds_reaching_optimal": len(reached),
-            "steps_to_optimal_mean": float(np.mean(reached)) if reached else None,
-            "steps_to_optimal_median": float(np.median(reached)) if reached else None,
-            "steps_to_optimal_max": int(max(reached)) if reached else None,
-            "final_greedy_mean_return_mean": float(np.mean(finals)),
-            "final_gap_to_optimum_mean": float(optimum - np.mean(finals)),
-            "learning_steps_per_second_mean": float(np.mean(
-                [p["learning_steps_per_second"] for p in per_seed])),
-            "per_seed": per_seed,
-        }
+        summary["methods"][method] = _run_method(method, args, (config, mdp, evaluator),
+                                                 steps, every, optimum, rows)
     summary["wall_time_s"] = round(time.perf_counter() - t_start, 1)
 
     buf = io.StringIO()

@@ -177,5 +177,12 @@ def main(argv=None) -> dict:
     return metrics
 
 
+def console(argv=None) -> int:
+    """The ``usar-teleop`` entry point: :func:`main` (its metrics are in the files it wrote);
+    exit status 0."""
+    main(argv)
+    return 0
+
+
 if __name__ == "__main__":
     main(sys.argv[1:])

@@ -1,6 +1,7 @@
 """The shared command line (diagrams/cli.py) and every script's parser built on it."""
 
 import argparse
+import importlib
 import importlib.util
 import re
 import sys
@@ -88,3 +89,16 @@ def test_every_script_option_has_help_and_no_rest(script, monkeypatch, capsys):
     assert not REST.search(text), f"{script.name}: reST in --help"
     for old in ("--control-mode", "--worlds ", "--no-progress"):
         assert old not in text, f"{script.name}: {old}"
+
+
+def test_console_entry_points_name_installed_callables():
+    tomllib = pytest.importorskip("tomllib")
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())
+    entries = project["project"]["scripts"]
+    assert {"usar-run-mission", "usar-table7", "usar-experiments", "usar-evaluate",
+            "usar-train-maxq", "usar-draw-diagram", "usar-teleop", "usar-benchmark"} <= set(entries)
+    packages = project["tool"]["setuptools"]["packages"]["find"]["include"]
+    for target in entries.values():
+        module, _, name = target.partition(":")
+        assert f"{module.split('.')[0]}*" in packages, target
+        assert callable(getattr(importlib.import_module(module), name)), target
