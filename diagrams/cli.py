@@ -67,37 +67,30 @@ def world_name(text: str) -> str:
     return text
 
 
+def _number(text: str, kind: type, ok, expected: str):
+    """``kind(text)`` when that parses and passes ``ok``; otherwise an argparse type error."""
+    try:
+        value = kind(text)
+    except ValueError:
+        value = None
+    if value is None or not ok(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not {expected}")
+    return value
+
+
 def team_size(text: str) -> int:
     """A ``--robots`` item: an integer 1..9."""
-    try:
-        k = int(text)
-    except ValueError:
-        k = 0
-    if not 1 <= k <= 9:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a team size (expected 1..9)")
-    return k
+    return _number(text, int, lambda k: 1 <= k <= 9, "a team size (expected 1..9)")
 
 
 def positive_int(text: str) -> int:
     """An integer >= 1 (``--jobs``, counts)."""
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer >= 1")
-    return n
+    return _number(text, int, lambda n: n >= 1, "an integer >= 1")
 
 
 def positive_float(text: str) -> float:
     """A number > 0 (times in seconds)."""
-    try:
-        x = float(text)
-    except ValueError:
-        x = 0.0
-    if not x > 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number > 0")
-    return x
+    return _number(text, float, lambda x: x > 0, "a number > 0")
 
 
 def _add(p, flag: str, default, *, many: bool, helps: dict, **kwargs) -> None:

@@ -33,13 +33,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
 from tqdm import tqdm
 
 from diagrams.cli import REQUIRED, common, make_parser
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
 from diagrams.scenario import Scenario, load_scenario
+from diagrams.typed_yaml import load_typed
 from systems.ins import wrap_angle
 from systems.primitives import Primitive, Status
 
@@ -305,8 +305,8 @@ def main(argv=None) -> int:
     writer = csv.writer(table, lineterminator="\n")
     writer.writerow(SPEED_COLUMNS)
     for v in speeds:
-        scenario = yaml_load_typed(
-            data=f"{{move: {{forward_speed: {v!r}, rotate_speed: {v!r}}}}}", defaults=base)
+        scenario = load_typed(
+            base, data=f"{{move: {{forward_speed: {v!r}, rotate_speed: {v!r}}}}}")
         s = experiment(scenario, args.out / f"speed_{v:g}", progress=not args.quiet)
         print_summary(s, label=f"[{v:g} rad/s] ")
         writer.writerow([v, s["flat_mean_position_error_m"], s["rubble_peak_position_error_m"],

@@ -12,7 +12,7 @@ import pytest
 from diagrams.cli import REQUIRED, common, make_parser, plain, seed_items
 
 REPO = Path(__file__).resolve().parents[1]
-SCRIPTS = sorted((REPO / "scripts").glob("*.py"))
+SCRIPTS = sorted(p for p in (REPO / "scripts").glob("*.py") if p.name != "__init__.py")
 REST = re.compile(r"``|:(func|mod|class|meth|data|attr):`")
 
 

@@ -7,6 +7,7 @@ import pytest
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
 from diagrams.scenario import load_scenario
+from diagrams.typed_yaml import load_typed
 from systems.primitives import Primitive, Status
 from systems.wheel_drive import WheelDrive
 from systems.wheel_sensors import WheelSensorsConfig
@@ -28,10 +29,7 @@ floor: |
 def _build(tmp_path, text="{}"):
     path = tmp_path / "hall.yaml"
     path.write_text(HALL)
-    from pydrake.common.yaml import yaml_load_typed
-
-    scenario = yaml_load_typed(data=text, defaults=load_scenario(
-        scenario_text=f"{{world: {path}}}"))
+    scenario = load_typed(load_scenario(scenario_text=f"{{world: {path}}}"), data=text)
     rescue = MakeRescueDiagram(scenario=scenario)
     simulator = MakeSimulator(rescue=rescue, scenario=scenario)
     return rescue, simulator, PrimitiveDriver(simulator, rescue, "robot1")

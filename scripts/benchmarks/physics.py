@@ -15,6 +15,7 @@ import time
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
 from diagrams.scenario import load_scenario
+from diagrams.typed_yaml import load_typed
 from systems.primitives import ROTATION_YAW, Primitive, Status
 
 F, S = Primitive.FORWARD, Primitive.SCAN
@@ -43,9 +44,7 @@ def expected_cells(spec, start: tuple[int, int], yaw: float, plan) -> list[tuple
 
 def run(out_dir: pathlib.Path, *, scenario_text: str = "{}") -> dict:
     scenario = load_scenario(scenario_text="{world: world3}")
-    from pydrake.common.yaml import yaml_load_typed
-
-    scenario = yaml_load_typed(data=scenario_text, defaults=scenario)
+    scenario = load_typed(scenario, data=scenario_text)
     rescue = MakeRescueDiagram(scenario=scenario)
     simulator = MakeSimulator(rescue=rescue, scenario=scenario)
     driver = PrimitiveDriver(simulator, rescue, "robot1")
