@@ -59,16 +59,8 @@ class RobotConfig:
 
 
 def _default_plant_config() -> MultibodyPlantConfig:
-    # 10 ms step with the convex "lagged" approximation (needed by the PD wheel servos) and point
-    # contact. Until 2026-12-21 the step was 5 ms: at 10 ms a wheel crossing the seam between two
-    # floor boxes once sank into the next box (movement 61 of the Figure 13 run). That no longer
-    # happens: scripts/error_convergence.py at 10 ms drives its 100 movements with none stuck, the
-    # rubble peak back below the bound after 2 movements (5 ms: 3), and every test passes. The
-    # 10 ms step runs the World 4 mission 1.3x faster (the plant alone 2.1x;
-    # scripts/benchmarks/mission.py). One difference seen: a P3AT pushing into the wall at World
-    # 3's robot-1 start pitches up to 15 deg at 10 ms (2 deg at 5 ms), so that blocked move lasts
-    # 3.98 s instead of 3.40; twelve other blocked moves in World 3 last 3.18-3.22 s at both
-    # steps (scripts/calibrate_durations.py measures them all).
+    # A 10 ms discrete step (the PD wheel servos need a discrete plant) with the convex "lagged"
+    # approximation and point contact; docs/decisions/plant-time-step.md says why 10 ms.
     return MultibodyPlantConfig(time_step=0.01, discrete_contact_approximation="lagged",
                                 contact_model="point", penetration_allowance=0.001)
 

@@ -68,8 +68,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--untrained", action="store_true", help="semi-autonomous: empty tables")
     p.add_argument("--no-point-clouds", action="store_true",
                    help="do not draw the robots' latest depth scans as point clouds")
-    p.add_argument("--realtime-rate", type=positive_float, default=1.0,
-                   help="target real-time rate (1 = real time, as a person drives)")
+    p.add_argument("--realtime-rate", type=float, default=1.0,
+                   help="target real-time rate (1 = real time, as a person drives; 0 = as fast "
+                        "as possible)")
     p.epilog = ("--mode teleoperated: the person drives every robot; semi-autonomous: the MAXQ "
                 "executive drives them and the person answers its help requests")
     return p
