@@ -34,7 +34,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, Multibod
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
-from diagrams.rescue import ROBOT_VICTIM_FRAMES, ROBOT_VICTIM_SENSOR, resolve_world
+from diagrams.rescue import ROBOT_VICTIM_FRAMES, resolve_world
 from diagrams.robot import AXLE_HEIGHT, DROP_CLEARANCE, AddP3at, AddRobotSystems, RobotSystems
 from diagrams.scenario import Scenario
 from diagrams.static_geometry import AnchorStaticGeometry
@@ -113,7 +113,7 @@ def _add_robot(builder, plant, scene_graph, server_inputs, *, name, instance, re
                                 seed=scenario.random_seed, stream=stream)
     _, victim = AddVictimSensor(builder=builder, plant=plant, scene_graph=scene_graph,
                                 model_instance=instance, renderer_name=renderer,
-                                config=ROBOT_VICTIM_SENSOR, seed=scenario.random_seed,
+                                config=scenario.victim_sensor, seed=scenario.random_seed,
                                 stream=stream, frame_names=ROBOT_VICTIM_FRAMES)
     builder.Connect(robot.ins.GetOutputPort("ins_pose"), victim.GetInputPort("ins_pose"))
     sources = {"ground_truth_pose": robot.ground_truth.GetOutputPort("ground_truth_pose"),
@@ -164,13 +164,13 @@ def MakeGamebotsDiagram(*, world: str, link, pool_size: int = 4,
     scanner = RangeScannerConfig()
     vehicle = describe_p3at(plant, scene_graph, instances[names[0]],
                             max_wheel_speed=scenario.max_wheel_speed, scanner=scanner,
-                            victim=ROBOT_VICTIM_SENSOR)
+                            victim=scenario.victim_sensor)
     info = SessionInfo(level=spec.name, starts=start_poses(spec),
                        max_wheel_speed=scenario.max_wheel_speed, conf=vehicle.conf,
                        geo=vehicle.geo, names=vehicle.names)
     server = builder.AddNamedSystem("gamebots", GamebotsServer(
         link, info, names, config=config, scanner=scanner,
-        detection_size=detection_size(ROBOT_VICTIM_SENSOR),
+        detection_size=detection_size(scenario.victim_sensor),
         idle_power=scenario.wheel_sensors.idle_power,
         victim_mount=frame_origin(plant, instances[names[0]], ROBOT_VICTIM_FRAMES[0])))
     for name, (sources, robot, victim) in parts.items():

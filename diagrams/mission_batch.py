@@ -12,7 +12,6 @@ measured).
 from __future__ import annotations
 
 import concurrent.futures
-from pathlib import Path
 from typing import Callable, Sequence
 
 

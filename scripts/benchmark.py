@@ -15,7 +15,6 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import json
 import os
@@ -27,6 +26,7 @@ from pathlib import Path
 
 from diagrams.results_report import markdown_table, write_report
 from fileio import write_text
+from diagrams.cli import REQUIRED, common, make_parser
 
 HERE = Path(__file__).resolve().parent
 FORMAT_VERSION = 1
@@ -65,9 +65,9 @@ def report_markdown(results: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
-    parser.add_argument("--only", default="", help="comma-separated sections (default: all)")
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED)])
+    parser.add_argument("--only", default="", help="comma-separated sections (empty: all of "
+                        + ", ".join(available_sections()) + ")")
     parser.add_argument("--report", type=Path,
                         help="also write the numbers as stamped Markdown (docs/results/NAME.md)")
     args = parser.parse_args(argv)

@@ -8,13 +8,13 @@ Usage:
 larger depths expand nested diagrams. Needs Graphviz's ``dot`` (Debian package ``graphviz``).
 """
 
-import argparse
 import shutil
 import sys
 from pathlib import Path
 
 import pydot
 
+from diagrams.cli import REQUIRED, common, make_parser
 from diagrams.rescue import MakeRescueDiagram
 from diagrams.scenario import load_scenario
 from fileio import write_bytes
@@ -35,12 +35,11 @@ def draw(diagram, out_dir: Path, *, max_depth: int = 1) -> tuple[Path, Path]:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED)])
     parser.add_argument("--max-depth", type=int, default=1,
-                        help="depth of nested diagrams to expand (default 1)")
+                        help="depth of nested diagrams to expand")
     parser.add_argument("--scenario", default="Defaults",
-                        help="scenario name in diagrams/scenarios.yaml (default Defaults)")
+                        help="scenario name in diagrams/scenarios.yaml")
     parser.add_argument("--scenario-text", default="{}", help="YAML overrides of the scenario")
     args = parser.parse_args(argv)
     if args.max_depth < 0:

@@ -23,7 +23,6 @@ run (Table 4 uses 0.3 rad/s for both; 0.3 rad/s takes ~35 simulated minutes per 
 stamped Markdown (:mod:`diagrams.results_report`), as ``docs/results/figure13.md`` is.
 """
 
-import argparse
 import csv
 import io
 import math
@@ -34,11 +33,13 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from diagrams.cli import REQUIRED, common, make_parser
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
 from diagrams.results_report import markdown_table, write_report
 from diagrams.scenario import Scenario, load_scenario
 from fileio import atomic_path, write_text
+from diagrams.typed_yaml import load_typed
 from systems.ins import wrap_angle
 from systems.primitives import Primitive, Status
 
@@ -297,24 +298,20 @@ def _write_report(path: Path | None, summaries: list[dict], argv) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED, quiet=True)])
     parser.add_argument("--speeds", default="",
                         help="comma-separated wheel speeds (rad/s) to compare, e.g. 0.3,1.5,3")
     parser.add_argument("--scenario", default="Fig13",
-                        help="scenario name in diagrams/scenarios.yaml (default Fig13; "
-                             "Fig13Thesis uses Table 4's 0.3 rad/s)")
+                        help="scenario name in diagrams/scenarios.yaml (Fig13Thesis uses "
+                             "Table 4's 0.3 rad/s)")
     parser.add_argument("--scenario-text", default="{}",
                         help="YAML overrides of the scenario, e.g. '{random_seed: 3}'")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
     parser.add_argument("--report", type=Path,
                         help="also write the summary as stamped Markdown (docs/results/NAME.md)")
     args = parser.parse_args(argv)
-    from pydrake.common.yaml import yaml_load_typed
-
     base = load_scenario(scenario_name=args.scenario, scenario_text=args.scenario_text)
     if not args.speeds:
-        s = experiment(base, args.out, progress=not args.no_progress)
+        s = experiment(base, args.out, progress=not args.quiet)
         print_summary(s)
         _write_report(args.report, [s], argv)
         print(f"wrote {args.out / 'error_convergence.csv'} and "
@@ -331,9 +328,9 @@ def main(argv=None) -> int:
     writer.writerow(SPEED_COLUMNS)
     summaries = []
     for v in speeds:
-        scenario = yaml_load_typed(
-            data=f"{{move: {{forward_speed: {v!r}, rotate_speed: {v!r}}}}}", defaults=base)
-        s = experiment(scenario, args.out / f"speed_{v:g}", progress=not args.no_progress)
+        scenario = load_typed(
+            base, data=f"{{move: {{forward_speed: {v!r}, rotate_speed: {v!r}}}}}")
+        s = experiment(scenario, args.out / f"speed_{v:g}", progress=not args.quiet)
         print_summary(s, label=f"[{v:g} rad/s] ")
         summaries.append(s)
         writer.writerow([v, s["flat_mean_position_error_m"], s["rubble_peak_position_error_m"],

@@ -20,18 +20,18 @@ stamped Markdown (:mod:`diagrams.results_report`), as ``docs/results/usar_evalua
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from diagrams.results_report import markdown_table, write_report
+from diagrams.cli import REQUIRED, common, make_parser, positive_int
+from diagrams.rescue import resolve_world
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.baselines import GreedyFrontier
 from maxq.domains.usar.domain import DomainConfig
-from maxq.domains.usar.task_config import CONTROL_MODES
+from diagrams.results_report import markdown_table, write_report
 from worlds.spec import load_world_spec
 
 
@@ -99,26 +99,33 @@ def summary_markdown(summary: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def parser():
+    """The command line of this script."""
+    p = make_parser(__doc__, parents=[common(
+        world=None, worlds=True, seed=0, robots=[1], teams=True,
+        helps={"--seed": "seed of the held-out maps and of the missions"},
+        mode=["semi-autonomous", "autonomous"], modes=True, out=REQUIRED)])
     p.add_argument("--policy", type=Path, help="MAXQ policy file (for maxq, maxq-frozen)")
     p.add_argument("--flat-policy", type=Path, help="flat-Q policy file (for flat-q)")
-    p.add_argument("--maps", type=int, default=100, help="held-out random maps")
-    p.add_argument("--world", nargs="*", default=[], help="world names or spec files instead")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--methods", nargs="+", default=None, choices=E.METHODS)
-    p.add_argument("--control-modes", nargs="+", default=["semi-autonomous", "autonomous"],
-                   choices=CONTROL_MODES)
-    p.add_argument("--robots", nargs="+", type=int, default=[1])
-    p.add_argument("--repeats", type=int, default=1, help="missions per world spec")
-    p.add_argument("--stuck-probability", type=float, default=DomainConfig().stuck_probability)
+    p.add_argument("--maps", type=positive_int, default=100,
+                   help="held-out random maps (made from --seed), unless --world is given")
+    p.add_argument("--methods", nargs="+", default=None, choices=E.METHODS,
+                   help="methods to compare (default: those whose policy files are given, and "
+                        "frontier)")
+    p.add_argument("--repeats", type=positive_int, default=1, help="missions per --world spec")
+    p.add_argument("--stuck-probability", type=float, default=DomainConfig().stuck_probability,
+                   help="chance that a move leaves the robot stuck (cell-level domain)")
     p.add_argument("--frontier-tag-llr", type=float, default=GreedyFrontier().tag_llr,
                    help="log-likelihood ratio from which the frontier baseline tags a candidate")
-    p.add_argument("--out", type=Path, required=True)
     p.add_argument("--curves", nargs="*", type=Path, default=[],
                    help="training curves (<policy>.curve.csv) to plot side by side")
     p.add_argument("--report", type=Path,
                    help="also write the summary as stamped Markdown (docs/results/NAME.md)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = parser()
     args = p.parse_args(argv)
     methods = args.methods or [m for m in E.METHODS
                                if (m.startswith("maxq") and args.policy)
@@ -128,68 +135,86 @@ def main(argv: list[str] | None = None) -> int:
     if "flat-q" in methods and not args.flat_policy:
         p.error("--flat-policy is needed for flat-q")
     if args.world:
-        scenes = [load_world_spec(w) for w in args.world for _ in range(args.repeats)]
+        scenes = [load_world_spec(resolve_world(w)) for w in args.world
+                  for _ in range(args.repeats)]
     else:
         scenes = E.held_out_scenes(args.maps, args.seed, robots=max(args.robots))
-    dc = DomainConfig(stuck_probability=args.stuck_probability)
     args.out.mkdir(parents=True, exist_ok=True)
-    rows, logs, summary = [], {}, {"format_version": 1, "scenes": len(scenes),
-                                   "worlds": args.world or "held-out random maps",
-                                   "stuck_probability": args.stuck_probability,
-                                   "frontier_tag_llr": args.frontier_tag_llr, "results": {},
-                                   "paired": {}}
+    summary = {"format_version": 1, "scenes": len(scenes),
+               "worlds": args.world or "held-out random maps",
+               "stuck_probability": args.stuck_probability,
+               "frontier_tag_llr": args.frontier_tag_llr, "results": {}, "paired": {}}
+    rows, logs = [], {}
+    dc = DomainConfig(stuck_probability=args.stuck_probability)
     frontier = GreedyFrontier(tag_llr=args.frontier_tag_llr)
-    batches = {}
-    for mode in args.control_modes:
-        learners = {}
-        for m in methods:
-            if m.startswith("maxq"):
-                learners[m], meta = E.load_policy(args.policy, "maxq", mode)
-                summary["maxq_policy"] = meta.get("extra", {}).get("how")
-            elif m == "flat-q":
-                learners[m], meta = E.load_policy(args.flat_policy, "flat-q", mode)
-                summary["flat_q_policy"] = meta.get("extra", {}).get("how")
-        for robots in args.robots:
-            for m in methods:
-                if m == "flat-q" and robots > 1:
-                    continue
-                L = learners.get(m)
-                tables = L.tables() if L is not None and m.startswith("maxq") else None
-                key = f"{m}/{mode}/{robots}"
-                batch = []
-                for k, spec in enumerate(tqdm(scenes, desc=key, unit="map", leave=False)):
-                    metrics, cov = E.run_mission(m, spec, robots=robots, seed=args.seed * 7919 + k,
-                                                 control_mode=mode, domain_config=dc,
-                                                 learner=L, trained_tables=tables,
-                                                 frontier=frontier)
-                    row = {"method": m, "robots": robots, "map": k, "world": spec.name, **metrics}
-                    rows.append(row)
-                    batch.append(metrics)
-                    logs.setdefault(key, []).append(cov)
-                s = E.summarize(batch)
-                summary["results"][key] = s
-                batches[key] = batch
-                print(f"{key:32s} explored {s['explored_fraction']:.3f} victims "
-                      f"{s['victims_identified']:.3f} collisions {s['collisions']:.2f} "
-                      f"t90 {s['time_to_90_s']:.0f} s ({s['missions_reaching_90']}/{s['missions']}) "
-                      f"sim {s['sim_time_s']:.0f} s human {s['human_requests']:.2f}")
-            a = batches.get(f"maxq/{mode}/{robots}")
-            b = batches.get(f"frontier/{mode}/{robots}")
-            if a and b:
-                pair = {k: E.paired_difference(a, b, k) for k in ("time_to_90_s",
-                                                                  "explored_fraction")}
-                summary["paired"][f"maxq-frontier/{mode}/{robots}"] = pair
-                t = pair["time_to_90_s"]
-                print(f"maxq - frontier, {mode}, {robots} robot(s): time to 90 % "
-                      f"{t['mean']:+.1f} +- {t['standard_error']:.1f} s (standard error, "
-                      f"{t['missions']} missions both reach 90 %)")
+    for mode in args.mode:
+        _evaluate_mode(args, mode, methods, scenes, (dc, frontier), summary, rows, logs)
     E._write_csv(args.out / "missions.csv", rows)
     E.write_json(args.out / "summary.json", summary)
     if args.report:
         write_report(args.report, title="USAR evaluation: MAXQ against the baselines",
                      body=summary_markdown(summary), script=__file__, argv=argv)
-    # Coverage plots: per control mode and team size, all methods.
-    for mode in args.control_modes:
+    _plot_coverage(args, methods, logs, len(scenes))
+    if args.curves:
+        plot_learning_curves(args.out / "learning_curves.png", args.curves)
+    print(f"wrote {args.out / 'summary.json'}")
+    return 0
+
+
+def _evaluate_mode(args, mode: str, methods, scenes, domain, summary: dict, rows: list,
+                   logs: dict) -> None:
+    """Every method and team size in control ``mode`` on ``scenes`` (``domain``: the
+    DomainConfig and the GreedyFrontier of every mode): appends the missions to ``rows`` and
+    their coverage logs to ``logs``, the summaries to ``summary``."""
+    dc, frontier = domain
+    learners, batches = {}, {}
+    for m in methods:
+        if m.startswith("maxq"):
+            learners[m], meta = E.load_policy(args.policy, "maxq", mode)
+            summary["maxq_policy"] = meta.get("extra", {}).get("how")
+        elif m == "flat-q":
+            learners[m], meta = E.load_policy(args.flat_policy, "flat-q", mode)
+            summary["flat_q_policy"] = meta.get("extra", {}).get("how")
+    for robots in args.robots:
+        for m in methods:
+            if m == "flat-q" and robots > 1:
+                continue
+            L = learners.get(m)
+            tables = L.tables() if L is not None and m.startswith("maxq") else None
+            key = f"{m}/{mode}/{robots}"
+            batch = []
+            for k, spec in enumerate(tqdm(scenes, desc=key, unit="map", leave=False)):
+                metrics, cov = E.run_mission(m, spec, robots=robots, seed=args.seed * 7919 + k,
+                                             control_mode=mode, domain_config=dc,
+                                             learner=L, trained_tables=tables,
+                                             frontier=frontier)
+                rows.append({"method": m, "robots": robots, "map": k, "world": spec.name,
+                             **metrics})
+                batch.append(metrics)
+                logs.setdefault(key, []).append(cov)
+            s = E.summarize(batch)
+            summary["results"][key] = s
+            batches[key] = batch
+            print(f"{key:32s} explored {s['explored_fraction']:.3f} victims "
+                  f"{s['victims_identified']:.3f} collisions {s['collisions']:.2f} "
+                  f"t90 {s['time_to_90_s']:.0f} s ({s['missions_reaching_90']}/{s['missions']}) "
+                  f"sim {s['sim_time_s']:.0f} s human {s['human_requests']:.2f}")
+        a = batches.get(f"maxq/{mode}/{robots}")
+        b = batches.get(f"frontier/{mode}/{robots}")
+        if a and b:
+            pair = {k: E.paired_difference(a, b, k) for k in ("time_to_90_s",
+                                                              "explored_fraction")}
+            summary["paired"][f"maxq-frontier/{mode}/{robots}"] = pair
+            t = pair["time_to_90_s"]
+            print(f"maxq - frontier, {mode}, {robots} robot(s): time to 90 % "
+                  f"{t['mean']:+.1f} +- {t['standard_error']:.1f} s (standard error, "
+                  f"{t['missions']} missions both reach 90 %)")
+
+
+def _plot_coverage(args, methods, logs: dict, missions: int) -> None:
+    """Coverage plots: per control mode and team size all methods, and per method the team
+    sizes (when several were run)."""
+    for mode in args.mode:
         for robots in args.robots:
             keys = [k for k in logs if k.endswith(f"/{mode}/{robots}")]
             if not keys:
@@ -200,9 +225,9 @@ def main(argv: list[str] | None = None) -> int:
                       for k in keys}
             E.plot_coverage(args.out / f"coverage_time_{mode}_{robots}.png", curves,
                             xlabel="mission time (s)",
-                            title=f"{mode}, {robots} robot(s), {len(scenes)} missions")
+                            title=f"{mode}, {robots} robot(s), {missions} missions")
     if len(args.robots) > 1:
-        for mode in args.control_modes:
+        for mode in args.mode:
             for m in methods:
                 keys = [f"{m}/{mode}/{r}" for r in args.robots if f"{m}/{mode}/{r}" in logs]
                 if len(keys) < 2:
@@ -213,10 +238,6 @@ def main(argv: list[str] | None = None) -> int:
                     logs[k], grid))) for k in keys}
                 E.plot_coverage(args.out / f"team_coverage_{m}_{mode}.png", curves,
                                 xlabel="mission time (s)", title=f"{m}, {mode}: team size")
-    if args.curves:
-        plot_learning_curves(args.out / "learning_curves.png", args.curves)
-    print(f"wrote {args.out / 'summary.json'}")
-    return 0
 
 
 if __name__ == "__main__":

@@ -19,7 +19,6 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import json
@@ -31,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from fileio import atomic_path, write_text
+from diagrams.cli import REQUIRED, common, make_parser, positive_int
 from maxq.domains import taxi
 from maxq.flat_q import FlatQLearner
 from maxq.maxq_q import MaxqLearner
@@ -128,13 +128,55 @@ def plot(out: Path, rows: list[dict], optimum: float, title: str) -> Path:
     return path
 
 
+def _run_method(method: str, args, problem, steps: int, every: int, optimum: float,
+                rows: list) -> dict:
+    """Trains ``method`` once per seed of ``args.seeds`` on ``problem`` (config, MDP, start
+    state evaluator); appends its learning curves to ``rows``; returns its summary."""
+    config, mdp, evaluator = problem
+    per_seed = []
+    for seed in args.seeds:
+        learner = make_learner(method, config, mdp)
+        curve = train(learner, mdp, RandomStream(seed), max_steps=steps, evaluator=evaluator,
+                      eval_every_steps=every, progress=not args.quiet,
+                      label=f"{method} seed {seed}")
+        online = _online_means(curve)
+        for k, s in enumerate(curve.eval_steps):
+            rows.append({"method": method, "seed": seed, "eval_index": k, "steps": s,
+                         "greedy_mean_return": curve.eval_mean_returns[k],
+                         "fraction_optimal": curve.eval_fraction_optimal[k],
+                         "online_mean_return": online[k]})
+        per_seed.append({"seed": seed, "steps_to_optimal": curve.steps_to_optimal,
+                         "final_greedy_mean_return": curve.eval_mean_returns[-1],
+                         "final_fraction_optimal": curve.eval_fraction_optimal[-1],
+                         "learning_steps_per_second": round(curve.steps_per_second)})
+        print(f"{method:24s} seed {seed}: optimal on every start after "
+              f"{curve.steps_to_optimal} steps; final greedy mean return "
+              f"{curve.eval_mean_returns[-1]:.3f} (optimum {optimum:.3f}); "
+              f"{curve.steps_per_second:,.0f} steps/s", flush=True)
+    reached = [p["steps_to_optimal"] for p in per_seed if p["steps_to_optimal"] is not None]
+    finals = [p["final_greedy_mean_return"] for p in per_seed]
+    return {
+        "label": LABELS[method],
+        "seeds_reaching_optimal": len(reached),
+        "steps_to_optimal_mean": float(np.mean(reached)) if reached else None,
+        "steps_to_optimal_median": float(np.median(reached)) if reached else None,
+        "steps_to_optimal_max": int(max(reached)) if reached else None,
+        "final_greedy_mean_return_mean": float(np.mean(finals)),
+        "final_gap_to_optimum_mean": float(optimum - np.mean(finals)),
+        "learning_steps_per_second_mean": float(np.mean(
+            [p["learning_steps_per_second"] for p in per_seed])),
+        "per_seed": per_seed,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(5)),
+                                                  quiet=True)])
     parser.add_argument("--fuel", action="store_true", help="the fuel Taxi (section 2.2.2)")
-    parser.add_argument("--seeds", type=int, default=5, help="seeds per method (default 5)")
-    parser.add_argument("--steps", type=int, default=None, help="primitive steps per run")
-    parser.add_argument("--eval-every", type=int, default=None, help="evaluation period (steps)")
+    parser.add_argument("--steps", type=positive_int, default=None,
+                        help="primitive steps per run (default: by --fuel)")
+    parser.add_argument("--eval-every", type=positive_int, default=None,
+                        help="evaluation period in steps (default: by --fuel)")
     parser.add_argument("--methods", default=",".join(METHODS),
                         help=f"comma-separated subset of {','.join(METHODS)}")
     args = parser.parse_args(argv)
@@ -142,8 +184,6 @@ def main(argv: list[str] | None = None) -> int:
     bad = sorted(set(methods) - set(METHODS))
     if bad:
         parser.error(f"unknown method(s) {bad}; valid: {', '.join(METHODS)}")
-    if args.seeds < 1:
-        parser.error("--seeds must be >= 1")
     steps = args.steps or DEFAULT_STEPS[args.fuel]
     every = args.eval_every or DEFAULT_EVAL_EVERY[args.fuel]
     args.out.mkdir(parents=True, exist_ok=True)
@@ -160,46 +200,15 @@ def main(argv: list[str] | None = None) -> int:
         "config": {k: (list(v) if isinstance(v, tuple) else v)
                    for k, v in vars(config).items()},
         "n_start_states": len(mdp.model.start_states),
-        "steps_per_run": steps, "eval_every_steps": every, "seeds": list(range(args.seeds)),
+        "steps_per_run": steps, "eval_every_steps": every, "seeds": args.seeds,
         "optimal_mean_return": optimum,
         "optimal_policy": optimal_reward_per_step(mdp.model, solution),
         "methods": {},
     }
     t_start = time.perf_counter()
     for method in methods:
-        per_seed = []
-        for seed in range(args.seeds):
-            learner = make_learner(method, config, mdp)
-            curve = train(learner, mdp, RandomStream(seed), max_steps=steps, evaluator=evaluator,
-                          eval_every_steps=every, progress=True, label=f"{method} seed {seed}")
-            online = _online_means(curve)
-            for k, s in enumerate(curve.eval_steps):
-                rows.append({"method": method, "seed": seed, "eval_index": k, "steps": s,
-                             "greedy_mean_return": curve.eval_mean_returns[k],
-                             "fraction_optimal": curve.eval_fraction_optimal[k],
-                             "online_mean_return": online[k]})
-            per_seed.append({"seed": seed, "steps_to_optimal": curve.steps_to_optimal,
-                             "final_greedy_mean_return": curve.eval_mean_returns[-1],
-                             "final_fraction_optimal": curve.eval_fraction_optimal[-1],
-                             "learning_steps_per_second": round(curve.steps_per_second)})
-            print(f"{method:24s} seed {seed}: optimal on every start after "
-                  f"{curve.steps_to_optimal} steps; final greedy mean return "
-                  f"{curve.eval_mean_returns[-1]:.3f} (optimum {optimum:.3f}); "
-                  f"{curve.steps_per_second:,.0f} steps/s", flush=True)
-        reached = [p["steps_to_optimal"] for p in per_seed if p["steps_to_optimal"] is not None]
-        finals = [p["final_greedy_mean_return"] for p in per_seed]
-        summary["methods"][method] = {
-            "label": LABELS[method],
-            "seeds_reaching_optimal": len(reached),
-            "steps_to_optimal_mean": float(np.mean(reached)) if reached else None,
-            "steps_to_optimal_median": float(np.median(reached)) if reached else None,
-            "steps_to_optimal_max": int(max(reached)) if reached else None,
-            "final_greedy_mean_return_mean": float(np.mean(finals)),
-            "final_gap_to_optimum_mean": float(optimum - np.mean(finals)),
-            "learning_steps_per_second_mean": float(np.mean(
-                [p["learning_steps_per_second"] for p in per_seed])),
-            "per_seed": per_seed,
-        }
+        summary["methods"][method] = _run_method(method, args, (config, mdp, evaluator),
+                                                 steps, every, optimum, rows)
     summary["wall_time_s"] = round(time.perf_counter() - t_start, 1)
 
     buf = io.StringIO()

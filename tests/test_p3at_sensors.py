@@ -4,7 +4,6 @@
 import numpy as np
 import pytest
 from pydrake.common.eigen_geometry import Quaternion
-from pydrake.common.yaml import yaml_load_typed
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
@@ -14,6 +13,7 @@ from diagrams.rescue import MakeRescueDiagram, MakeSimulator
 from diagrams.robot import AddP3at
 from diagrams.scenario import load_scenario
 from systems.ground_truth import quaternion_to_rpy
+from diagrams.typed_yaml import load_typed
 from systems.primitives import Primitive, Status
 from systems.wheel_drive import WheelDrive
 from systems.wheel_sensors import WheelSensors, WheelSensorsConfig
@@ -35,9 +35,7 @@ floor: |
 def _build(tmp_path, text="{}"):
     path = tmp_path / "hall.yaml"
     path.write_text(HALL)
-
-    scenario = yaml_load_typed(data=text, defaults=load_scenario(
-        scenario_text=f"{{world: {path}}}"))
+    scenario = load_typed(load_scenario(scenario_text=f"{{world: {path}}}"), data=text)
     rescue = MakeRescueDiagram(scenario=scenario)
     simulator = MakeSimulator(rescue=rescue, scenario=scenario)
     return rescue, simulator, PrimitiveDriver(simulator, rescue, "robot1")
