@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from diagrams.mission import MakeMissionDiagram
 from diagrams.mission_batch import write_atomic
@@ -219,12 +220,8 @@ def time_to_coverage(series: dict, fractions=COVERAGE_MARKS) -> dict:
 
 def plot_explored(series: dict, path: Path, *, title: str = "") -> Path:
     """Figure 18 style: explored percentage against simulated time (atomic PNG write)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.5))
+    fig = Figure(figsize=(6, 3.5))  # no pyplot: no backend, no global figure registry
+    ax = fig.subplots()
     ax.plot(series["time_s"], 100 * series["explored_fraction"], color="tab:blue")
     ax.set_xlabel("simulated time (s)")
     ax.set_ylabel("explored (%)")
@@ -236,7 +233,6 @@ def plot_explored(series: dict, path: Path, *, title: str = "") -> Path:
     path = Path(path)
     tmp = path.with_name(path.stem + ".tmp.png")
     fig.savefig(tmp, dpi=120)
-    plt.close(fig)
     os.replace(tmp, path)
     return path
 

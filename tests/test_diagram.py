@@ -166,7 +166,7 @@ def test_unknown_scenario_name_lists_the_valid_ones():
 
 
 def test_draw_diagram_writes_svg_and_png(tmp_path):
-    assert shutil.which("dot"), "Graphviz dot is needed (.ci/run installs Debian's graphviz)"
+    assert shutil.which("dot"), "Graphviz dot is needed (bash scripts/install_system_deps.sh)"
     spec = importlib.util.spec_from_file_location("draw_diagram",
                                                   REPO / "scripts" / "draw_diagram.py")
     module = importlib.util.module_from_spec(spec)
