@@ -28,7 +28,6 @@ The world spec is used only for the drawing's extent (which cells exist and wher
 from __future__ import annotations
 
 import dataclasses
-import enum
 
 import numpy as np
 from pydrake.common.value import Value
@@ -36,25 +35,10 @@ from pydrake.geometry import Box, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from maxq.domains.usar.team_map import UNKNOWN, VICTIM_TAGGED, OccupancyGrid, frontier_mask
-from worlds.spec import Terrain, WorldSpec
+from maxq.domains.usar.map_tiles import NOT_DRAWN, TILE_MEANING, Tile, tile_codes
+from worlds.spec import WorldSpec
 
 POSE_SIZE = 6
-
-
-class Tile(enum.IntEnum):
-    """Colour codes of the map tiles."""
-
-    UNKNOWN = 0
-    FRONTIER = 1
-    OPEN = 2
-    CLIMBABLE = 3
-    NON_CLIMBABLE = 4
-    DROP = 5
-    DOWNHILL = 6
-    VICTIM = 7
-    VISITED = 8
-
 
 TILE_RGBA = {
     Tile.UNKNOWN: (0.25, 0.25, 0.25, 0.35),
@@ -67,34 +51,6 @@ TILE_RGBA = {
     Tile.VICTIM: (0.95, 0.15, 0.15, 0.90),
     Tile.VISITED: (0.35, 0.80, 0.40, 0.80),
 }
-_CLASS_TILE = {int(Terrain.OPEN): Tile.OPEN, int(Terrain.CLIMBABLE): Tile.CLIMBABLE,
-               int(Terrain.NON_CLIMBABLE): Tile.NON_CLIMBABLE, int(Terrain.DROP): Tile.DROP,
-               int(Terrain.DOWNHILL): Tile.DOWNHILL, int(Terrain.VICTIM): Tile.VICTIM}
-NOT_DRAWN = -1
-
-
-def tile_codes(grid: OccupancyGrid, spec: WorldSpec) -> np.ndarray:
-    """(spec.height, spec.width) int array of :class:`Tile` codes of ``grid`` over the plan
-    (void cells: :data:`NOT_DRAWN`). A tagged victim cell is VICTIM, a visited cell VISITED,
-    an unknown cell FRONTIER when it is one, else the class's colour."""
-    out = np.full((spec.height, spec.width), NOT_DRAWN, dtype=np.int64)
-    frontier = frontier_mask(grid)
-    for r, c in spec.cells():
-        if not grid.contains(r, c):
-            out[r, c] = Tile.UNKNOWN
-            continue
-        i, j = grid.index(r, c)
-        cls = int(grid.cls[i, j])
-        if grid.victim_state[i, j] == VICTIM_TAGGED or cls == int(Terrain.VICTIM):
-            code = Tile.VICTIM
-        elif grid.visited[i, j]:
-            code = Tile.VISITED
-        elif cls == UNKNOWN:
-            code = Tile.FRONTIER if frontier[i, j] else Tile.UNKNOWN
-        else:
-            code = _CLASS_TILE[cls]
-        out[r, c] = code
-    return out
 
 
 @dataclasses.dataclass

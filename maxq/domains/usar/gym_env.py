@@ -24,9 +24,19 @@ Rewards:
 Episode end:
     terminated: mission complete, or the robot is out; truncated: ``max_primitives``.
 
+Rendering:
+    ``render_mode="ansi"``: :meth:`UsarGymEnv.render` returns the team map as text
+    (:func:`maxq.domains.usar.map_tiles.map_text`: the plan layout, known walls ``#``, the robot
+    as ``1``) between a line with the step, the explored percentage and the robot's pose, and
+    a line naming the characters.
+
 Arguments:
-    ``scenes`` (list of WorldSpec; default 20 random scenes), ``control_mode``,
-    ``domain_config``.
+    ``scenes`` (list of WorldSpec; default :data:`DEFAULT_SCENES` random scenes),
+    ``control_mode``, ``domain_config``, ``render_mode`` (None or ``"ansi"``).
+
+Registered ids (on import of :mod:`maxq.domains.usar`, for ``gymnasium.make``):
+    ``usar_maxq/UsarAutonomous-v0`` and ``usar_maxq/UsarSemiAutonomous-v0``, with
+    ``max_episode_steps`` ``maxq.domains.usar.GYM_MAX_EPISODE_STEPS``.
 """
 
 from __future__ import annotations
@@ -35,18 +45,28 @@ import gymnasium as gym
 from gymnasium import spaces
 
 from maxq.domains.usar import baselines as B
+from maxq.domains.usar.map_tiles import TEXT_LEGEND, map_text
 from maxq.domains.usar.task import TaskConfig
 from maxq.random_stream import RandomStream
+from worlds.random_scene import random_world_spec
+
+DEFAULT_SCENES = 20  # random scenes 0..19 of worlds.random_scene (9 x 9 cells)
+HEADING_NAMES = ("east", "north", "west", "south")
 
 
 class UsarGymEnv(gym.Env):
-    metadata = {"render_modes": []}
+    """The single-robot USAR task as a Gymnasium env (see the module docstring)."""
 
-    def __init__(self, scenes=None, *, control_mode: str = "autonomous", domain_config=None):
+    metadata = {"render_modes": ["ansi"], "render_fps": 4}
+
+    def __init__(self, scenes=None, *, control_mode: str = "autonomous", domain_config=None,
+                 render_mode: str | None = None):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of "
+                             f"{', '.join(self.metadata['render_modes'])}, got {render_mode!r}")
+        self.render_mode = render_mode
         if scenes is None:
-            from worlds.random_scene import random_world_spec
-
-            scenes = [random_world_spec(k) for k in range(20)]
+            scenes = [random_world_spec(k) for k in range(DEFAULT_SCENES)]
         self._mdp = B.FlatUsarMDP(scenes, config=TaskConfig(control_mode=control_mode),
                                   domain_config=domain_config)
         n = len(self._mdp.info.valid_actions(0))
@@ -70,6 +90,18 @@ class UsarGymEnv(gym.Env):
                              f"{action!r}")
         state, reward, terminated, truncated = self._mdp.step(int(action))
         return int(state), float(reward), bool(terminated), bool(truncated), self._info()
+
+    def render(self) -> str | None:
+        """The team map as text (``render_mode="ansi"``; None without a render mode)."""
+        if self.render_mode is None:
+            return None
+        if not self._started:
+            raise RuntimeError("UsarGymEnv: call reset() before render()")
+        team = self._mdp.team
+        r, c, h = team.iface.pose(0)
+        head = (f"step {team.steps[0]}  explored {100 * team.explored_fraction():.0f} %  "
+                f"robot 1 at row {r}, col {c}, facing {HEADING_NAMES[h]}")
+        return "\n".join((head, map_text(team.map.merged, team.spec, [(r, c)]), TEXT_LEGEND, ""))
 
     def _info(self) -> dict:
         team = self._mdp.team
