@@ -3,6 +3,8 @@
 import importlib.util
 import math
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -175,6 +177,41 @@ def test_draw_diagram_writes_svg_and_png(tmp_path):
     svg = (tmp_path / "diagram.svg").read_text()
     assert "robot1.move_controller" in svg and "robot1.ins_pose" in svg
     assert (tmp_path / "diagram.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _draw_diagram_module():
+    spec = importlib.util.spec_from_file_location("draw_diagram",
+                                                  REPO / "scripts" / "draw_diagram.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_draw_diagram_mission_shows_every_box_of_the_mission_at_depth_one(tmp_path):
+    assert shutil.which("dot"), "Graphviz dot is needed (bash scripts/install_system_deps.sh)"
+    assert _draw_diagram_module().main(["--out", str(tmp_path), "--mission"]) == 0
+    svg = (tmp_path / "diagram.svg").read_text()
+    for box in ("name=rescue", "name=maxq_executive", "name=frontier_map", "name=mission_monitor",
+                "name=robot1.command_arbiter", "name=human_operator"):
+        assert box in svg, box
+    assert "(split)" in svg and "output ports" not in svg  # rescue split; exports left out
+    assert (tmp_path / "diagram.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_draw_diagram_teleop_shows_the_teleop_and_the_arbiter(tmp_path):
+    assert _draw_diagram_module().main(["--out", str(tmp_path), "--teleop"]) == 0
+    svg = (tmp_path / "diagram.svg").read_text()
+    assert "name=teleop" in svg and "name=robot1.command_arbiter" in svg
+    assert "name=mission" in svg
+
+
+def test_draw_diagram_without_dot_says_so_in_one_line(tmp_path):
+    done = subprocess.run([sys.executable, str(REPO / "scripts" / "draw_diagram.py"), "--out",
+                           str(tmp_path), "--mission"], capture_output=True, text=True,
+                          env={"PATH": str(tmp_path), "PYTHONPATH": str(REPO)}, timeout=120)
+    assert done.returncode == 1
+    assert done.stderr.strip().splitlines() == [_draw_diagram_module().NO_DOT]
+    assert not list(tmp_path.iterdir())
 
 
 def test_meshcat_flag_adds_a_visualizer():
