@@ -16,11 +16,19 @@ changed, the tracks that grew and the new tags. The record lives in the Context 
 redraws everything). Drawing happens in a periodic unrestricted update (the only way to keep that
 record in the Context); the map state is not modified.
 
-Replays: each tile is created once (``SetObject``) and recoloured with ``SetProperty(path,
-"color", rgba, time_in_recording=t)``, and a tag marker is made visible at its time the same
-way, so a Meshcat recording (``StartRecording`` / ``PublishRecording``) animates the map and the
-tags. The tracks are lines (``SetLine``), which a recording does not animate: a replay shows
-them whole.
+Replays: each tile is created once (``SetObject``) and recoloured in the browsers with
+``SetProperty(path, "color", rgba)`` and in Meshcat's recording by keying its material's colour
+and opacity at the update's time (``get_mutable_recording()``: a replay animates the
+``<object>``'s ``material.color``, not the path's ``color``), and a tag marker is made visible
+at its time (``SetProperty(path, "visible", ..., time_in_recording=t)``), so a Meshcat recording
+(``StartRecording`` / ``PublishRecording``) animates the map and the tags. The tracks are lines
+(``SetLine``), which a recording does not animate: a replay shows them whole.
+
+What a person sees first: on the first drawing of a context the camera is pointed at the whole
+world from the south and above (:func:`world_camera`; ``MapVisualizerConfig.camera_elevation_deg``)
+and a legend is laid out south of the world, one swatch per tile colour, each named
+``"<code> <colour> = <meaning>"`` in Meshcat's scene tree under ``<prefix>/legend``
+(:func:`legend_names`).
 
 The world spec is used only for the drawing's extent (which cells exist and where they are).
 """
@@ -51,6 +59,32 @@ TILE_RGBA = {
     Tile.VICTIM: (0.95, 0.15, 0.15, 0.90),
     Tile.VISITED: (0.35, 0.80, 0.40, 0.80),
 }
+# The colour of each code in words (the legend's names).
+TILE_COLOUR_NAMES = {
+    Tile.UNKNOWN: "grey", Tile.FRONTIER: "yellow", Tile.OPEN: "light blue",
+    Tile.CLIMBABLE: "tan", Tile.NON_CLIMBABLE: "dark red", Tile.DROP: "black",
+    Tile.DOWNHILL: "purple", Tile.VICTIM: "red", Tile.VISITED: "green",
+}
+
+
+def legend_names() -> list[str]:
+    """One name per :class:`Tile` code, saying its colour and meaning, ordered by code (the
+    legend swatches' Meshcat path names)."""
+    return [f"{int(t)} {TILE_COLOUR_NAMES[t]} = {TILE_MEANING[t]}" for t in Tile]
+
+
+def world_camera(spec: WorldSpec, *, elevation: float, field_of_view: float,
+                 margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(camera position, target) in the world frame (in metres) that frames the whole plan,
+    extended ``margin`` metres south, from the south at ``elevation`` above the horizontal (in
+    radians): the target is the centre of that area on the floor, and the camera is far enough
+    for a ``field_of_view`` (in radians) to hold the circle around it."""
+    width, height = spec.width * spec.cell_size, spec.height * spec.cell_size
+    target = np.array([width / 2, (height - margin) / 2, 0.0])
+    radius = 0.5 * np.hypot(width, height + margin)
+    distance = radius / np.sin(field_of_view / 2)
+    camera = target + distance * np.array([0.0, -np.cos(elevation), np.sin(elevation)])
+    return camera, target
 
 
 @dataclasses.dataclass
@@ -74,16 +108,27 @@ class MapVisualizerConfig:
     track_width: float = 3.0
     # Size of the depth-scan points (in metres), when point clouds are drawn.
     point_size: float = 0.01
+    # On the first drawing of a context, point Meshcat's camera at the whole world from the
+    # south, this high above the horizontal (in degrees); None leaves the camera alone.
+    camera_elevation_deg: float | None = 65.0
+    # The vertical field of view the camera framing allows for (in degrees; Meshcat's is 75).
+    camera_field_of_view_deg: float = 75.0
+    # Draw the legend: one swatch per tile colour in a row south of the world, each named
+    # "<code> <colour> = <meaning>" under <prefix>/legend in Meshcat's scene tree.
+    legend: bool = True
 
     def validate(self) -> None:
         for name in ("period", "tile_height", "tile_thickness", "track_step", "track_width",
-                     "point_size"):
+                     "point_size", "camera_field_of_view_deg"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"MapVisualizerConfig.{name} must be > 0, "
                                  f"got {getattr(self, name)!r}")
         if not 0 < self.tile_fraction <= 1:
             raise ValueError(f"MapVisualizerConfig.tile_fraction must be in (0, 1], "
                              f"got {self.tile_fraction!r}")
+        if self.camera_elevation_deg is not None and not 0 < self.camera_elevation_deg <= 90:
+            raise ValueError(f"MapVisualizerConfig.camera_elevation_deg must be in (0, 90] or "
+                             f"None, got {self.camera_elevation_deg!r}")
         if not self.prefix.startswith("/"):
             raise ValueError(f"MapVisualizerConfig.prefix must be an absolute Meshcat path "
                              f"(starting with '/'), got {self.prefix!r}")
@@ -99,9 +144,10 @@ class DrawnState:
     tiles_sent: int = 0  # tiles sent over all updates
     tiles_last: int = 0  # tiles sent by the last update
     scan_serials: dict = dataclasses.field(default_factory=dict)  # robot -> scan drawn
+    framed: bool = False  # the camera and the legend are set
 
     def __deepcopy__(self, memo):
-        return DrawnState(codes=self.codes.copy(),
+        return DrawnState(codes=self.codes.copy(), framed=self.framed,
                           tracks={r: {k: list(v) for k, v in t.items()}
                                   for r, t in self.tracks.items()},
                           tags_drawn=self.tags_drawn, tiles_sent=self.tiles_sent,
@@ -193,8 +239,14 @@ class MapVisualizer(LeafSystem):
     def cloud_path(self, robot: str) -> str:
         return f"{self._config.prefix}/depth/{robot}"
 
+    def legend_path(self, code: Tile) -> str:
+        return f"{self._config.prefix}/legend/{legend_names()[int(code)]}"
+
     def _draw(self, context, state):
         s: DrawnState = state.get_mutable_abstract_state(self._state_index).get_value()
+        if not s.framed:
+            self._frame_and_label()
+            s.framed = True
         team = self._map_input.Eval(context)
         s.tiles_last = 0
         if team is not None:
@@ -219,6 +271,26 @@ class MapVisualizer(LeafSystem):
             self._meshcat.SetProperty(path, "visible", True, time_in_recording=t)
         s.tags_drawn = len(tags)
 
+    def _frame_and_label(self) -> None:
+        """Points the camera at the whole world and its legend, and draws the legend."""
+        cfg, cs = self._config, self._spec.cell_size
+        margin = 2 * cs if cfg.legend else 0.0
+        if cfg.camera_elevation_deg is not None:
+            camera, target = world_camera(
+                self._spec, elevation=np.radians(cfg.camera_elevation_deg),
+                field_of_view=np.radians(cfg.camera_field_of_view_deg), margin=margin)
+            self._meshcat.SetCameraPose(camera, target)
+        if not cfg.legend:
+            return
+        step = self._spec.width * cs / len(Tile)
+        edge = min(step, cs) * 0.6
+        for code in Tile:
+            path = self.legend_path(code)
+            self._meshcat.SetObject(path, Box(edge, edge, cfg.tile_thickness),
+                                    Rgba(*TILE_RGBA[code][:3], 1.0))
+            self._meshcat.SetTransform(path, RigidTransform(
+                [(int(code) + 0.5) * step, -1.2 * cs, cfg.tile_height]))
+
     def _draw_tiles(self, s: DrawnState, codes: np.ndarray, t: float) -> int:
         cfg, cs = self._config, self._spec.cell_size
         changed = np.argwhere((codes != s.codes) & (codes != NOT_DRAWN))
@@ -231,9 +303,20 @@ class MapVisualizer(LeafSystem):
                 x, y = self._spec.cell_center(int(r), int(c))
                 self._meshcat.SetTransform(path, RigidTransform(
                     [x, y, cfg.tile_height - cfg.tile_thickness / 2]))
-            self._meshcat.SetProperty(path, "color", rgba, time_in_recording=t)
+            self._set_colour(path, rgba, t)
         s.codes = np.where(codes != NOT_DRAWN, codes, s.codes)
         return len(changed)
+
+    def _set_colour(self, path: str, rgba: list, t: float) -> None:
+        """Recolours the object at ``path`` in the browsers now, and at time ``t`` in Meshcat's
+        recording. A replay animates an object's own properties only, so the recording keys the
+        material of the ``<object>`` under ``path`` (keys set while no recording runs stay in
+        Meshcat's animation, which only a PublishRecording sends)."""
+        self._meshcat.SetProperty(path, "color", rgba)
+        recording = self._meshcat.get_mutable_recording()
+        frame = recording.frame(t)
+        recording.SetProperty(frame, f"{path}/<object>", "material.color", rgba[:3])
+        recording.SetProperty(frame, f"{path}/<object>", "material.opacity", rgba[3])
 
     def _draw_scan(self, s: DrawnState, robot: str, scan) -> None:
         from pydrake.perception import PointCloud
@@ -269,5 +352,5 @@ class MapVisualizer(LeafSystem):
         output.SetFromVector([s.tiles_sent, s.tiles_last, s.tags_drawn])
 
 
-__all__ = ["DrawnState", "MapVisualizer", "MapVisualizerConfig", "TILE_RGBA", "Tile",
-           "tile_codes"]
+__all__ = ["DrawnState", "MapVisualizer", "MapVisualizerConfig", "TILE_COLOUR_NAMES",
+           "TILE_RGBA", "Tile", "legend_names", "tile_codes", "world_camera"]

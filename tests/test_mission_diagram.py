@@ -308,25 +308,42 @@ def test_senses_hook_in_the_rescue_diagram(tmp_path_factory):
 
 
 class _FakeMeshcat:
-    """Records the Meshcat calls of a MapVisualizer."""
+    """Records the Meshcat calls of a MapVisualizer (its recording's keys as ``"Key"`` calls
+    ``(frame, path, property, value)``, at 64 frames per second)."""
 
     def __init__(self):
         self.calls = []
 
     def __getattr__(self, name):
-        if name not in ("SetObject", "SetTransform", "SetProperty", "SetLine"):
+        if name not in ("SetObject", "SetTransform", "SetProperty", "SetLine", "SetCameraPose"):
             raise AttributeError(name)
         return lambda *args, **kwargs: self.calls.append((name, args, kwargs))
+
+    def get_mutable_recording(self):
+        return _FakeRecording(self)
 
     def take(self):
         calls, self.calls = self.calls, []
         return calls
 
 
+class _FakeRecording:
+    """A MeshcatAnimation at 64 frames per second keying into its fake Meshcat's calls."""
+
+    def __init__(self, meshcat: _FakeMeshcat):
+        self._meshcat = meshcat
+
+    def frame(self, t: float) -> int:
+        return int(np.floor(t * 64))
+
+    def SetProperty(self, *args):
+        self._meshcat.calls.append(("Key", args, {}))
+
+
 def test_visualizer_sends_only_changes_and_animates_colours():
     from maxq.domains.usar.team_map import TeamMap
     from systems.frontier_map import VictimTag
-    from systems.map_visualizer import TILE_RGBA, MapVisualizer
+    from systems.map_visualizer import TILE_RGBA, MapVisualizer, world_camera
 
     spec = parse_world_spec(TWO)
     fake = _FakeMeshcat()
@@ -341,12 +358,25 @@ def test_visualizer_sends_only_changes_and_animates_colours():
     context.SetTime(1.0)
     vis.ExecuteForcedEvents(context)
     calls = fake.take()
-    objects = [c for c in calls if c[0] == "SetObject"]
-    colours = {c[1][0]: (c[1][2], c[2]["time_in_recording"]) for c in calls
-               if c[0] == "SetProperty" and c[1][1] == "color"}
-    assert len(objects) == 4 and len(colours) == 4
-    assert colours[vis.tile_path(0, 0)] == (list(TILE_RGBA[Tile.VISITED]), 1.0)
-    assert colours[vis.tile_path(0, 1)] == (list(TILE_RGBA[Tile.FRONTIER]), 1.0)
+    objects = [c for c in calls if c[0] == "SetObject" and "/tiles/" in c[1][0]]
+    colours = {c[1][0]: c[1][2] for c in calls if c[0] == "SetProperty" and c[1][1] == "color"}
+    keys = {(c[1][1], c[1][2]): (c[1][3], c[1][0]) for c in calls if c[0] == "Key"}
+    assert len(objects) == 4 and len(colours) == 4 and len(keys) == 8
+    assert colours[vis.tile_path(0, 0)] == list(TILE_RGBA[Tile.VISITED])
+    assert colours[vis.tile_path(0, 1)] == list(TILE_RGBA[Tile.FRONTIER])
+    # The recording keys the tile's material (what a replay animates) at the update's frame.
+    visited = vis.tile_path(0, 0) + "/<object>"
+    assert keys[(visited, "material.color")] == (list(TILE_RGBA[Tile.VISITED][:3]), 64)
+    assert keys[(visited, "material.opacity")] == (TILE_RGBA[Tile.VISITED][3], 64)
+    # The first drawing frames the world and lays out the legend, once.
+    (camera_call,) = [c for c in calls if c[0] == "SetCameraPose"]
+    expected = world_camera(spec, elevation=math.radians(65), field_of_view=math.radians(75),
+                            margin=2 * spec.cell_size)
+    for got, want in zip(camera_call[1], expected):
+        np.testing.assert_allclose(got, want)
+    legend = [c[1][0] for c in calls if c[0] == "SetObject" and "/legend/" in c[1][0]]
+    assert legend == [vis.legend_path(code) for code in Tile]
+    assert legend[1] == "/team_map/legend/1 yellow = frontier (unknown, next to explore)"
     # Nothing changed: no tile is sent again (and a one-point track draws no line).
     context.SetTime(1.5)
     vis.ExecuteForcedEvents(context)
@@ -360,18 +390,45 @@ def test_visualizer_sends_only_changes_and_animates_colours():
     context.SetTime(2.0)
     vis.ExecuteForcedEvents(context)
     calls = fake.take()
-    tile_calls = [c for c in calls if c[1][0].startswith("/team_map/tiles/")]
+    tile_calls = [c for c in calls if c[0] != "Key" and c[1][0].startswith("/team_map/tiles/")]
     assert tile_calls == [
-        ("SetProperty", (vis.tile_path(0, 1), "color", list(TILE_RGBA[Tile.CLIMBABLE])),
-         {"time_in_recording": 2.0}),
-        ("SetProperty", (vis.tile_path(0, 2), "color", list(TILE_RGBA[Tile.FRONTIER])),
-         {"time_in_recording": 2.0})]
+        ("SetProperty", (vis.tile_path(0, 1), "color", list(TILE_RGBA[Tile.CLIMBABLE])), {}),
+        ("SetProperty", (vis.tile_path(0, 2), "color", list(TILE_RGBA[Tile.FRONTIER])), {})]
+    assert [c[1][:3] for c in calls if c[0] == "Key"] == [
+        (128, vis.tile_path(r, c) + "/<object>", prop) for r, c in ((0, 1), (0, 2))
+        for prop in ("material.color", "material.opacity")]
     # The tag: created once, hidden at the start of a replay, shown from its update on.
     tag_calls = [c for c in calls if c[1][0] == vis.tag_path(0)]
     assert [c[0] for c in tag_calls] == ["SetObject", "SetTransform", "SetProperty",
                                          "SetProperty"]
     assert [(c[1][2], c[2]["time_in_recording"]) for c in tag_calls[2:]] == [
         (False, 0.0), (True, 2.0)]
+
+
+@pytest.mark.parametrize("world", ["world1", "world3", "world4"])
+def test_the_camera_sees_every_corner_of_the_world_and_its_legend(world):
+    from diagrams.rescue import resolve_world
+    from systems.map_visualizer import world_camera
+    from worlds.spec import load_world_spec
+
+    spec = load_world_spec(resolve_world(world))
+    fov, margin = math.radians(75), 2 * spec.cell_size
+    camera, target = world_camera(spec, elevation=math.radians(65), field_of_view=fov,
+                                  margin=margin)
+    w, h = spec.width * spec.cell_size, spec.height * spec.cell_size
+    assert target[2] == 0 and camera[1] < target[1] and camera[2] > 0  # from the south, above
+    axis = (target - camera) / np.linalg.norm(target - camera)
+    for corner in ([0, -margin, 0], [w, -margin, 0], [0, h, 1.0], [w, h, 1.0]):
+        ray = (np.array(corner) - camera) / np.linalg.norm(np.array(corner) - camera)
+        assert math.acos(float(axis @ ray)) < fov / 2, corner
+
+
+def test_map_visualizer_config_rejects_a_camera_below_the_horizon():
+    from systems.map_visualizer import MapVisualizerConfig
+
+    with pytest.raises(ValueError, match="camera_elevation_deg"):
+        MapVisualizerConfig(camera_elevation_deg=-10).validate()
+    MapVisualizerConfig(camera_elevation_deg=None).validate()
 
 
 def test_meshcat_made_by_the_builders_listens_on_localhost(tmp_path_factory):
