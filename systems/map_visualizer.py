@@ -41,9 +41,12 @@ import numpy as np
 from pydrake.common.value import Value
 from pydrake.geometry import Box, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform
+from pydrake.perception import PointCloud
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from maxq.domains.usar.map_tiles import NOT_DRAWN, TILE_MEANING, Tile, tile_codes
+from systems.scan_assembler import DepthScan, ScanConfig
+from systems.terrain_categorizer import scan_points
 from worlds.spec import WorldSpec
 
 POSE_SIZE = 6
@@ -204,8 +207,6 @@ class MapVisualizer(LeafSystem):
             for src, port in (("truth", "ground_truth_pose"), ("ins", "ins_pose"))}
         self._mounts, self._scan_inputs = {}, {}
         if scanner_mounts is not None:
-            from systems.scan_assembler import DepthScan, ScanConfig
-
             missing = [r for r in self._robots if r not in scanner_mounts]
             if missing:
                 raise ValueError(f"MapVisualizer: scanner_mounts has no entry for {missing}")
@@ -319,10 +320,6 @@ class MapVisualizer(LeafSystem):
         recording.SetProperty(frame, f"{path}/<object>", "material.opacity", rgba[3])
 
     def _draw_scan(self, s: DrawnState, robot: str, scan) -> None:
-        from pydrake.perception import PointCloud
-
-        from systems.terrain_categorizer import scan_points
-
         if scan.serial <= s.scan_serials.get(robot, 0):  # (0 while a scan is captured)
             return
         points = scan_points(scan, self._mounts[robot]).points

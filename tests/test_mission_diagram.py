@@ -10,14 +10,15 @@ import pytest
 
 from diagrams.driver import PrimitiveDriver
 from diagrams.mission import LocalMeshcat, MakeMissionDiagram
-from diagrams.rescue import MakeRescueDiagram, MakeSimulator
+from diagrams.rescue import MakeRescueDiagram, MakeSimulator, resolve_world
 from diagrams.scenario import RobotConfig, Scenario
 from maxq.domains.usar.team_map import VICTIM_TAGGED, OccupancyGrid
 from systems.frontier_map import victim_tag
-from systems.map_visualizer import NOT_DRAWN, Tile, tile_codes
+from systems.map_visualizer import (NOT_DRAWN, MapVisualizerConfig, Tile, tile_codes,
+                                    world_camera)
 from systems.mission_monitor import METRIC_FIELDS, read_timeseries
 from systems.primitives import Primitive, Status
-from worlds.spec import Terrain, parse_world_spec
+from worlds.spec import Terrain, load_world_spec, parse_world_spec
 
 # Robot 1 in the north-west; open floor, small rubble and a large rubble pile; void south-east.
 TINY = """name: tiny_mission
@@ -343,7 +344,7 @@ class _FakeRecording:
 def test_visualizer_sends_only_changes_and_animates_colours():
     from maxq.domains.usar.team_map import TeamMap
     from systems.frontier_map import VictimTag
-    from systems.map_visualizer import TILE_RGBA, MapVisualizer, world_camera
+    from systems.map_visualizer import TILE_RGBA, MapVisualizer
 
     spec = parse_world_spec(TWO)
     fake = _FakeMeshcat()
@@ -407,10 +408,6 @@ def test_visualizer_sends_only_changes_and_animates_colours():
 
 @pytest.mark.parametrize("world", ["world1", "world3", "world4"])
 def test_the_camera_sees_every_corner_of_the_world_and_its_legend(world):
-    from diagrams.rescue import resolve_world
-    from systems.map_visualizer import world_camera
-    from worlds.spec import load_world_spec
-
     spec = load_world_spec(resolve_world(world))
     fov, margin = math.radians(75), 2 * spec.cell_size
     camera, target = world_camera(spec, elevation=math.radians(65), field_of_view=fov,
@@ -424,8 +421,6 @@ def test_the_camera_sees_every_corner_of_the_world_and_its_legend(world):
 
 
 def test_map_visualizer_config_rejects_a_camera_below_the_horizon():
-    from systems.map_visualizer import MapVisualizerConfig
-
     with pytest.raises(ValueError, match="camera_elevation_deg"):
         MapVisualizerConfig(camera_elevation_deg=-10).validate()
     MapVisualizerConfig(camera_elevation_deg=None).validate()

@@ -1,7 +1,7 @@
 """Set-up and packaging: the README's two command lines (the second installs what the tests need
 outside pip), ``.ci/run`` running exactly the README's test line, the package data and
-``models/package.xml`` naming only files that exist, and the Figure 18 plot leaving
-matplotlib's global state alone."""
+``models/package.xml`` naming only files that exist, the Figure 18 plot leaving
+matplotlib's global state alone, and the README naming the map drawing's colours."""
 
 import re
 import shutil
@@ -16,6 +16,8 @@ import numpy as np
 import pytest
 
 from diagrams.mission_runner import plot_explored
+from maxq.domains.usar.map_tiles import TILE_MEANING
+from systems.map_visualizer import TILE_COLOUR_NAMES
 
 REPO = Path(__file__).resolve().parent.parent
 DEPS = REPO / "scripts" / "install_system_deps.sh"
@@ -82,3 +84,10 @@ def test_the_explored_plot_leaves_matplotlib_global_state_alone(tmp_path, monkey
     path = plot_explored(series, tmp_path / "explored.png", title="t")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not list(tmp_path.glob("*.tmp.png"))
+
+
+def test_the_readme_names_every_tile_colour_of_the_map_drawing():
+    text = " ".join((REPO / "README.md").read_text().split())
+    for code, colour in TILE_COLOUR_NAMES.items():
+        meaning = TILE_MEANING[code].split(" (")[0]
+        assert f"{colour} {meaning}" in text, (colour, meaning)

@@ -67,13 +67,13 @@ def test_ansi_render_draws_the_team_map_and_the_robot():
 
 
 def test_map_text_writes_classes_walls_frontiers_and_robots_in_the_plan_layout():
-    spec = parse_world_spec(ROOM)
+    known = {(0, 1): Terrain.NON_CLIMBABLE, (1, 0): Terrain.OPEN}
     grid = OccupancyGrid.around(0, 0, 2)
+    for (row, col), cls in known.items():
+        grid.set_class(row, col, int(cls))
     grid.mark_visited(0, 0, int(Terrain.OPEN))
-    grid.set_class(0, 1, int(Terrain.NON_CLIMBABLE))
-    grid.set_class(1, 0, int(Terrain.OPEN))
-    grid.set_wall(0, 0, SOUTH)
-    lines = map_text(grid, spec, robots=[(1, 0)]).split("\n")
+    grid.set_wall(0, 0, SOUTH)  # between (0, 0) and the robot's cell (1, 0)
+    lines = map_text(grid, parse_world_spec(ROOM), robots=[(1, 0)]).split("\n")
     assert lines == ["",
                      " : X ~",
                      " #",
