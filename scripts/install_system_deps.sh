@@ -21,4 +21,4 @@ fi
 echo "install_system_deps: apt-get install$missing" >&2
 $sudo apt-get update -qq
 # shellcheck disable=SC2086  # $missing is a list of package names
-DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq $missing >/dev/null
+$sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $missing >/dev/null

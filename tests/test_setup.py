@@ -60,6 +60,23 @@ def test_system_deps_script_without_apt_get_names_what_to_install(tmp_path):
     assert "Traceback" not in done.stderr
 
 
+def test_system_deps_script_installs_what_is_missing_with_apt_get(tmp_path):
+    # A PATH without dot, whose apt-get records its arguments and whose id says root.
+    log = tmp_path / "apt.log"
+    (tmp_path / "apt-get").write_text(f'#!/bin/sh\necho "$*" >> {log}\n')
+    (tmp_path / "id").write_text("#!/bin/sh\necho 0\n")
+    for tool in ("apt-get", "id"):
+        (tmp_path / tool).chmod(0o755)
+    (tmp_path / "env").symlink_to(shutil.which("env"))
+    done = subprocess.run(["/bin/bash", str(DEPS)], capture_output=True, text=True,
+                          env={"PATH": str(tmp_path)}, timeout=30)
+    assert done.returncode == 0, done.stderr
+    calls = log.read_text().splitlines()
+    assert calls[0] == "update -qq"
+    assert calls[1].startswith("install -y -qq graphviz")
+    assert ("chromium" in calls[1]) == (not Path("/usr/bin/chromium").exists())
+
+
 def test_every_package_data_pattern_matches_a_file():
     config = tomllib.loads((REPO / "pyproject.toml").read_text())
     for package, patterns in config["tool"]["setuptools"]["package-data"].items():
