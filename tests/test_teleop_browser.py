@@ -1,7 +1,7 @@
 """Teleoperation as a user does it: a teleop session of the mission diagram running in real time,
 its Meshcat page open in headless Chromium (Debian's ``chromium``, driven by Playwright;
-``scripts/install_system_deps.sh``, the README's test line, installs it), keys pressed on the page, and the robots' ground-truth poses checked in the
-simulation.
+``scripts/install_system_deps.sh``, the README's test line, installs it), keys pressed on the
+page, and the robots' ground-truth poses checked in the simulation.
 
 Drake's Meshcat must be called from the thread that made it, so the simulator runs in the test's
 thread (in 0.05 s steps at a real-time rate of 1) and the browser in a worker thread of its own
