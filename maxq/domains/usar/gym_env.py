@@ -57,6 +57,7 @@ HEADING_NAMES = ("east", "north", "west", "south")
 class UsarGymEnv(gym.Env):
     """The single-robot USAR task as a Gymnasium env (see the module docstring)."""
 
+    # render_fps: the rate a viewer of the text frames would show them at (in frames per second).
     metadata = {"render_modes": ["ansi"], "render_fps": 4}
 
     def __init__(self, scenes=None, *, control_mode: str = "autonomous", domain_config=None,
