@@ -254,7 +254,7 @@ def time_to_coverage(series: dict, fractions=COVERAGE_MARKS) -> dict:
 
 def plot_explored(series: dict, path: Path, *, title: str = "") -> Path:
     """Figure 18 style: explored percentage against simulated time (atomic PNG write)."""
-    fig = Figure(figsize=(6, 3.5))
+    fig = Figure(figsize=(6, 3.5))  # no pyplot: no backend, no global figure registry
     ax = fig.subplots()
     ax.plot(series["time_s"], 100 * series["explored_fraction"], color="tab:blue")
     ax.set_xlabel("simulated time (s)")

@@ -1,9 +1,10 @@
 """Teleoperation as a user does it: a teleop session of the mission diagram running in real time,
-its Meshcat page open in headless Chromium (Debian's ``chromium``, driven by Playwright; ``.ci/run``
-installs both), keys pressed on the page, and the robots' ground-truth poses checked in the
-simulation. Beside the page, raw websocket clients (a foreign ``Origin``, no token, Meshcat's own
-port) try to press the teleop's buttons: the proxy refuses the first two and the teleop ignores the
-third, while the page still drives.
+its Meshcat page open in headless Chromium (Debian's ``chromium``, driven by Playwright;
+``scripts/install_system_deps.sh``, the README's test line, installs it), keys pressed on the
+page, and the robots' ground-truth poses checked in the simulation;
+beside the page, raw websocket clients (a foreign ``Origin``, no token, Meshcat's own port) try to
+press the teleop's buttons: the proxy refuses the first two and the teleop ignores the third, while
+the page still drives.
 
 Drake's Meshcat must be called from the thread that made it, so the simulator runs in the test's
 thread (in 0.05 s steps at a real-time rate of 1) and the browser in a worker thread of its own
