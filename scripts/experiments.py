@@ -344,7 +344,8 @@ def report_markdown(doc: dict) -> str:
     :func:`markdown`'s table and claims (nothing of wall time)."""
     st = doc["settings"]
     worlds = "; ".join(f"{kind} {' '.join(map(str, ws))}" for kind, ws in st["worlds"].items())
-    return (f"{st['missions_done']} of {st['missions']} missions, seeds 0-{st['seeds'] - 1}, "
+    return (f"{st['missions_done']} of {st['missions']} missions, seeds "
+            f"{' '.join(map(str, st['seeds']))}, "
             f"at most {st['max_sim_time_s']:g} simulated s each, policy {st['policy']} "
             f"learning online; worlds: {worlds}.\n\n" + markdown(doc["table"], doc["claims"]))
 

@@ -19,6 +19,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from diagrams.cli import common, make_parser
 from diagrams.gamebots import GamebotsRunner, MakeGamebotsDiagram
 from diagrams.scenario import load_scenario
 from systems.gamebots.replay import RecordingLink, ReplayLink, load_log
@@ -26,13 +27,11 @@ from systems.gamebots.server import GamebotsListener
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--world", default="world3", help="world1..world4 or a world-spec file")
+    p = make_parser(__doc__, parents=[common(world="world3", seed=0)])
     p.add_argument("--port", type=int, default=3000, help="TCP port on 127.0.0.1")
     p.add_argument("--rate", type=float, default=1.0,
                    help="target real-time rate (1 = wall clock, 0 = as fast as possible)")
     p.add_argument("--pool", type=int, default=4, help="P3ATs available to INIT (1..9)")
-    p.add_argument("--seed", type=int, default=0, help="the scenario's random seed")
     p.add_argument("--max-sim-time", type=float, default=0.0,
                    help="stop after this many simulated seconds (0 = until Ctrl-C)")
     p.add_argument("--meshcat", action="store_true", help="draw the robots in Meshcat")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from diagrams.mission_runner import MissionOptions, run_mission
+from diagrams.mission_runner import MissionOptions, mission_scenario, run_mission
 from maxq.domains.usar import actions as A
 from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.experiments import load_policy, make_learner
@@ -34,8 +34,8 @@ floor: |
 
 
 def _mission(policy, seconds=90.0):
-    options = MissionOptions(world="world3", max_sim_time=seconds, out=None, progress=False,
-                             policy=None)
+    options = MissionOptions(scenario=mission_scenario(world="world3", max_sim_time=seconds),
+                             out=None, progress=False, policy=None)
     return run_mission(options, learner=policy).metrics
 
 

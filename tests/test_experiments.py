@@ -247,7 +247,7 @@ def test_run_jobs_keeps_the_order_in_and_out_of_process(tmp_path):
 def test_the_report_holds_the_table_and_claims_and_repeats_exactly(ex, tmp_path):
     out = tmp_path / "out"
     argv = ["--out", str(out), "--worlds-structured", "world1", "--worlds-unstructured",
-            "world3", "--summarize-only", "--seeds", "1", "--configs", "1-auto-struct",
+            "world3", "--summarize-only", "--seeds", "0", "--configs", "1-auto-struct",
             "3-auto-struct", "--report", str(tmp_path / "exp.md")]
     reports = []
     for rtf in (3.0, 8.0):  # a wall-time figure: it must not reach the report
@@ -266,7 +266,7 @@ def test_the_report_holds_the_table_and_claims_and_repeats_exactly(ex, tmp_path)
         reports.append((tmp_path / "exp.md").read_text())
     assert reports[0] == reports[1]
     text = reports[0]
-    assert "2 of 2 missions, seeds 0-0" in text
+    assert "2 of 2 missions, seeds 0," in text
     assert "| 3-auto-struct | 3 | 3 | autonomous | world1 | 1 (1) | 261.0 | 251 |" in text
     assert "| 3-auto-struct vs 1-auto-struct | yes |" in text
     assert "real_time" not in text and "8.0" not in text

@@ -10,7 +10,7 @@ import pytest
 from playwright.sync_api import sync_playwright
 
 from diagrams.mission import MakeMissionDiagram
-from diagrams.mission_runner import MissionOptions, run_mission
+from diagrams.mission_runner import MissionOptions, mission_scenario, run_mission
 from diagrams.rescue import MakeSimulator, resolve_world
 from diagrams.scenario import RobotConfig, Scenario
 from systems.map_visualizer import (TILE_RGBA, MapVisualizerConfig, Tile, legend_names,
@@ -77,8 +77,8 @@ def world3():
 
 def test_the_world3_replay_opens_framing_the_world_with_its_map_and_legend(world3, tmp_path):
     spec, start_tile = world3
-    run_mission(MissionOptions(world="world3", max_sim_time=4.0, progress=False,
-                               html=tmp_path / "replay.html"))
+    run_mission(MissionOptions(scenario=mission_scenario(world="world3", max_sim_time=4.0),
+                               progress=False, html=tmp_path / "replay.html"))
     shot = tmp_path / "world3_replay.png"
     state, text, errors = _view((tmp_path / "replay.html").as_uri(), start_tile, shot)
     print(f"screenshot: {shot}")

@@ -72,7 +72,7 @@ def test_the_same_evaluation_writes_the_same_report(tmp_path):
     sys.modules[spec.name] = evaluate
     try:
         spec.loader.exec_module(evaluate)
-        argv = ["--maps", "2", "--seed", "0", "--control-modes", "autonomous",
+        argv = ["--maps", "2", "--seed", "0", "--mode", "autonomous",
                 "--out", str(tmp_path / "eval"), "--report", str(tmp_path / "eval.md")]
         texts = []
         for _ in range(2):

@@ -110,7 +110,7 @@ def test_summarize_only_rebuilds_the_tables_and_the_report_repeats_exactly(t7, t
 
     monkeypatch.setattr(t7, "run_one", no_run)
     out = tmp_path / "t7"
-    argv = ["--worlds", "world3", "world4", "--configs", "1-auto", "3-auto", "--seeds", "0",
+    argv = ["--world", "world3", "world4", "--configs", "1-auto", "3-auto", "--seeds", "0",
             "--summarize-only", "--out", str(out), "--report", str(tmp_path / "t7.md")]
     reports = []
     for rtf in (5.0, 9.0):  # a wall-time figure: it must not reach the report

@@ -100,7 +100,7 @@ class UsarGymEnv(gym.Env):
             raise RuntimeError("UsarGymEnv: call reset() before render()")
         team = self._mdp.team
         r, c, h = team.iface.pose(0)
-        head = (f"step {team.steps[0]}  explored {100 * team.explored_fraction():.0f} %  "
+        head = (f"step {team.robots[0].steps}  explored {100 * team.explored_fraction():.0f} %  "
                 f"robot 1 at row {r}, col {c}, facing {HEADING_NAMES[h]}")
         return "\n".join((head, map_text(team.map.merged, team.spec, [(r, c)]), TEXT_LEGEND, ""))
 
