@@ -8,7 +8,7 @@ Every script that measures one of the project's tables (``scripts/table7.py``,
     <!-- Written by scripts/terrain_table.py (--report); edit the script, not this file. -->
     # Table 5: ...
 
-    - command: `python scripts/terrain_table.py --seeds 5 --out out/table5 --report ...`
+    - command: `python scripts/terrain_table.py --seeds 0-4 --out out/table5 --report ...`
     - commit: `f5d0d36`
 
     ...the body...

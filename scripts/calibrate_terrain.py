@@ -10,7 +10,7 @@ it separates. Writes ``DIR/terrain_features.csv`` (one row per scanned cell) and
 ``systems/terrain_categorizer.py`` for comparison).
 
 Usage:
-    python scripts/calibrate_terrain.py --out DIR [--seeds 5]
+    python scripts/calibrate_terrain.py --out DIR [--seeds 0-4]
 """
 
 from __future__ import annotations

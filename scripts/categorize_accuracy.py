@@ -16,7 +16,7 @@ time per scan); victims are then not looked for, so a victim cell counts as corr
 categorized NON_CLIMBABLE (the terrain class of a lying person).
 
 Usage:
-    python scripts/categorize_accuracy.py --out DIR [--seeds 3] [--travel 20] [--physics]
+    python scripts/categorize_accuracy.py --out DIR [--seeds 0-2] [--travel 20] [--physics]
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Draw the USAR MAXQ graph (Max nodes triangles, Q nodes ovals) with pydot.
 
 Usage:
-    python scripts/draw_hierarchy.py --out out/usar_hierarchy.png [--control-mode autonomous]
+    python scripts/draw_hierarchy.py --out out [--mode autonomous]   # writes out/usar_hierarchy.png
 """
 
 from __future__ import annotations

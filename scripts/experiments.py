@@ -1,7 +1,7 @@
 """The four experiments of the thesis's section 6.1, as MAXQ-driven 3D missions.
 
     python scripts/experiments.py --out out/experiments          # 2 jobs, seeds 0-7: 96 missions
-    python scripts/experiments.py --out out/quick --seeds 1      # one seed: 12 missions, a look
+    python scripts/experiments.py --out out/quick --seeds 0      # one seed: 12 missions, a look
 
 Section 6.1 lists four tests of MAXQ HRL in USARSim:
 
@@ -41,7 +41,7 @@ and checks the claims of issue 7 on like-for-like rows (same worlds, same seeds)
   trial, against the time the single robot took to get there. It holds when the team got there
   in every pair and its mean time is lower. The mean trial times are reported beside it.
 
-Every mission (the shipped policy ``--policy``, learning online, seed ``0..--seeds-1``) writes
+Every mission (the shipped policy ``--policy``, learning online, each seed of ``--seeds``) writes
 into ``DIR/<config>/<world>_s<seed>/`` (``metrics.json``, ``timeseries.csv``, ``explored.png``).
 Per configuration the section 6.1 metrics (control mode, mean trial time in simulated seconds,
 mean explored fraction, mean victims identified, collisions, incapacitations, human requests

@@ -13,7 +13,7 @@ simulated time and the metrics, and writes ``metrics.json``, ``timeseries.csv`` 
 localhost while it runs; ``--html FILE`` saves a self-contained replay.
 
 The shipped policy ``policies/usar_maxq.npz`` is made by ``python scripts/train_maxq.py
---maps 100 --trials 500 --robots 1 --seed 0 --out policies/usar_maxq.npz``.
+--maps 100 --trials 500 --robots 1 --seed 0 --out policies``.
 """
 
 import argparse

@@ -1,8 +1,8 @@
 """Table 7 of the thesis, with MAXQ-driven 3D missions beside the teleoperated runs.
 
     python scripts/table7.py --out out/table7                 # Worlds 1-4, three configurations
-    python scripts/table7.py --worlds world3 --configs 1-auto --out out/t7_w3
-    python scripts/table7.py --worlds world3 world4 --configs 1-auto 3-auto --seeds 0 1 2 3 \
+    python scripts/table7.py --world world3 --configs 1-auto --out out/t7_w3
+    python scripts/table7.py --world world3 world4 --configs 1-auto 3-auto --seeds 0-3 \
         --out out/t7_seeds                                     # the team ratio over four seeds
 
 Runs every world of ``--worlds`` in every configuration of ``--configs``: ``1-auto`` (one robot,

@@ -33,7 +33,7 @@ can reach it (``docs/decisions/table5-roughness-ordering.md``). The measured tab
 ``docs/results/table5.md``, written by ``--report``.
 
 Usage:
-    python scripts/terrain_table.py --out DIR [--seeds 1] [--compare-fits] [--report FILE.md]
+    python scripts/terrain_table.py --out DIR [--seeds 0] [--compare-fits] [--report FILE.md]
 """
 
 from __future__ import annotations

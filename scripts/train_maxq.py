@@ -2,7 +2,7 @@
 
 Usage:
     python scripts/train_maxq.py --maps 100 --trials 500 --robots 1 --seed 0 \
-        --out policies/usar_maxq.npz
+        --out policies
     python scripts/train_maxq.py --method flat-q --maps 100 --trials 500 --seed 0 \
         --out policies/usar_flat_q.npz
 

@@ -11,7 +11,7 @@ Writes ``DIR/world_physics.csv`` (one row per kind and seed: how far the chassis
 ended in, its highest pitch and roll, whether it went over) and prints a per-kind summary.
 
 Usage:
-    python scripts/world_physics.py --out DIR [--seeds 12] [--kinds rRcdvxs] [--effort 12]
+    python scripts/world_physics.py --out DIR [--seeds 0-11] [--kinds rRcdvxs] [--effort 12]
 """
 
 from __future__ import annotations

@@ -75,7 +75,7 @@ Why a voxel grid, and why the plane is solved in the points' principal axes:
   least-squares plane only of a *height field*. A wall face, the side of a block or a chair's
   backrest is not one: many heights share one (x, y), the normal equations are nearly singular,
   and the residuals measure the failure of the regression, not the surface (measured on the
-  Table 5 scenes with the raw points, ``scripts/terrain_table.py --seeds 5 --compare-fits``: a
+  Table 5 scenes with the raw points, ``scripts/terrain_table.py --seeds 0-4 --compare-fits``: a
   wall standing in the cell gave R = 359 m, 0.24 m per point, a small rubble pile 3.8 m; the
   principal-axes plane of the voxel grid gives 0.17 m and 0.82 m). :func:`fit_plane` solves
   the same least-squares problem in the points' principal-axes frame (total least squares: the
@@ -124,7 +124,7 @@ HEADING_NAMES = ("east", "north", "west", "south")
 class TerrainThresholds:
     """Classification thresholds (the categorizer's adaptable state). Units in the comments.
 
-    Defaults from ``python scripts/calibrate_terrain.py --out DIR --seeds 5`` (midpoints between
+    Defaults from ``python scripts/calibrate_terrain.py --out DIR --seeds 0-4`` (midpoints between
     the classes' feature ranges over 360 calibration cells of every terrain kind, rounded);
     ``min_points``, ``drop_depth``, ``climb_tilt`` and ``blocked_height`` are set by geometry,
     not calibrated."""

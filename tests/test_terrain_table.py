@@ -16,7 +16,7 @@ import pytest
 from systems.terrain_categorizer import CategorizerConfig, TerrainThresholds
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "terrain_table.py"
-SEEDS = 3  # object layouts averaged, as ``--seeds 3``
+SEEDS = 3  # object layouts averaged, as ``--seeds 0-2``
 
 
 @pytest.fixture(scope="module")

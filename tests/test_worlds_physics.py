@@ -6,7 +6,7 @@ Climbing and the ramp are driven open loop (all four wheels servoed to 4 rad/s, 
 in the middle row; obstacles through the project's move controller, which gives up (STUCK) when
 the robot makes no progress. (Driven open loop into an obstacle for seconds, with nothing to stop
 it, the P3AT can rear up and go over backwards: with the former 12 N m wheel effort limit 17 of
-42 runs of ``scripts/world_physics.py --seeds 6`` did (desks, large rubble, the ramp's end wall),
+42 runs of ``scripts/world_physics.py --seeds 0-5`` did (desks, large rubble, the ramp's end wall),
 with the model's 5 N m 3 of 42 (one chair, victim and decoy); through the move controller its
 stall protection stops it, see tests/test_p3at_obstacles.py.)"""
 
