@@ -37,8 +37,6 @@ Speed: tables are kept as nested Python float lists while learning (a list eleme
 
 from __future__ import annotations
 
-import copy
-
 import dataclasses
 from collections.abc import Callable
 
@@ -48,8 +46,9 @@ from maxq.execution import highest_terminated
 from maxq.exploration import Exploration, greedy_index
 from maxq.hierarchy import Hierarchy, compile_predicate
 from maxq.mdp import MDP, MDPInfo
+from maxq.node_tables import NodeTables
 from maxq.random_stream import RandomStream
-from maxq.schedules import Constant, PerNode, Schedule, as_per_node
+from maxq.schedules import Constant, PerNode, Schedule, as_per_node, default_learning_rate
 
 VARIANTS = ("maxq_q", "maxq_0")
 
@@ -68,7 +67,7 @@ class HierarchyError(RuntimeError):
     """The hierarchy cannot act: a non-terminated composite node has no available child."""
 
 
-class MaxqLearner:
+class MaxqLearner(NodeTables):
     """MAXQ-Q (default) or MAXQ-0 on a task hierarchy.
 
     Args:
@@ -77,14 +76,18 @@ class MaxqLearner:
         exploration: an :class:`~maxq.exploration.EpsilonGreedy` or ``Boltzmann`` policy whose
             schedules are indexed by each node's cooling count (ends of its invocations).
         learning_rate: alpha: a number, schedule, or :class:`~maxq.schedules.PerNode`
-            (primitive nodes cool on each execution, composite nodes on each invocation end).
+            (primitive nodes cool on each execution, composite nodes on each invocation end;
+            a per-visit schedule such as :class:`~maxq.schedules.VisitCount` is indexed by each
+            table entry's update count instead). None (default): rate 1 if ``info`` says the
+            MDP is deterministic, else the per-visit
+            :data:`~maxq.schedules.STOCHASTIC_LEARNING_RATE`.
         variant: ``"maxq_q"`` (Table 4) or ``"maxq_0"`` (Table 2).
         all_states_updating: update C for every state of the child's sequence (default: True
             for MAXQ-Q, False for MAXQ-0 as in Table 2).
     """
 
     def __init__(self, hierarchy: Hierarchy, info: MDPInfo, *, exploration: Exploration,
-                 learning_rate: "Schedule | PerNode | float", variant: str = "maxq_q",
+                 learning_rate: "Schedule | PerNode | float | None" = None, variant: str = "maxq_q",
                  all_states_updating: bool | None = None):
         if variant not in VARIANTS:
             raise ValueError(f"MaxqLearner: unknown variant {variant!r}; valid: {list(VARIANTS)}")
@@ -97,7 +100,8 @@ class MaxqLearner:
         self.all_states = (variant == "maxq_q") if all_states_updating is None else bool(all_states_updating)
         self.gamma = float(info.gamma)
         self.exploration = exploration
-        self.learning_rate = as_per_node(learning_rate)
+        self.learning_rate = as_per_node(default_learning_rate(info.deterministic)
+                                         if learning_rate is None else learning_rate)
         names = [n.name for n in hierarchy.nodes]
         self.exploration.schedules.check_names(names, "exploration")
         self.learning_rate.check_names(names, "learning_rate")
@@ -126,117 +130,12 @@ class MaxqLearner:
                              and isinstance(self._rate_sched[i], Constant)) for i in range(self._n)]
         self.reset_tables()
 
-    # Built once from the hierarchy and never changed: shared by copies.
-    _STRUCTURE = frozenset({"hierarchy", "exploration", "learning_rate", "_prim", "_avail", "_act",
-                            "_abs", "_term", "_goal", "_npr", "_kids", "_kids_prim", "_single",
-                            "_kids_single", "_explore_sched", "_rate_sched", "_varies"})
-
-    def __deepcopy__(self, memo):
-        """A copy with its own tables and counts that shares the (immutable) compiled hierarchy.
-        Fast, because a Drake Context holding a learner is cloned at every update of the system
-        that owns it: the per-node tables are shared copy-on-write (:meth:`_own_node` copies a
-        node's tables before its first write; afterwards neither the copy nor the original owns
-        any), so a copy costs a few list slices and a step copies only the nodes it updates."""
-        new = copy.copy(self)
-        memo[id(self)] = new
-        for key, value in self.__dict__.items():
-            if key in self._STRUCTURE or key in self._TABLES:
-                continue
-            if key in ("_count", "_eps", "_alpha"):  # lists of numbers
-                setattr(new, key, value[:])
-                continue
-            setattr(new, key, copy.deepcopy(value, memo))
-        new._V = self._V[:]
-        new._C = self._C[:]
-        new._Ci = new._C if self._Ci is self._C else self._Ci[:]
-        new._own = [False] * self._n
-        self._own = [False] * self._n
-        return new
-
-    # The per-node tables, and which of them this learner owns (may write without copying).
-    _TABLES = frozenset({"_V", "_C", "_Ci", "_own"})
-
-    def _own_node(self, i: int) -> None:
-        """Gives this learner its own copy of node i's tables (before writing them)."""
-        if self._V[i] is not None:
-            self._V[i] = self._V[i][:]
-        C = self._C[i]
-        if C is not None:
-            Ci = self._Ci[i]
-            new_C = [row[:] for row in C]
-            new_Ci = new_C if Ci is C else [row[:] for row in Ci]
-            self._C[i] = new_C
-            self._Ci[i] = new_Ci
-        self._own[i] = True
-
-    # ---- tables --------------------------------------------------------------------------
-    def reset_tables(self) -> None:
-        """Zero every table and cooling count."""
-        nodes = self.hierarchy.nodes
-        self._V: list = [None] * self._n
-        self._C: list = [None] * self._n
-        self._Ci: list = [None] * self._n
-        for i, n in enumerate(nodes):
-            size = n.abstraction.size
-            if n.is_primitive:
-                self._V[i] = [0.0] * size
-            else:
-                k = len(n.children)
-                self._C[i] = [[0.0] * k for _ in range(size)]
-                self._Ci[i] = ([[0.0] * k for _ in range(size)] if self.variant == "maxq_q"
-                               else self._C[i])
-        self._own = [True] * self._n
-        self._count = [0] * self._n
-        self._refresh_all()
-        self.total_steps = 0
-        self.episodes = 0
-
-    def _refresh_all(self) -> None:
-        self._eps = [float(self._explore_sched[i](self._count[i])) for i in range(self._n)]
-        self._alpha = [float(self._rate_sched[i](self._count[i])) for i in range(self._n)]
-
     def _cool(self, i: int) -> None:
         k = self._count[i] + 1
         self._count[i] = k
         if self._varies[i]:
             self._eps[i] = self._explore_sched[i](k)
             self._alpha[i] = self._rate_sched[i](k)
-
-    def tables(self) -> dict[str, np.ndarray]:
-        """All learned tables as numpy arrays: ``V/<node>`` [size], ``C/<node>`` and (MAXQ-Q)
-        ``C_inner/<node>`` [size, n_children], and ``cooling_counts`` [n_nodes]."""
-        out: dict[str, np.ndarray] = {}
-        for i, n in enumerate(self.hierarchy.nodes):
-            if n.is_primitive:
-                out[f"V/{n.name}"] = np.array(self._V[i], dtype=float)
-            else:
-                out[f"C/{n.name}"] = np.array(self._C[i], dtype=float)
-                if self.variant == "maxq_q":
-                    out[f"C_inner/{n.name}"] = np.array(self._Ci[i], dtype=float)
-        out["cooling_counts"] = np.array(self._count, dtype=np.int64)
-        return out
-
-    def set_tables(self, arrays: dict[str, np.ndarray]) -> None:
-        """Load tables from :meth:`tables`'s layout (shapes are checked, names must match)."""
-        expected = self.tables()
-        missing = sorted(set(expected) - set(arrays))
-        extra = sorted(set(arrays) - set(expected))
-        if missing or extra:
-            raise ValueError(f"set_tables: table names differ from this hierarchy/variant "
-                             f"(missing {missing}, unexpected {extra})")
-        for key, ref in expected.items():
-            if arrays[key].shape != ref.shape:
-                raise ValueError(f"set_tables: {key} has shape {arrays[key].shape}, expected {ref.shape}")
-        for i, n in enumerate(self.hierarchy.nodes):
-            if n.is_primitive:
-                self._V[i] = arrays[f"V/{n.name}"].astype(float).tolist()
-            else:
-                self._C[i] = arrays[f"C/{n.name}"].astype(float).tolist()
-                self._Ci[i] = (arrays[f"C_inner/{n.name}"].astype(float).tolist()
-                               if self.variant == "maxq_q" else self._C[i])
-        self._own = [True] * self._n
-        self._count = [int(c) for c in arrays["cooling_counts"]]
-        self._refresh_all()
 
     # ---- values ----------------------------------------------------------------------------
     def _child_value(self, j: int, s) -> float:
@@ -365,11 +264,14 @@ class MaxqLearner:
                 vb = cv[pos]
             t_in = row_in[b] + vb
             t_out = self._C[i][x2][b] + vb
+        if not self._own[i]:
+            self._own_node(i)
+        if self._lookup[i] is not None:
+            self._update_visits(i, c, seq, t_in, t_out)
+            return
         alpha = self._alpha[i]
         gamma = self.gamma
         ab = self._abs[i]
-        if not self._own[i]:
-            self._own_node(i)
         C = self._C[i]
         if self.variant == "maxq_0":
             g = gamma ** len(seq)
@@ -394,6 +296,37 @@ class MaxqLearner:
             r[c] += alpha * (g * t_out - r[c])
             g *= gamma
 
+    def _update_visits(self, i: int, c: int, seq: list, t_in: float, t_out: float) -> None:
+        """:meth:`_update`'s completion updates with a per-visit learning rate: every update of
+        entry (x, c) of node i uses the rate of that entry's count of earlier updates (C~ and C
+        share one count: they are updated by the same samples)."""
+        gamma = self.gamma
+        ab = self._abs[i]
+        if self.all_states and self.variant == "maxq_q":
+            updates = []
+            g = gamma
+            for k in range(len(seq) - 1, -1, -1):
+                updates.append((ab(seq[k]), g))
+                g *= gamma
+        else:
+            updates = [(ab(seq[0]), gamma ** len(seq))]
+        lookup = self._lookup[i]
+        n_lookup = len(lookup)
+        sched = self._rate_sched[i]
+        visits = self._visits[i]
+        C = self._C[i]
+        Ci = self._Ci[i]
+        for x, g in updates:
+            counts = visits[x]
+            n = counts[c]
+            counts[c] = n + 1
+            alpha = lookup[n] if n < n_lookup else sched(n)
+            if Ci is not C:
+                r = Ci[x]
+                r[c] += alpha * (g * t_in - r[c])
+            r = C[x]
+            r[c] += alpha * (g * t_out - r[c])
+
     def finish_step(self, f_node: list, f_child: list, f_seq: list, s, j: int, r: float, s2,
                     term: bool, learn: bool = True) -> None:
         """The end of one primitive step of the execution stack (A.2.1), with its learning.
@@ -411,7 +344,14 @@ class MaxqLearner:
             if not self._own[j]:
                 self._own_node(j)
             Vj = self._V[j]
-            Vj[x] += self._alpha[j] * (r - Vj[x])
+            if self._lookup[j] is None:
+                Vj[x] += self._alpha[j] * (r - Vj[x])
+            else:
+                counts = self._visits[j]
+                n = counts[x]
+                counts[x] = n + 1
+                lookup = self._lookup[j]
+                Vj[x] += (lookup[n] if n < len(lookup) else self._rate_sched[j](n)) * (r - Vj[x])
             if self._varies[j]:
                 self._cool(j)
             else:
@@ -439,6 +379,26 @@ class MaxqLearner:
                 self._cool(i)
             lvl -= 1
 
+    def descend(self, f_node: list, f_child: list, f_seq: list, s, explore: bool,
+                stream: RandomStream | None) -> int:
+        """The decision of one primitive step of the execution stack (A.2.1): from the node on
+        top, every composite chooses a child (pushed onto ``f_node``/``f_child``/``f_seq``)
+        until a primitive is chosen, whose node index is returned. ``stream`` is only read
+        when ``explore``."""
+        kids = self._kids
+        prim = self._prim
+        i = f_node[-1]
+        while True:
+            c = self._choose(i, s, explore, stream)
+            f_child[-1] = c
+            j = kids[i][c]
+            if prim[j]:
+                return j
+            f_node.append(j)
+            f_child.append(-1)
+            f_seq.append([])
+            i = j
+
     def run_episode(self, mdp: MDP, stream: RandomStream, *, learn: bool = True,
                     explore: bool | None = None, state=None, max_steps: int | None = None,
                     trace: list | None = None) -> EpisodeResult:
@@ -458,8 +418,6 @@ class MaxqLearner:
         explore = learn if explore is None else explore
         s = mdp.reset(stream, state)
         root = self.hierarchy.root
-        kids = self._kids
-        prim = self._prim
         limit = max_steps if max_steps is not None else -1
         f_node = [root]
         f_child = [-1]
@@ -468,18 +426,7 @@ class MaxqLearner:
         steps = 0
         terminated = False
         while True:
-            # Descend: every composite on top chooses a child until a primitive is chosen.
-            i = f_node[-1]
-            while True:
-                c = self._choose(i, s, explore, stream)
-                f_child[-1] = c
-                j = kids[i][c]
-                if prim[j]:
-                    break
-                f_node.append(j)
-                f_child.append(-1)
-                f_seq.append([])
-                i = j
+            j = self.descend(f_node, f_child, f_seq, s, explore, stream)
             s2, r, term, trunc = mdp.step(self._act[j])
             total += r
             steps += 1

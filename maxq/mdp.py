@@ -40,6 +40,9 @@ class MDPInfo:
         horizon: episode step limit (truncation), or None for none.
         valid_actions: optional ``state -> sequence of allowed action ids``; None = all allowed.
         action_names: optional names of the actions, for display.
+        deterministic: True when every (state, action) has one outcome, False when not, None
+            when the MDP does not say; learners pick their default learning rate from it
+            (:func:`maxq.schedules.default_learning_rate`; None counts as stochastic).
     """
 
     n_actions: int
@@ -48,6 +51,7 @@ class MDPInfo:
     horizon: int | None = None
     valid_actions: Callable[[State], Sequence[int]] | None = None
     action_names: tuple[str, ...] | None = None
+    deterministic: bool | None = None
 
     def __post_init__(self):
         if not isinstance(self.n_actions, int) or self.n_actions <= 0:
@@ -188,7 +192,8 @@ class TabularMDP:
             valid = allowed.__getitem__
         self.info = MDPInfo(n_actions=model.n_actions, gamma=float(gamma), n_states=model.n_states,
                             horizon=horizon, valid_actions=valid,
-                            action_names=tuple(action_names) if action_names else None)
+                            action_names=tuple(action_names) if action_names else None,
+                            deterministic=model.deterministic)
         n_a = model.n_actions
         self._n_a = n_a
         self._det = model.deterministic

@@ -23,6 +23,11 @@ Rewards: -1 per action; +20 for delivering (the putdown step itself); -10 for an
     or putdown; fuel variant: a move with an empty tank gets -20 and ends the episode; fillup
     away from F is a wasted -1 step.
 
+Stochastic Taxi (``stochastic=True``, Dietterich 2000, section 7.1): a move goes where intended
+    with probability 0.8 and otherwise to the left or the right of it, 0.1 each (a move into a
+    wall leaves the taxi where it is). Value iteration's optimum over the 300 start states is
+    3.95 (-2.05 for stochastic fuel Taxi).
+
 Episode end: termination on delivery (and on running out of fuel); no truncation here (add a
     horizon with ``TabularMDP(..., horizon=...)``).
 
@@ -46,7 +51,8 @@ Choices where the sources are silent: the thesis's Figure 3 (where F is) is not 
     of the thesis's 5-12 starting range, and fillup fills it.
 
 References: T. G. Dietterich, "Hierarchical Reinforcement Learning with the MAXQ Value Function
-    Decomposition", JAIR 13:227-303, 2000, sections 3.1 and 5; Gymnasium ``toy_text/taxi.py``.
+    Decomposition", JAIR 13:227-303, 2000, sections 3.1, 5 and 7.1; Gymnasium
+    ``toy_text/taxi.py``.
 """
 
 from __future__ import annotations
@@ -83,6 +89,7 @@ STEP_REWARD = -1.0
 DELIVERY_REWARD = 20.0
 ILLEGAL_REWARD = -10.0
 EMPTY_TANK_REWARD = -20.0
+STOCHASTIC_MOVE_SUCCESS = 0.8  # Dietterich's stochastic Taxi
 WRONG_PUTDOWN_RULES = ("illegal", "drop")
 
 
@@ -92,9 +99,11 @@ class TaxiConfig:
 
     Attributes:
         fuel: the fuel variant (seven actions, fuel in the state).
+        stochastic: noisy moves (Dietterich's stochastic Taxi): ``move_success_probability``
+            becomes :data:`STOCHASTIC_MOVE_SUCCESS` unless given below 1; a config given a
+            probability below 1 is stochastic too, so the two fields always agree.
         move_success_probability: probability a move goes where intended; the rest splits
-            evenly between the two perpendicular moves (1.0 = deterministic, Dietterich's noisy
-            taxi uses 0.8).
+            evenly between the two perpendicular moves (1.0 = deterministic).
         passenger_may_start_at_destination: include starts with source == destination.
         wrong_putdown: ``"illegal"`` (Dietterich: -10, nothing happens) or ``"drop"``
             (Gymnasium: at another depot the passenger gets out there, reward -1).
@@ -105,6 +114,7 @@ class TaxiConfig:
     """
 
     fuel: bool = False
+    stochastic: bool = False
     move_success_probability: float = 1.0
     passenger_may_start_at_destination: bool = False
     wrong_putdown: str = "illegal"
@@ -117,6 +127,10 @@ class TaxiConfig:
         if not 0.0 < self.move_success_probability <= 1.0:
             raise ValueError(f"TaxiConfig.move_success_probability must be in (0, 1], got "
                              f"{self.move_success_probability}")
+        if self.stochastic and self.move_success_probability == 1.0:
+            object.__setattr__(self, "move_success_probability", STOCHASTIC_MOVE_SUCCESS)
+        if self.move_success_probability < 1.0:
+            object.__setattr__(self, "stochastic", True)
         if self.wrong_putdown not in WRONG_PUTDOWN_RULES:
             raise ValueError(f"TaxiConfig.wrong_putdown must be one of {WRONG_PUTDOWN_RULES}, "
                              f"got {self.wrong_putdown!r}")
