@@ -49,7 +49,8 @@ class GymnasiumMDP:
         horizon = env.spec.max_episode_steps if env.spec is not None else None
         self.env = env
         self.info = MDPInfo(n_actions=int(env.action_space.n), gamma=float(gamma),
-                            n_states=int(env.observation_space.n), horizon=horizon)
+                            n_states=int(env.observation_space.n), horizon=horizon,
+                            deterministic=_published_determinism(env))
         self._setter = state_setter
 
     def reset(self, stream: RandomStream, state: int | None = None) -> int:
@@ -64,6 +65,15 @@ class GymnasiumMDP:
     def step(self, action: int) -> tuple[int, float, bool, bool]:
         obs, reward, terminated, truncated, _ = self.env.step(action)
         return int(obs), float(reward), bool(terminated), bool(truncated)
+
+
+def _published_determinism(env: gym.Env) -> bool | None:
+    """Whether a toy-text env's published model ``P`` has one outcome per (state, action);
+    None for envs that publish none (the learners then treat them as stochastic)."""
+    model = getattr(env.unwrapped, "P", None)
+    if not isinstance(model, dict):
+        return None
+    return all(len(outs) == 1 for row in model.values() for outs in row.values())
 
 
 def set_toy_text_state(env: gym.Env, state: int) -> None:

@@ -65,7 +65,8 @@ from maxq.encoding import MixedRadix
 from maxq.exploration import EpsilonGreedy
 from maxq.hierarchy import Abstraction, Hierarchy, MaxNode, ground
 from maxq.mdp import TabularModel, TabularMDP
-from maxq.schedules import Constant, ExponentialDecay, InverseDecay, PerNode
+from maxq.schedules import (STOCHASTIC_LEARNING_RATE, Constant, ExponentialDecay, InverseDecay,
+                            PerNode, Schedule)
 
 MAP = (
     "+---------+",
@@ -343,6 +344,10 @@ FUEL_TOP_EPSILON = InverseDecay(1.0, 2000)
 FUEL_TOP_LEARNING_RATE = 0.5
 FUEL_FLAT_EPSILON = InverseDecay(1.0, 2000)  # per episode
 FUEL_FLAT_LEARNING_RATE = 0.5
+# Stochastic Taxi (and stochastic fuel Taxi): every node and flat Q learn with the library's
+# per-visit rate, whose samples are averaged down to the expected values (Robbins-Monro);
+# rate 1 (or any constant) keeps following the last noisy sample (maxq/README.md).
+STOCHASTIC_RATE = STOCHASTIC_LEARNING_RATE
 
 
 def _top_nodes(config: TaxiConfig) -> tuple[str, ...]:
@@ -358,6 +363,8 @@ def maxq_exploration(config: TaxiConfig = TaxiConfig()) -> EpsilonGreedy:
 
 def maxq_learning_rate(config: TaxiConfig = TaxiConfig()) -> PerNode:
     """Per-node learning rates for the Taxi hierarchy."""
+    if config.stochastic:
+        return PerNode(STOCHASTIC_RATE)
     if not config.fuel:
         return PerNode(Constant(LEARNING_RATE))
     return PerNode(Constant(1.0), {name: Constant(FUEL_TOP_LEARNING_RATE)
@@ -369,5 +376,8 @@ def flat_exploration(config: TaxiConfig = TaxiConfig()) -> EpsilonGreedy:
     return EpsilonGreedy(FUEL_FLAT_EPSILON if config.fuel else FLAT_EPSILON)
 
 
-def flat_learning_rate(config: TaxiConfig = TaxiConfig()) -> float:
+def flat_learning_rate(config: TaxiConfig = TaxiConfig()) -> "float | Schedule":
+    """Flat Q's learning rate on the configured Taxi."""
+    if config.stochastic:
+        return STOCHASTIC_RATE
     return FUEL_FLAT_LEARNING_RATE if config.fuel else LEARNING_RATE
