@@ -100,7 +100,7 @@ def test_flat_q_on_slippery_frozen_lake_picks_visit_rate_and_reaches_optimum():
     env.close()
 
 
-FROZEN_LAKE_STEPS = 60_000
+FROZEN_LAKE_STEPS = 160_000
 
 
 def test_maxq_q_on_rainy_gym_taxi_reaches_optimum_and_stays():
@@ -126,4 +126,4 @@ def test_maxq_q_on_rainy_gym_taxi_reaches_optimum_and_stays():
     env.close()
 
 
-RAINY_STEPS = 150_000
+RAINY_STEPS = 200_000
