@@ -40,6 +40,7 @@ from diagrams.rescue import MakeSimulator, resolve_world
 from diagrams.scenario import RobotConfig, Scenario, load_scenario, with_control_mode
 from maxq.domains.usar.experiments import load_policy, make_learner
 from systems.executive import SUMMARY_FIELDS
+from systems.executive.policy import FlatQPolicy, FrontierPolicy
 from worlds.spec import load_world_spec
 
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "policies" / "usar_maxq.npz"
@@ -65,6 +66,9 @@ class MissionOptions:
         out: output folder (None: write nothing).
         html: also save a self-contained Meshcat replay to this file (draws in a Meshcat).
         progress: print a progress bar in simulated time.
+        method: who decides (:data:`METHODS`, see :func:`mission_policy`); ``policy`` is its
+            file (a MAXQ policy for ``"maxq"``, a flat-Q one for ``"flat-q"``, unused for
+            ``"frontier"``).
     """
 
     scenario: Scenario = dataclasses.field(default_factory=default_mission_scenario)
@@ -72,12 +76,37 @@ class MissionOptions:
     out: Path | None = None
     html: Path | None = None
     progress: bool = True
+    method: str = "maxq"
 
     def validate(self) -> None:
         self.scenario.validate()
+        if self.method not in METHODS:
+            raise ValueError(f"method {self.method!r}: expected one of {', '.join(METHODS)}")
         if self.policy is not None and not Path(self.policy).is_file():
             raise FileNotFoundError(f"policy file {self.policy} does not exist (train one with "
                                     "scripts/train_maxq.py, or run untrained)")
+
+
+METHODS = ("maxq", "frontier", "flat-q")  # who decides in a mission (see mission_policy)
+DEFAULT_FLAT_POLICY = DEFAULT_POLICY.with_name("usar_flat_q.npz")
+
+
+def mission_policy(method: str, policy: Path | None, *, num_robots: int, mode: str):
+    """The decider of a mission run by ``method`` (one of :data:`METHODS`): ``"maxq"`` the
+    MAXQ learner of the ``policy`` file (untrained when None; the executive runs it and it keeps
+    learning), ``"frontier"`` the greedy nearest-frontier baseline (the same evidence threshold
+    for tags as in the cell-level comparison; ``policy`` unused), ``"flat-q"`` the greedy policy
+    of a flat-Q ``policy`` file of ``scripts/train_maxq.py --method flat-q``."""
+    if method == "maxq":
+        return load_mission_learner(policy, mode)
+    if method == "frontier":
+        return FrontierPolicy(num_robots=num_robots)
+    if method == "flat-q":
+        if policy is None:
+            raise ValueError("--method flat-q needs a flat-Q policy file (--policy)")
+        learner, _ = load_policy(Path(policy), "flat-q", control_mode=mode)
+        return FlatQPolicy(learner)
+    raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
 
 
 def load_mission_learner(policy: Path | None, mode: str):
@@ -143,7 +172,8 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
         scenario = dataclasses.replace(scenario, meshcat=True)
     mode, limit = scenario.control_mode, scenario.simulation_duration
     if learner is None:
-        learner = load_mission_learner(options.policy, mode)
+        learner = mission_policy(options.method, options.policy,
+                                 num_robots=len(scenario.robots), mode=mode)
     mission = MakeMissionDiagram(scenario=scenario, learner=learner)
     simulator = MakeSimulator(rescue=mission, scenario=scenario)
     context = simulator.get_mutable_context()
@@ -230,7 +260,9 @@ def _metrics(mission, context, options, *, wall: float, finished: bool):
         per_robot[name]["actions"] = dict(sorted(run.actions.items()))
         per_robot[name]["outcomes"] = dict(sorted(run.outcomes.items()))
     metrics["executive"] = per_robot
-    metrics["policy"] = str(options.policy) if options.policy is not None else None
+    policy = str(options.policy) if options.policy is not None else None
+    metrics["policy"] = policy if options.method == "maxq" else \
+        f"{options.method}" + (f" ({policy})" if options.method == "flat-q" else "")
     metrics["seed"] = options.scenario.random_seed
     series = mission.monitor.series(mission.monitor_context(context))
     metrics["time_to_coverage_s"] = time_to_coverage(series)
@@ -271,6 +303,7 @@ def plot_explored(series: dict, path: Path, *, title: str = "") -> Path:
     return path
 
 
-__all__ = ["COVERAGE_MARKS", "DEFAULT_POLICY", "DEFAULT_SCENARIO", "MissionOptions",
-           "MissionResult", "default_mission_scenario", "load_mission_learner",
-           "mission_scenario", "plot_explored", "run_mission", "time_to_coverage"]
+__all__ = ["COVERAGE_MARKS", "DEFAULT_FLAT_POLICY", "DEFAULT_POLICY", "DEFAULT_SCENARIO",
+           "METHODS", "MissionOptions", "MissionResult", "default_mission_scenario",
+           "load_mission_learner", "mission_policy", "mission_scenario", "plot_explored",
+           "run_mission", "time_to_coverage"]

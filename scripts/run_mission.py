@@ -3,6 +3,7 @@
     python scripts/run_mission.py                      # World 3, one robot, the shipped policy
     python scripts/run_mission.py --world world4 --robots 3 --out out/w4_team
     python scripts/run_mission.py --mode semi-autonomous --html out/mission/replay.html
+    python scripts/run_mission.py --method frontier      # the greedy frontier baseline drives
 
 Builds the mission diagram (P3AT plant on the world's SDF; per robot INS, move controller,
 rotating scanners, terrain categorizer, victim sensor; the team's FrontierMap; the
@@ -22,8 +23,8 @@ import sys
 from pathlib import Path
 
 from diagrams.cli import common, make_parser, positive_float
-from diagrams.mission_runner import (DEFAULT_POLICY, DEFAULT_SCENARIO, MissionOptions,
-                                     mission_scenario, run_mission)
+from diagrams.mission_runner import (DEFAULT_FLAT_POLICY, DEFAULT_POLICY, DEFAULT_SCENARIO,
+                                     METHODS, MissionOptions, mission_scenario, run_mission)
 from diagrams.scenario import HEADINGS, SCENARIOS_FILE, load_scenario
 
 PRINTED = ("explored_fraction", "victims_found", "victims_total", "false_tags", "collisions",
@@ -53,8 +54,12 @@ def parser() -> argparse.ArgumentParser:
                    help="no online MAXQ-Q updates (the scenario's executive.learn)")
     p.add_argument("--meshcat", action="store_true", default=GIVEN,
                    help="draw in a localhost Meshcat (the scenario's meshcat)")
-    p.add_argument("--policy", type=Path, default=DEFAULT_POLICY,
-                   help="policy file of scripts/train_maxq.py")
+    p.add_argument("--method", choices=METHODS, default="maxq",
+                   help="who decides: the MAXQ hierarchy (learning online), the greedy "
+                        "nearest-frontier baseline, or flat Q's greedy policy")
+    p.add_argument("--policy", type=Path, default=None,
+                   help=f"policy file of scripts/train_maxq.py (default {DEFAULT_POLICY} for "
+                        f"maxq, {DEFAULT_FLAT_POLICY} for flat-q)")
     p.add_argument("--untrained", action="store_true", help="start from empty tables")
     p.add_argument("--html", type=Path, metavar="FILE",
                    help="save a self-contained Meshcat replay here")
@@ -72,8 +77,14 @@ def options_of(args) -> MissionOptions:
         heading=given.get("heading"), mode=given.get("mode"), seed=given.get("seed"),
         max_sim_time=given.get("max_sim_time"),
         learn=False if given.get("no_learn") else None, meshcat=given.get("meshcat"))
-    return MissionOptions(scenario=scenario, policy=None if args.untrained else args.policy,
-                          out=args.out, html=args.html, progress=not args.quiet)
+    defaults = {"maxq": DEFAULT_POLICY, "flat-q": DEFAULT_FLAT_POLICY}
+    policy = args.policy or defaults.get(args.method)
+    if args.untrained:
+        if args.method != "maxq":
+            raise ValueError("--untrained: only for --method maxq")
+        policy = None
+    return MissionOptions(scenario=scenario, policy=policy, out=args.out, html=args.html,
+                          progress=not args.quiet, method=args.method)
 
 
 def main(argv=None) -> int:

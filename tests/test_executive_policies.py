@@ -2,6 +2,7 @@
 same executive as the MAXQ learner (a short World 3 mission each), and a policy of one's own
 plugs in the same way."""
 
+import json
 from pathlib import Path
 
 import pytest
@@ -10,6 +11,7 @@ from diagrams.mission_runner import MissionOptions, mission_scenario, run_missio
 from maxq.domains.usar import actions as A
 from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.experiments import load_policy, make_learner
+from scripts import run_mission as run_mission_script
 from systems.executive import (
     FlatQPolicy,
     FrontierPolicy,
@@ -99,3 +101,19 @@ def test_the_flat_q_policy_claims_first_then_takes_its_greedy_action():
         team.step(0, first)
     action = policy.act(team, 0)
     assert action != A.CLAIM_0 and 0 <= action < len(A.ACTION_NAMES)
+
+
+@pytest.mark.parametrize("method, recorded", [("frontier", "frontier"),
+                                              ("flat-q", "flat-q (")])
+def test_run_mission_method_picks_who_drives_the_same_diagram(method, recorded, tmp_path, capsys):
+    out = tmp_path / method
+    assert run_mission_script.main(["--quiet", "--method", method, "--max-sim-time", "15",
+                                    "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["policy"].startswith(recorded)
+    assert metrics["executive"]["robot1"]["decisions"] >= 1
+
+
+def test_run_mission_rejects_untrained_for_a_baseline(capsys):
+    assert run_mission_script.main(["--method", "frontier", "--untrained"]) == 2
+    assert "--untrained" in capsys.readouterr().err
