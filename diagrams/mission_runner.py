@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import time
 from pathlib import Path
 
@@ -35,12 +34,12 @@ from matplotlib.figure import Figure
 from tqdm import tqdm
 
 from diagrams.mission import MakeMissionDiagram
-from fileio import write_text
 from diagrams.rescue import MakeSimulator, resolve_world
 from diagrams.scenario import RobotConfig, Scenario, load_scenario, with_control_mode
 from maxq.domains.usar.experiments import load_policy, make_learner
 from systems.executive import SUMMARY_FIELDS
 from systems.executive.policy import FlatQPolicy, FrontierPolicy
+from fileio import atomic_path, write_text
 from worlds.spec import load_world_spec
 
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "policies" / "usar_maxq.npz"
@@ -297,9 +296,8 @@ def plot_explored(series: dict, path: Path, *, title: str = "") -> Path:
         ax.set_title(title)
     fig.tight_layout()
     path = Path(path)
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=120)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
     return path
 
 

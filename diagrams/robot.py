@@ -19,6 +19,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
 from models import PACKAGE_XML
+from models.p3at import CHASSIS_HEIGHT
 from systems.ground_truth import GroundTruth
 from systems.ins import Ins, InsConfig
 from systems.move_controller import MoveController, MoveControllerConfig
@@ -26,7 +27,7 @@ from systems.wheel_drive import WheelDrive
 from systems.wheel_sensors import WheelSensors, WheelSensorsConfig
 
 P3AT_URL = "package://usar/p3at.sdf"
-AXLE_HEIGHT = 0.11  # m: the chassis frame above flat floor (wheel radius)
+AXLE_HEIGHT = CHASSIS_HEIGHT  # m: the chassis frame above flat floor (the wheel radius)
 DROP_CLEARANCE = 0.002  # m: robots start this far above the floor
 
 

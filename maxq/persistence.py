@@ -5,7 +5,7 @@ A policy file is a dict of named numpy arrays plus JSON metadata. The metadata a
 :meth:`~maxq.hierarchy.Hierarchy.signature`; loading checks them, so tables learned for one
 graph (or abstraction) cannot be loaded into another and silently give a wrong policy.
 Writes are atomic: the file is written to a temporary name in the same directory and moved into
-place with ``os.replace``, so a crash never leaves a half-written policy behind.
+place (:mod:`fileio`), so a crash never leaves a half-written policy behind.
 
 The same two functions serve any learner (:func:`save_learner` / :func:`load_learner` wrap them
 for :class:`~maxq.maxq_q.MaxqLearner` and :class:`~maxq.flat_q.FlatQLearner`, including
@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from fileio import open_atomic
 
 FORMAT_VERSION = 1
 _META_KEY = "__metadata__"
@@ -43,15 +44,8 @@ def save_arrays(path: str | os.PathLike, arrays: dict[str, np.ndarray], metadata
     meta["format_version"] = FORMAT_VERSION
     blob = np.frombuffer(json.dumps(meta, sort_keys=True).encode(), dtype=np.uint8)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, **{_META_KEY: blob}, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with open_atomic(path, "wb") as f:
+        np.savez(f, **{_META_KEY: blob}, **arrays)
     return path
 
 

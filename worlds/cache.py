@@ -28,8 +28,9 @@ from __future__ import annotations
 
 import hashlib
 import os
-import tempfile
 from pathlib import Path
+
+from fileio import write_bytes
 
 APP_NAME = "usar-maxq"
 DEFAULT_MAX_FILES = 256  # files per cache folder
@@ -113,14 +114,7 @@ class FileCache:
         if _file_hash(path) == digest:
             _touch(path)
             return path
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        write_bytes(path, data)
         self.evict(keep=path)
         return path
 

@@ -31,7 +31,6 @@ import csv
 import dataclasses
 import json
 import math
-import os
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -40,6 +39,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from tqdm import tqdm
 
+from fileio import open_atomic, write_text
 from maxq.domains.usar.baselines import FlatUsarMDP, GreedyFrontier, run_policy_mission
 from maxq.domains.usar.domain import DomainConfig
 from maxq.domains.usar.executor import StackExecutor
@@ -213,13 +213,11 @@ def write_curve(path: Path, curve: list[dict]) -> None:
 
 def _write_csv(path: Path, rows: list[dict]) -> None:
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as f:
+    with open_atomic(path, newline="") as f:
         if rows:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
             w.writeheader()
             w.writerows(rows)
-    os.replace(tmp, path)
 
 
 # ---- evaluation ------------------------------------------------------------------------------
@@ -301,10 +299,7 @@ def paired_difference(rows_a: list[dict], rows_b: list[dict], key: str = "time_t
 
 
 def write_json(path: Path, data: dict) -> None:
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=float) + "\n")
-    os.replace(tmp, path)
+    write_text(path, json.dumps(data, indent=2, default=float) + "\n")
 
 
 def plot_coverage(path: Path, curves: dict[str, list[tuple[float, float]]], *, xlabel: str,
