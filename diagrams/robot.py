@@ -21,7 +21,8 @@ from pydrake.systems.framework import DiagramBuilder
 from models import PACKAGE_XML
 from systems.ground_truth import GroundTruth
 from systems.ins import Ins, InsConfig
-from systems.move_controller import MoveController, MoveControllerConfig
+from systems.move_controller import MoveController
+from systems.move_controller_config import MoveControllerConfig
 from systems.wheel_drive import WheelDrive
 from systems.wheel_sensors import WheelSensors, WheelSensorsConfig
 

@@ -32,7 +32,7 @@ from systems.ins import InsConfig
 from systems.map_visualizer import MapVisualizerConfig
 from systems.executive import MaxqExecutiveConfig
 from systems.mission_monitor import MissionMonitorConfig
-from systems.move_controller import MoveControllerConfig
+from systems.move_controller_config import MoveControllerConfig
 from systems.terrain_categorizer import CategorizerConfig
 from systems.victim_sensor import VictimSensorConfig
 from systems.wheel_sensors import WheelSensorsConfig

@@ -38,7 +38,8 @@ from diagrams.mission import LocalMeshcat, MakeMissionDiagram, MissionDiagram
 from diagrams.rescue import MakeSimulator
 from diagrams.scenario import Scenario
 from systems.command_arbiter import CommandArbiter, HelpReason, help_request
-from systems.teleop import MeshcatTeleop, TeleopConfig
+from systems.teleop import MeshcatTeleop
+from systems.teleop_state import TeleopConfig
 from systems.teleop_proxy import TeleopProxy
 
 

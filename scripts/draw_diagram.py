@@ -32,7 +32,7 @@ from diagrams.rescue import MakeRescueDiagram
 from diagrams.scenario import load_scenario
 from diagrams.teleop import MakeTeleopDiagram
 from fileio import write_bytes
-from systems.teleop import TeleopConfig
+from systems.teleop_state import TeleopConfig
 
 NO_DOT = ("draw_diagram: Graphviz's 'dot' is not on PATH; install it (Debian: apt-get install "
           "graphviz, or bash scripts/install_system_deps.sh)")

@@ -48,7 +48,7 @@ from diagrams.rescue import resolve_world
 from diagrams.scenario import HEADINGS, RobotConfig, Scenario, with_control_mode
 from maxq.persistence import PolicyFileError
 from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
-from systems.teleop import TeleopConfig
+from systems.teleop_state import TeleopConfig
 from worlds.spec import load_world_spec
 
 FINISH = "Finish"

@@ -9,13 +9,8 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
 from diagrams.scenario import load_scenario
-from systems.move_controller import (
-    SPEED_PROFILES,
-    MoveController,
-    MoveControllerConfig,
-    snap_heading,
-    speed_profile,
-)
+from systems.move_controller import MoveController, snap_heading
+from systems.move_controller_config import SPEED_PROFILES, MoveControllerConfig, speed_profile
 from systems.primitives import SCAN_END, Primitive, Status, command, primitive_by_name
 from worlds.spec import parse_world_spec
 

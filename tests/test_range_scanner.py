@@ -17,7 +17,7 @@ from diagrams.senses import AddRobotSenses
 from models import PACKAGE_XML
 from systems.ins import InsConfig
 from systems.kinematic_scan import KinematicScanRig
-from systems.move_controller import MoveControllerConfig
+from systems.move_controller_config import MoveControllerConfig
 from systems.range_scanner import (
     AddRangeScanners,
     AddSensorRenderers,

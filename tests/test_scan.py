@@ -16,7 +16,7 @@ from diagrams.scenario import load_scenario
 from models.p3at import SCANNER_DIRECTIONS
 from systems.depth_scan import DepthScan, ScanConfig, scan_step_yaws
 from systems.kinematic_scan import KinematicScanRig, PoseError
-from systems.move_controller import SCAN_CAPTURES, MoveControllerConfig
+from systems.move_controller_config import SCAN_CAPTURES, MoveControllerConfig
 from systems.observations import decode_observations
 from systems.primitives import SCAN_END, Primitive, Status
 from systems.scan_assembler import ScanAssembler

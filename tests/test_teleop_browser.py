@@ -25,7 +25,7 @@ from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
 from systems.command_arbiter import (OPERATOR, HelpReason, encode_seq, help_request,
                                      request_pending)
 from systems.primitives import Status
-from systems.teleop import TeleopConfig
+from systems.teleop_state import TeleopConfig
 from worlds.spec import parse_world_spec
 
 CHROMIUM = "/usr/bin/chromium"

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from systems.depth_scan import ScanConfig
-from systems.move_controller import MoveControllerConfig
+from systems.move_controller_config import MoveControllerConfig
 from worlds.spec import Terrain
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "categorize_accuracy.py"
