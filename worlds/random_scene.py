@@ -208,16 +208,9 @@ def random_world_spec(
     n_robots = _check_int("n_robots", n_robots, 1, min(MAX_ROBOTS, max(1, n // 3)))
     room_size = _check_int("room_size", room_size, MIN_SIDE, MAX_SIDE)
     extra_doors = _check_fraction("extra_doors", extra_doors)
-    counts = {"v": _check_int("victims", victims, 0, n), "x": _check_int("decoys", decoys, 0, n),
-              "s": _check_int("ramps", ramps, 0, n)}
-    densities = {"h": _check_fraction("holes", holes),
-                 "R": _check_fraction("large_rubble", large_rubble),
-                 "c": _check_fraction("chairs", chairs), "d": _check_fraction("desks", desks)}
-    small = _check_fraction("small_rubble", small_rubble)
-    blocking = sum(densities.values()) + (counts["v"] + counts["x"]) / n
-    if blocking > MAX_BLOCKING_FRACTION:
-        raise ValueError(f"holes + large_rubble + chairs + desks + (victims + decoys) / cells = "
-                         f"{blocking:.2f} exceeds {MAX_BLOCKING_FRACTION}; lower them")
+    contents = _checked_contents(n, victims=victims, decoys=decoys, ramps=ramps, holes=holes,
+                                 large_rubble=large_rubble, chairs=chairs, desks=desks,
+                                 small_rubble=small_rubble)
     if name is None:
         name = f"random_{seed}"
     if not isinstance(name, str) or not NAME_PATTERN.match(name):
@@ -232,16 +225,59 @@ def random_world_spec(
     starts = order[:n_robots]
     for r, c in starts:
         plan.cells[r * W + c] = "X"
-    start = starts[0][0] * W + starts[0][1]
-    free = order[n_robots:]
-    keep_open: set[tuple[int, int]] = set()  # the upper neighbours of ramps
+    _Scatter(plan, rng, order[n_robots:], starts[0]).fill(*contents)
+    for r, c in starts:
+        plan.cells[r * W + c] = "."
+    return make_world_spec(plan.rows(starts), name=name, cell_size=cell_size,
+                           wall_height=wall_height, source=f"<random_world_spec seed={seed}>")
 
-    def place(char: str, wanted: int, required: bool, label: str) -> None:
+
+def _checked_contents(n: int, *, victims, decoys, ramps, holes, large_rubble, chairs, desks,
+                      small_rubble) -> tuple[dict, dict, float]:
+    """The checked contents of a scene of ``n`` cells: (exact counts of the ``v``, ``x``, ``s``
+    cells, densities of the blocking kinds ``h``, ``R``, ``c``, ``d``, density of small rubble);
+    raises ValueError naming the first bad argument or a blocking total over the limit."""
+    counts = {"v": _check_int("victims", victims, 0, n), "x": _check_int("decoys", decoys, 0, n),
+              "s": _check_int("ramps", ramps, 0, n)}
+    densities = {"h": _check_fraction("holes", holes),
+                 "R": _check_fraction("large_rubble", large_rubble),
+                 "c": _check_fraction("chairs", chairs), "d": _check_fraction("desks", desks)}
+    small = _check_fraction("small_rubble", small_rubble)
+    blocking = sum(densities.values()) + (counts["v"] + counts["x"]) / n
+    if blocking > MAX_BLOCKING_FRACTION:
+        raise ValueError(f"holes + large_rubble + chairs + desks + (victims + decoys) / cells = "
+                         f"{blocking:.2f} exceeds {MAX_BLOCKING_FRACTION}; lower them")
+    return counts, densities, small
+
+
+class _Scatter:
+    """Places the objects of a scene on the free cells of a :class:`_Plan`, in a random order
+    drawn from ``rng``, keeping every cell explorable from the start cell ``start`` (row, col)."""
+
+    def __init__(self, plan: _Plan, rng, free: list, start: tuple[int, int]):
+        self.plan, self.rng, self.free = plan, rng, free
+        self.start = start[0] * plan.W + start[1]
+        self.keep_open: set[tuple[int, int]] = set()  # the upper neighbours of ramps
+
+    def fill(self, counts: dict, densities: dict, small: float) -> None:
+        """Ramps, victims and decoys (exact counts), the blocking kinds, then small rubble."""
+        n = self.plan.H * self.plan.W
+        self.place("s", counts["s"], True, "ramps")
+        self.place("v", counts["v"], True, "victims")
+        self.place("x", counts["x"], True, "decoys")
+        for char, density in densities.items():
+            self.place(char, int(round(density * n)), False, char)
+        self.place("r", int(round(small * n)), False, "small rubble")
+
+    def place(self, char: str, wanted: int, required: bool, label: str) -> None:
+        """Puts ``char`` on up to ``wanted`` free cells (ValueError if ``required`` and fewer
+        fit), then reshuffles the free cells for the next kind."""
+        plan, W = self.plan, self.plan.W
         placed = 0
-        for r, c in free:
+        for r, c in self.free:
             if placed == wanted:
                 break
-            if plan.cells[r * W + c] != "." or (r, c) in keep_open:
+            if plan.cells[r * W + c] != "." or (r, c) in self.keep_open:
                 continue
             top = None
             if char == "s":
@@ -253,27 +289,17 @@ def random_world_spec(
                 top = sides[0]
             plan.cells[r * W + c] = char
             if char in _BLOCKING or char == "s":
-                if not plan.explorable(start):
+                if not plan.explorable(self.start):
                     plan.cells[r * W + c] = "."
                     continue
             if top is not None:
-                keep_open.add(top)
+                self.keep_open.add(top)
             placed += 1
         if required and placed < wanted:
-            raise ValueError(f"could not place {wanted} {label} in a {W} x {H} scene (placed "
-                             f"{placed}) without cutting cells off; lower the counts or densities")
-        rng.shuffle(free)
-
-    place("s", counts["s"], True, "ramps")
-    place("v", counts["v"], True, "victims")
-    place("x", counts["x"], True, "decoys")
-    for char, density in densities.items():
-        place(char, int(round(density * n)), False, char)
-    place("r", int(round(small * n)), False, "small rubble")
-    for r, c in starts:
-        plan.cells[r * W + c] = "."
-    return make_world_spec(plan.rows(starts), name=name, cell_size=cell_size,
-                           wall_height=wall_height, source=f"<random_world_spec seed={seed}>")
+            raise ValueError(f"could not place {wanted} {label} in a {W} x {plan.H} scene "
+                             f"(placed {placed}) without cutting cells off; lower the counts or "
+                             f"densities")
+        self.rng.shuffle(self.free)
 
 
 def main(argv: list[str] | None = None) -> int:
