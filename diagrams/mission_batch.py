@@ -14,6 +14,8 @@ from __future__ import annotations
 import concurrent.futures
 from typing import Callable, Sequence
 
+from tqdm import tqdm
+
 
 def run_jobs(fn: Callable, args: Sequence[tuple], *, jobs: int = 2, desc: str = "missions",
              progress: bool = True, on_result: Callable | None = None) -> list:
@@ -21,8 +23,6 @@ def run_jobs(fn: Callable, args: Sequence[tuple], *, jobs: int = 2, desc: str = 
     An exception in a job is raised here, after the pool shuts down."""
     if int(jobs) != jobs or jobs < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
-    from tqdm import tqdm
-
     args = [tuple(a) for a in args]
     results = {}
     if jobs == 1:

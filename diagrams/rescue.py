@@ -12,13 +12,14 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
-from diagrams.robot import AddP3at, AddRobotSystems, RobotSystems, heading_yaw
+from diagrams.robot import AddP3at, AddRobotSystems, RobotSystems
 from diagrams.scenario import Scenario
 from diagrams.senses import AddRobotSenses
 from diagrams.static_geometry import AnchorStaticGeometry
 from models import PACKAGE_XML
 from systems.primitives import Primitive, command
 from systems.range_scanner import AddSensorRenderers
+from worlds.headings import heading_yaw
 from worlds.sdf import AddWorld, WorldModels
 from worlds.spec import NAMED_WORLDS, WORLDS_DIR, WorldSpec, load_world_spec
 

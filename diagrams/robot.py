@@ -11,7 +11,6 @@ under the robot's prefix.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import Parser
@@ -137,10 +136,3 @@ def AddRobotSystems(builder: DiagramBuilder, plant: MultibodyPlant, *, name: str
     return robot
 
 
-def heading_yaw(heading: str) -> float:
-    """Drake yaw (in rad) of a start heading name (east, north, west, south)."""
-    from diagrams.scenario import HEADINGS
-
-    if heading not in HEADINGS:
-        raise ValueError(f"unknown heading {heading!r}; expected one of {', '.join(HEADINGS)}")
-    return float(-((-HEADINGS.index(heading) * math.pi / 2 + math.pi) % (2 * math.pi) - math.pi))

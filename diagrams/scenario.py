@@ -36,11 +36,9 @@ from systems.move_controller_config import MoveControllerConfig
 from systems.terrain_categorizer import CategorizerConfig
 from systems.victim_sensor import VictimSensorConfig
 from systems.wheel_sensors import WheelSensorsConfig
+from worlds.headings import HEADINGS
 
 SCENARIOS_FILE = Path(__file__).resolve().parent / "scenarios.yaml"
-
-# Start headings of a robot (Drake yaw = index * pi/2), as in worlds.spec.
-HEADINGS = ("east", "north", "west", "south")
 
 
 @dataclasses.dataclass

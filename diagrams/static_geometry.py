@@ -32,6 +32,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 
 from worlds.cache import FileCache
+from worlds.geometry_names import victim_part_of
 
 ANCHORED_PREFIX = "anchored::"
 MERGED_PERCEPTION_NAME = ANCHORED_PREFIX + "merged_perception_{}"
@@ -93,8 +94,6 @@ def AnchorStaticGeometry(plant: MultibodyPlant, scene_graph: SceneGraph,
     body, with the perception role of its boxes (victims and decoys aside) in merged meshes
     unless ``merge_perception`` is False (see the module docstring). Call before
     ``plant.Finalize()``. Returns {anchored collision GeometryId: original BodyIndex}."""
-    from systems.victim_sensor import _object_of_geometry_name
-
     if plant.is_finalized():
         raise ValueError("AnchorStaticGeometry must be called before plant.Finalize()")
     inspector = scene_graph.model_inspector()
@@ -119,7 +118,7 @@ def AnchorStaticGeometry(plant: MultibodyPlant, scene_graph: SceneGraph,
                 illustration = inspector.GetIllustrationProperties(gid)
                 perception = inspector.GetPerceptionProperties(gid)
                 if merge_perception and perception is not None and isinstance(shape, Box) \
-                        and _object_of_geometry_name(name) is None:
+                        and victim_part_of(name) is None:
                     key = _perception_key(perception)
                     merged.setdefault(key, (type(perception)(perception), []))[1].append(
                         (X_WG, np.array(shape.size(), dtype=float)))  # (a copy: the shape

@@ -24,6 +24,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from maxq.domains import taxi
 from maxq.hierarchy import Hierarchy
 from maxq.mdp import MDPInfo, TabularModel
 from maxq.random_stream import RandomStream
@@ -102,8 +103,6 @@ def make_taxi(version: str = "v3", **kwargs) -> tuple[gym.Env, str]:
 def taxi_hierarchy_for_gym(env: gym.Env, *, abstraction: bool = True) -> Hierarchy:
     """The Taxi MAXQ graph for Gymnasium's Taxi (its putdown at a wrong depot drops the
     passenger there). Checks that the env's ``encode`` is our encoding first."""
-    from maxq.domains import taxi
-
     cfg = taxi.TaxiConfig(wrong_putdown="drop")
     enc = taxi.encoding(cfg)
     base = env.unwrapped

@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from maxq.flat_q import FlatQLearner
+
 FORMAT_VERSION = 1
 _META_KEY = "__metadata__"
 
@@ -91,8 +93,6 @@ def load_arrays(path: str | os.PathLike, *, kind: str | None = None,
 def save_learner(path: str | os.PathLike, learner, *, stream=None, extra: dict | None = None) -> Path:
     """Save a learner's tables (and optionally a :class:`RandomStream`'s state, making the
     file a checkpoint to resume from). ``extra`` is stored in the metadata as is."""
-    from maxq.flat_q import FlatQLearner  # local: avoid import cycles
-
     if isinstance(learner, FlatQLearner):
         meta = {"kind": "flat_q", "signature": f"flat:{learner.info.n_states}x{learner.info.n_actions}"}
     else:
@@ -109,8 +109,6 @@ def save_learner(path: str | os.PathLike, learner, *, stream=None, extra: dict |
 def load_learner(path: str | os.PathLike, learner, *, stream=None) -> dict:
     """Load tables saved by :func:`save_learner` into a learner built for the same hierarchy
     (and variant); restore ``stream`` too if given and saved. Returns the metadata."""
-    from maxq.flat_q import FlatQLearner
-
     if isinstance(learner, FlatQLearner):
         kind, sig = "flat_q", f"flat:{learner.info.n_states}x{learner.info.n_actions}"
     else:

@@ -12,6 +12,7 @@ policy was optimal on every start state.
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -181,8 +182,6 @@ def train(learner, mdp: MDP, stream: RandomStream, *, max_steps: int | None = No
         progress: show a tqdm bar over primitive steps (or episodes).
         label: the bar's label.
     """
-    import time
-
     if max_steps is None and max_episodes is None:
         raise ValueError("train: give max_steps or max_episodes")
     curve = LearningCurve()

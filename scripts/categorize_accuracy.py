@@ -24,13 +24,13 @@ from __future__ import annotations
 import json
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from fileio import write_text
 from diagrams.cli import REQUIRED, common, make_parser
+from fileio import write_text
+from scripts import depth_profile
 from systems.ins import InsConfig
 from systems.kinematic_scan import KinematicScanRig, PoseError
 from systems.observations import UNKNOWN
@@ -102,12 +102,6 @@ def evaluate(*, seeds=(0, 1, 2), travel: float = 20.0, turn: float = 4 * math.pi
 def evaluate_physics(*, seeds=(0,), spec_text: str = ACCURACY_WORLD,
                      progress: bool = True) -> dict:
     """Like :func:`evaluate`, each scan through the physics SCAN primitive and the real INS."""
-    import importlib.util
-
-    path = Path(__file__).resolve().parent / "depth_profile.py"
-    module_spec = importlib.util.spec_from_file_location("depth_profile", path)
-    depth_profile = importlib.util.module_from_spec(module_spec)
-    module_spec.loader.exec_module(depth_profile)
     spec = parse_world_spec(spec_text, source="<accuracy world>")
     config = CategorizerConfig(cell_size=spec.cell_size, num_rows=spec.height)
     thresholds = TerrainThresholds()

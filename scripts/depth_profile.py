@@ -29,16 +29,31 @@ import time
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
 
-from fileio import atomic_path, open_atomic, write_text
-from models.p3at import SCANNER_DIRECTIONS
 from diagrams.cli import REQUIRED, common, make_parser
 from diagrams.rescue import resolve_world
-from systems.range_scanner import RangeScannerConfig
+from diagrams.robot import AddP3at, AddRobotSystems
+from diagrams.static_geometry import AnchorStaticGeometry
+from fileio import atomic_path, open_atomic, write_text
+from models import PACKAGE_XML
+from models.p3at import SCANNER_DIRECTIONS
+from systems.ins import InsConfig
+from systems.move_controller import MoveControllerConfig
+from systems.primitives import Primitive, Status, command
+from systems.range_scanner import AddSensorRenderers, RangeScannerConfig, scanner_mounts
+from systems.scan_assembler import AddRotatingScan
+from systems.scan_points import scan_points
+from systems.wheel_sensors import WheelSensorsConfig
+from worlds.headings import HEADINGS
+from worlds.sdf import AddWorld
 from worlds.spec import WorldSpec, load_world_spec, parse_world_spec
 
 FORMAT_VERSION = 1
-HEADINGS = ("east", "north", "west", "south")
 
 
 def pillar_world(cell_size: float = 0.2, width: int = 15, height: int = 7,
@@ -71,20 +86,6 @@ def MakeScanDiagram(*, spec: WorldSpec, heading_yaw: float, seed: int = 0,
 
     Returns (diagram, handles) with handles ``plant``, ``robot`` (RobotSystems), ``assembler``,
     ``mounts``."""
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
-    from pydrake.systems.framework import DiagramBuilder
-
-    from diagrams.robot import AddP3at, AddRobotSystems
-    from diagrams.static_geometry import AnchorStaticGeometry
-    from models import PACKAGE_XML
-    from systems.ins import InsConfig
-    from systems.move_controller import MoveControllerConfig
-    from systems.range_scanner import AddSensorRenderers, scanner_mounts
-    from systems.scan_assembler import AddRotatingScan
-    from systems.wheel_sensors import WheelSensorsConfig
-    from worlds.sdf import AddWorld
-
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=plant_time_step, discrete_contact_approximation="lagged"),
@@ -114,10 +115,6 @@ def MakeScanDiagram(*, spec: WorldSpec, heading_yaw: float, seed: int = 0,
 
 def RunScan(diagram, handles, *, timeout: float = 60.0):
     """Simulates a SCAN primitive to completion; returns (DepthScan, status, wall time)."""
-    from pydrake.systems.analysis import Simulator
-
-    from systems.primitives import Primitive, Status, command
-
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     move = handles["robot"].move_controller
@@ -139,13 +136,9 @@ def RunScan(diagram, handles, *, timeout: float = 60.0):
 
 
 def write_png(path: Path, image: np.ndarray, max_range: float, title: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     shown = np.where(np.isfinite(image) & (image > 0), image, max_range)
-    fig, ax = plt.subplots(figsize=(4.0, 6.0))
+    fig = Figure(figsize=(4.0, 6.0))  # no pyplot: no backend, no global figure registry
+    ax = fig.subplots()
     im = ax.imshow(shown, cmap="jet_r", vmin=0.0, vmax=max_range, aspect="auto",
                    interpolation="nearest", extent=(-10.0, 10.0, 100, 0))
     ax.set_xlabel("scan step (deg from the cell heading)")
@@ -155,7 +148,6 @@ def write_png(path: Path, image: np.ndarray, max_range: float, title: str) -> No
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120)
-    plt.close(fig)
 
 
 def main(argv=None) -> int:
@@ -182,8 +174,6 @@ def main(argv=None) -> int:
     write_png(args.out / "depth_image.png", image, scanner.max_range,
               f"{spec.name}: {args.direction} scanner, {scan.ranges.shape[1]} steps x "
               f"{scan.ranges.shape[2]} rays")
-    from systems.scan_points import scan_points
-
     pts = scan_points(scan, handles["mounts"], scanner=scanner)
     P, ok = pts.points, pts.finite
     with open_atomic(args.out / "point_cloud.csv", newline="") as f:

@@ -31,6 +31,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 from tqdm import tqdm
 
 from diagrams.cli import REQUIRED, common, make_parser
@@ -38,8 +39,8 @@ from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
 from diagrams.results_report import markdown_table, write_report
 from diagrams.scenario import Scenario, load_scenario
-from fileio import atomic_path, write_text
 from diagrams.typed_yaml import load_typed
+from fileio import atomic_path, write_text
 from systems.ins import wrap_angle
 from systems.primitives import Primitive, Status
 
@@ -198,13 +199,9 @@ def summarize(rows: list[dict], statuses, *, rubble_at: int, turn_at: int,
 
 def plot(rows: list[dict], path: Path, *, rubble_at: int, turn_at: int, bound: float,
          title: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     m = [r["movement"] for r in rows]
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig = Figure(figsize=(8, 6))  # no pyplot: no backend, no global figure registry
+    axes = fig.subplots(2, 1, sharex=True)
     axes[0].plot(m, [100 * r["position_error_m"] for r in rows], ".-", label="ground truth")
     axes[0].plot(m, [100 * math.hypot(r["ins_x"] - r["target_x"], r["ins_y"] - r["target_y"])
                      for r in rows], "-", color="C7", lw=1, label="INS estimate vs target")
@@ -222,7 +219,6 @@ def plot(rows: list[dict], path: Path, *, rubble_at: int, turn_at: int, bound: f
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110)
-    plt.close(fig)
 
 
 def experiment(scenario: Scenario, out_dir: Path, *, progress: bool = True,

@@ -20,31 +20,27 @@ stamped Markdown (:mod:`diagrams.results_report`), as ``docs/results/usar_evalua
 
 from __future__ import annotations
 
+import csv
 import sys
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 from tqdm import tqdm
 
 from diagrams.cli import REQUIRED, common, make_parser, positive_int
 from diagrams.rescue import resolve_world
+from diagrams.results_report import markdown_table, write_report
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.baselines import GreedyFrontier
 from maxq.domains.usar.domain import DomainConfig
-from diagrams.results_report import markdown_table, write_report
 from worlds.spec import load_world_spec
 
 
 def plot_learning_curves(path: Path, files: list[Path], k: int = 25) -> None:
     """Explored fraction and victims found against training trials, one pair per file."""
-    import csv
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig = Figure(figsize=(10, 4))  # no pyplot: no backend, no global figure registry
+    axes = fig.subplots(1, 2)
     for f in files:
         rows = list(csv.DictReader(open(f)))
         trials = np.array([int(r["trial"]) for r in rows])
@@ -62,7 +58,6 @@ def plot_learning_curves(path: Path, files: list[Path], k: int = 25) -> None:
     fig.suptitle(f"learning curves ({k}-trial means of the exploring policy)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 REPORT_COLUMNS = (("explored", "explored_fraction", ".3f"),

@@ -24,7 +24,8 @@ from pathlib import Path
 from diagrams.cli import common, make_parser, positive_float
 from diagrams.mission_runner import (DEFAULT_POLICY, DEFAULT_SCENARIO, MissionOptions,
                                      mission_scenario, run_mission)
-from diagrams.scenario import HEADINGS, SCENARIOS_FILE, load_scenario
+from diagrams.scenario import SCENARIOS_FILE, load_scenario
+from worlds.headings import HEADINGS
 
 PRINTED = ("explored_fraction", "victims_found", "victims_total", "false_tags", "collisions",
            "incapacitations", "stuck_at_end", "human_requests", "sim_time_s", "wall_time_s",

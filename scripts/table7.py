@@ -38,11 +38,13 @@ import json
 import sys
 from pathlib import Path
 
+from matplotlib.figure import Figure
+
 from diagrams.cli import REQUIRED, common, make_parser, positive_float
 from diagrams.mission_batch import run_jobs
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, mission_scenario, run_mission
-from diagrams.scenario import load_scenario
 from diagrams.results_report import write_report
+from diagrams.scenario import load_scenario
 from fileio import atomic_path, write_text
 from systems.mission_monitor import read_timeseries
 
@@ -202,13 +204,9 @@ def seed_summary_markdown(rows: list[dict], *, bound: float = 0.5) -> str:
 
 
 def plot(rows: list[dict], out: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     worlds = sorted({r["world"] for r in rows})
-    fig, axes = plt.subplots(1, len(worlds), figsize=(4 * len(worlds), 3.2), squeeze=False)
+    fig = Figure(figsize=(4 * len(worlds), 3.2))  # no pyplot: no backend, no figure registry
+    axes = fig.subplots(1, len(worlds), squeeze=False)
     for ax, world in zip(axes[0], worlds):
         for r in rows:
             if r["world"] != world:
@@ -228,7 +226,6 @@ def plot(rows: list[dict], out: Path) -> Path:
     path = out / "table7_explored.png"
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110)
-    plt.close(fig)
     return path
 
 

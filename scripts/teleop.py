@@ -45,10 +45,11 @@ from diagrams.cli import common, make_parser, positive_float
 from diagrams.mission_runner import (DEFAULT_POLICY, load_mission_learner, plot_explored,
                                      time_to_coverage)
 from diagrams.rescue import resolve_world
-from diagrams.scenario import HEADINGS, RobotConfig, Scenario, with_control_mode
+from diagrams.scenario import RobotConfig, Scenario, with_control_mode
 from maxq.persistence import PolicyFileError
 from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
 from systems.teleop_state import TeleopConfig
+from worlds.headings import HEADINGS
 from worlds.spec import load_world_spec
 
 FINISH = "Finish"
@@ -99,6 +100,36 @@ def build_scenario(args) -> Scenario:
     return scenario
 
 
+def _learner(args):
+    """The semi-autonomous run's MAXQ learner: ``--policy`` (default the shipped policy), or
+    empty tables with ``--untrained``; a missing or bad policy file is a command-line error."""
+    policy = None if args.untrained else (args.policy or DEFAULT_POLICY)
+    if policy is not None and not Path(policy).is_file():
+        _parser().error(f"--policy {policy}: no such file (train one with "
+                        "scripts/train_maxq.py, or pass --untrained)")
+    try:
+        return load_mission_learner(policy, args.mode)
+    except PolicyFileError as e:
+        _parser().error(f"--policy: {e} (retrain it, or pass --untrained)")
+
+
+def _run(simulator, teleop, *, max_sim_time: float, semi: bool) -> str:
+    """Advances ``simulator`` in steps of STEP until the time limit, the Finish button, every
+    robot's mission being over (``semi``) or Ctrl-C; returns why the run ended."""
+    context = simulator.get_context()
+    try:
+        while context.get_time() < max_sim_time:
+            teleop.proxy.check_direct_connections()
+            if teleop.controls.GetButtonClicks(FINISH) > 0:
+                return "finished by the operator"
+            if semi and teleop.diagram.GetOutputPort("mission_done").Eval(context)[0] > 0.5:
+                return "every robot's mission is over"
+            simulator.AdvanceTo(min(max_sim_time, context.get_time() + STEP))
+    except KeyboardInterrupt:
+        return "interrupted (Ctrl-C)"
+    return "time limit"
+
+
 def main(argv=None) -> dict:
     args = _parser().parse_args(argv)
     try:
@@ -106,18 +137,8 @@ def main(argv=None) -> dict:
     except ValueError as e:
         _parser().error(str(e))
     semi = args.mode == "semi-autonomous"
-    learner = None
-    if semi:
-        policy = None if args.untrained else (args.policy or DEFAULT_POLICY)
-        if policy is not None and not Path(policy).is_file():
-            _parser().error(f"--policy {policy}: no such file (train one with "
-                            "scripts/train_maxq.py, or pass --untrained)")
-        try:
-            learner = load_mission_learner(policy, args.mode)
-        except PolicyFileError as e:
-            _parser().error(f"--policy: {e} (retrain it, or pass --untrained)")
     teleop = MakeTeleopDiagram(scenario=scenario, teleop=TeleopConfig(initial_human=not semi),
-                               learner=learner)
+                               learner=_learner(args) if semi else None)
     controls = teleop.controls  # the buttons, clicked only by the teleop's own page
     controls.AddButton(FINISH)
     simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
@@ -132,19 +153,7 @@ def main(argv=None) -> dict:
             time.sleep(0.1)
     simulator.Initialize()
     start = time.monotonic()
-    reason = "time limit"
-    try:
-        while context.get_time() < args.max_sim_time:
-            teleop.proxy.check_direct_connections()
-            if controls.GetButtonClicks(FINISH) > 0:
-                reason = "finished by the operator"
-                break
-            if semi and teleop.diagram.GetOutputPort("mission_done").Eval(context)[0] > 0.5:
-                reason = "every robot's mission is over"
-                break
-            simulator.AdvanceTo(min(args.max_sim_time, context.get_time() + STEP))
-    except KeyboardInterrupt:
-        reason = "interrupted (Ctrl-C)"
+    reason = _run(simulator, teleop, max_sim_time=args.max_sim_time, semi=semi)
     wall = time.monotonic() - start
     teleop.close()
     # One more monitor poll so the metrics see the final map (as the mission runner does).

@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from diagrams.cli import REQUIRED, common, make_parser, positive_int
 from maxq.domains.usar import experiments as E
@@ -25,17 +26,13 @@ from maxq.domains.usar.domain import DomainConfig
 
 
 def plot_curve(path: Path, curve: list[dict], label: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     trials = np.array([c["trial"] for c in curve])
     k = max(1, min(25, len(curve)))
     smooth = lambda v: np.convolve(v, np.ones(k) / k, mode="valid")  # noqa: E731
     ef = np.array([c["explored_fraction"] for c in curve])
     vf = np.array([c["victims_found"] / max(1, c["victims_total"]) for c in curve])
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))  # no pyplot: no backend, no global figure registry
+    ax = fig.subplots()
     ax.plot(trials[k - 1:], smooth(ef), label="explored fraction")
     ax.plot(trials[k - 1:], smooth(vf), label="victims found / total")
     ax.set_xlabel("training trial")
@@ -44,7 +41,6 @@ def plot_curve(path: Path, curve: list[dict], label: str) -> None:
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def policy_path(out: Path, method: str) -> Path:

@@ -26,11 +26,20 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, DiscreteContactApproximation
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
 from tqdm import tqdm
 
-from fileio import write_text
-from models.p3at import CHASSIS_HEIGHT
 from diagrams.cli import REQUIRED, common, make_parser
+from fileio import write_text
+from models import MODELS_DIR, PACKAGE_XML
+from models.p3at import CHASSIS_HEIGHT
+from worlds.sdf import AddWorld
+from worlds.spec import make_world_spec
 
 FORMAT_VERSION = 1
 KINDS = "rRcdvxs"
@@ -40,8 +49,6 @@ OVER_DEG = 60.0  # a pitch or roll beyond this counts as going over
 def probe_spec(char: str):
     """The test room: 5 x 3 cells, robot 1 at (1, 0) facing east, the object at (1, 2); a ramp
     is at the east end of a corridor instead (it must descend into a wall)."""
-    from worlds.spec import make_world_spec
-
     if char == "s":
         return make_world_spec(["#########", "#1 . . s#", "#########"], name="probe")
     return make_world_spec(["###########", "#. . . . .#", "#         #",
@@ -51,8 +58,6 @@ def probe_spec(char: str):
 
 def p3at_with_effort(effort: float, directory: Path) -> Path:
     """A copy of models/p3at.sdf whose wheel effort limits are ``effort`` (N m)."""
-    from models import MODELS_DIR
-
     text = (MODELS_DIR / "p3at.sdf").read_text()
     text, n = re.subn(r"<effort>[^<]*</effort>", f"<effort>{effort}</effort>", text)
     if n == 0:
@@ -66,17 +71,6 @@ def drive(spec, *, seed: int = 0, wheel_speed: float = 4.0, duration: float = 6.
           time_step: float = 0.005, p3at_file: str | os.PathLike | None = None) -> np.ndarray:
     """Drives the P3AT open loop from robot 1's start, facing east. Returns rows
     (t, x, y, z, roll, pitch, yaw) of the chassis every 0.1 s (m, rad)."""
-    from pydrake.math import RigidTransform, RollPitchYaw
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import (AddMultibodyPlantSceneGraph,
-                                         DiscreteContactApproximation)
-    from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import ConstantVectorSource
-
-    from models import PACKAGE_XML
-    from worlds.sdf import AddWorld
-
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlantSceneGraph(builder, time_step=time_step)
     plant.set_discrete_contact_approximation(DiscreteContactApproximation.kLagged)

@@ -9,7 +9,7 @@ furniture occlude victims exactly as they occlude light. Every ``period`` second
 1. renders the label images, and the depth image of a view only if its label image shows a
    victim or decoy part (only then: nothing renders between updates);
 2. groups the pixels by the object they hit; geometry of a model named ``victim_r<row>_c<col>``
-   (the worlds generator's naming, :func:`worlds.sdf.parse_object_name`) is a victim,
+   (the worlds generator's naming, :func:`worlds.geometry_names.victim_part_of`) is a victim,
    ``decoy_...`` a decoy. :func:`LabelVictimParts` gives every victim and decoy *part* (head,
    torso, legs, ...) its own render label, so the sensor also reports how many parts it saw,
    as USARSim's sensor reports the parts its traces hit;
@@ -52,7 +52,7 @@ from pydrake.systems.sensors import CameraInfo, ImageDepth32F, ImageLabel16I, Rg
 from models.p3at import POSE_SIZE
 from systems.range_scanner import R_SCANNER_CAMERA, model_frame
 from systems.scan_points import pose_to_matrix
-from worlds.sdf import parse_object_name
+from worlds.geometry_names import victim_part_of
 
 DETECTION_FIELDS = ("x", "y", "z", "certainty", "range", "bearing", "parts")
 # Ground-truth diagnostics per detection: the source cell and whether it is a real victim.
@@ -63,18 +63,6 @@ _KIND_VICTIM, _KIND_DECOY = 1, 2
 PART_LABEL_BASE = 20000
 
 
-def _object_of_geometry_name(name: str):
-    """(kind, row, col, part) of a victim/decoy geometry name such as ``victim_r3_c4::head``
-    (also with the anchoring prefix ``anchored::``), else None."""
-    parts = [p for p in name.split("::") if p and p != "anchored"]
-    if not parts:
-        return None
-    parsed = parse_object_name(parts[0])
-    if parsed is None or parsed[0] not in ("victim", "decoy"):
-        return None
-    return (*parsed, parts[-1] if len(parts) > 1 else parts[0])
-
-
 def LabelVictimParts(plant: MultibodyPlant, scene_graph) -> dict[int, tuple]:
     """Gives every perception geometry of the victims and decoys its own render label
     (``PART_LABEL_BASE + k``); returns label -> (kind, row, col, part). Idempotent: labels
@@ -83,7 +71,7 @@ def LabelVictimParts(plant: MultibodyPlant, scene_graph) -> dict[int, tuple]:
     out: dict[int, tuple] = {}
     todo = []
     for gid in inspector.GetAllGeometryIds(Role.kPerception):
-        obj = _object_of_geometry_name(inspector.GetName(gid))
+        obj = victim_part_of(inspector.GetName(gid))
         if obj is None:
             continue
         props = inspector.GetPerceptionProperties(gid)

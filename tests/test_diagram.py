@@ -11,11 +11,14 @@ import numpy as np
 import pytest
 import yaml
 from pydrake.geometry import Role
+from pydrake.systems.framework import DiagramBuilder
 
-from diagrams.rescue import MakeRescueDiagram, MakeSimulator
+from diagrams.rescue import AddRescuePlant, MakeRescueDiagram, MakeSimulator
 from diagrams.robot import EXPORTED_INPUTS, EXPORTED_OUTPUTS
 from diagrams.scenario import SCENARIOS_FILE, Scenario, load_scenario
 from diagrams.static_geometry import ANCHORED_PREFIX
+from scripts.benchmarks.mission import plant_only_real_time_factor
+from scripts.benchmarks.physics import WORLD3_ROUTE, expected_cells
 from worlds.spec import NAMED_WORLDS, load_world_spec
 
 REPO = Path(__file__).resolve().parents[1]
@@ -223,11 +226,6 @@ def test_meshcat_flag_adds_a_visualizer():
 
 
 def test_physics_benchmark_route_is_grid_consistent():
-    import sys
-
-    sys.path.insert(0, str(REPO / "scripts"))
-    from benchmarks.physics import WORLD3_ROUTE, expected_cells
-
     spec = load_world_spec("world3")
     cells = expected_cells(spec, spec.starts[1], 0.0, WORLD3_ROUTE)
     # Every cell of the route is a real, traversable cell and consecutive cells are neighbours
@@ -247,13 +245,6 @@ def test_the_benchmarks_plant_alone_is_the_missions_plant():
     # scripts/benchmarks/mission.py times this plant (AddRescuePlant, wheel servos holding the
     # robots still) as the ceiling the physics sets on a mission's real-time factor: it must be
     # the mission's plant, world and robots.
-    import sys
-
-    sys.path.insert(0, str(REPO / "scripts"))
-    from benchmarks.mission import plant_only_real_time_factor
-    from diagrams.rescue import AddRescuePlant
-    from pydrake.systems.framework import DiagramBuilder
-
     scenario = load_scenario(scenario_text="{world: world3, robots: [{number: 1}, {number: 2}]}")
     rescue_plant = AddRescuePlant(DiagramBuilder(), scenario)
     mission = MakeRescueDiagram(scenario=scenario)

@@ -6,7 +6,7 @@ import pytest
 from maxq.execution import flat_q_projection, highest_terminated, run_polling_episode
 from maxq.exploration import EpsilonGreedy
 from maxq.hierarchy import Abstraction, Hierarchy, MaxNode
-from maxq.maxq_q import MaxqLearner
+from maxq.maxq_q import HierarchyError, MaxqLearner
 from maxq.mdp import TabularModel, TabularMDP
 from maxq.random_stream import RandomStream
 
@@ -96,8 +96,6 @@ def test_evaluate_max_node_takes_the_best_of_all_children():
 
 
 def test_composite_with_no_runnable_child_is_a_clear_error():
-    from maxq.maxq_q import HierarchyError
-
     mdp = corridor_mdp()
     s = np.arange(N)
     ident = Abstraction.identity(N)

@@ -1,5 +1,6 @@
 """Hierarchies as data: validation errors, signatures, abstraction checks."""
 
+import gymnasium.envs.toy_text.taxi as gym_taxi
 import numpy as np
 import pytest
 
@@ -87,8 +88,6 @@ def test_ground_builds_one_node_per_binding_and_order_is_root_first():
 
 
 def test_mixed_radix_matches_gymnasium_taxi_encoding():
-    import gymnasium.envs.toy_text.taxi as gym_taxi
-
     enc = MixedRadix((5, 5, 5, 4))
     env = gym_taxi.TaxiEnv()
     for digits in enc.all_states():

@@ -12,10 +12,11 @@ from diagrams.driver import PrimitiveDriver
 from diagrams.mission import LocalMeshcat, MakeMissionDiagram
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator, resolve_world
 from diagrams.scenario import RobotConfig, Scenario
-from maxq.domains.usar.team_map import VICTIM_TAGGED, OccupancyGrid
-from systems.frontier_map import victim_tag
-from systems.map_visualizer import (NOT_DRAWN, MapVisualizerConfig, Tile, tile_codes,
-                                    world_camera)
+from maxq.domains.usar.team_map import VICTIM_TAGGED, OccupancyGrid, TeamMap
+from systems.depth_scan import DepthScan, ScanConfig
+from systems.frontier_map import VictimTag, victim_tag
+from systems.map_visualizer import (NOT_DRAWN, TILE_RGBA, MapVisualizer, MapVisualizerConfig, Tile,
+                                    tile_codes, world_camera)
 from systems.mission_monitor import METRIC_FIELDS, read_timeseries
 from systems.primitives import Primitive, Status
 from worlds.spec import Terrain, load_world_spec, parse_world_spec
@@ -343,10 +344,6 @@ class _FakeRecording:
 
 
 def test_visualizer_sends_only_changes_and_animates_colours():
-    from maxq.domains.usar.team_map import TeamMap
-    from systems.frontier_map import VictimTag
-    from systems.map_visualizer import TILE_RGBA, MapVisualizer
-
     spec = parse_world_spec(TWO)
     fake = _FakeMeshcat()
     vis = MapVisualizer(fake, spec, ["robot1"])
@@ -438,9 +435,6 @@ def test_meshcat_made_by_the_builders_listens_on_localhost(tmp_path_factory):
 
 
 def test_visualizer_draws_each_new_depth_scan_once():
-    from systems.map_visualizer import MapVisualizer
-    from systems.depth_scan import DepthScan, ScanConfig
-
     spec = parse_world_spec(TWO)
     fake = _FakeMeshcat()
     mounts = np.tile(np.eye(4), (4, 1, 1))

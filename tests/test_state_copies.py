@@ -4,17 +4,21 @@ independent of its original (changing one never changes the other) and behaves t
 Fast: no physics."""
 
 import copy
+from types import SimpleNamespace as NS
 
 import numpy as np
 import pytest
 
 from maxq.domains import taxi
+from maxq.domains.usar.executor import StackExecutor
 from maxq.domains.usar.team_map import UNKNOWN, OccupancyGrid, TeamMap
 from maxq.maxq_q import MaxqLearner
 from maxq.random_stream import RandomStream
 from systems.executive import RobotRun
 from systems.mission_monitor import MonitorState, explored_fraction
 from worlds.spec import Terrain
+
+from test_frontier_map import OPEN, Rig, _obs
 
 
 def _taxi_learner(variant="maxq_q"):
@@ -67,8 +71,6 @@ def test_a_learner_copy_learns_exactly_as_the_original_would():
 
 
 def test_a_copied_stack_executor_has_its_own_stack_and_stream():
-    from maxq.domains.usar.executor import StackExecutor
-
     _, learner = _taxi_learner()
     ex = StackExecutor(learner, seed=3, learn=True, explore=True)
     ex._node, ex._child, ex._seq = [0, 1], [1, -1], [[object()], []]
@@ -126,8 +128,6 @@ def test_a_copied_monitor_state_is_independent():
 
 
 def test_a_copied_map_state_shares_its_team_map_until_the_update_changes_it():
-    from test_frontier_map import OPEN, Rig, _obs
-
     rig = Rig()
     rig.set("robot1", obs=_obs(1, (2, 2), (OPEN,) * 4))
     rig.step()
@@ -151,8 +151,6 @@ def _explored_fraction_reference(grid, spec, real):
 
 
 def test_explored_fraction_counts_the_known_real_cells_of_any_window():
-    from types import SimpleNamespace as NS
-
     rng = np.random.default_rng(0)
     spec = NS(height=6, width=7)
     real = rng.random((6, 7)) < 0.8

@@ -2,18 +2,21 @@
 turn-aware planning, the Navigate progress measure, the Turn subtask."""
 
 import math
+from types import SimpleNamespace
 
 import pytest
 
 from maxq.domains.usar.actions import CLAIM_0, NAV_BACKWARD, NAV_FORWARD, NAV_TURN_LEFT, nav_action
+from maxq.domains.usar.baselines import GreedyFrontier
 from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig, Durations, UsarDomain
 from maxq.domains.usar.features import HIGH_CERTAINTY_LLR, VI_SCAN_BUCKETS, evidence_bucket
-from maxq.domains.usar.hierarchy import build_hierarchy, off_axis
+from maxq.domains.usar.hierarchy import build_hierarchy, dismiss_supported, off_axis, tag_supported
 from maxq.domains.usar.interface import Primitive
 from maxq.domains.usar.planning import distance_map
 from maxq.domains.usar.task_config import TaskConfig
 from maxq.domains.usar.team import UsarTeam
 from maxq.domains.usar.team_map import OccupancyGrid
+from scripts.calibrate_durations import measure
 from worlds.spec import EAST, NORTH, SOUTH, WEST, Terrain, parse_world_spec
 
 PERFECT = DomainConfig(confusion=PERFECT_CONFUSION, stuck_probability=0.0)
@@ -67,12 +70,6 @@ def test_durations_are_the_3d_calibration():
 
 @pytest.mark.slow
 def test_durations_match_the_3d_robot():
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from scripts.calibrate_durations import measure
-
     kinds = measure("world3", senses=True)["kinds"]
     d = Durations()
     for kind, value in (("move", d.move_s), ("climb", d.climb_s), ("rotate_90", d.rotate_90_s),
@@ -199,10 +196,6 @@ def test_turn_is_offered_only_across_the_planned_axis_and_there_is_no_half_turn(
 
 
 def test_victim_identification_never_acts_against_its_evidence():
-    from types import SimpleNamespace
-
-    from maxq.domains.usar.hierarchy import dismiss_supported, tag_supported
-
     def state(llr, scans):
         bucket = evidence_bucket(llr)
         return SimpleNamespace(vi=bucket * VI_SCAN_BUCKETS + min(scans, VI_SCAN_BUCKETS - 1),
@@ -220,7 +213,6 @@ def test_victim_identification_never_acts_against_its_evidence():
     assert dismiss_supported(state(-0.3, 3)) and not tag_supported(state(-0.3, 3))
     assert not tag_supported(SimpleNamespace(vi=-1, candidate_llr=0.0))
     # The frontier baseline tags from the same evidence: not on one false alarm either.
-    from maxq.domains.usar.baselines import GreedyFrontier
     assert GreedyFrontier().tag_llr == HIGH_CERTAINTY_LLR == 3.0
     assert single_high < GreedyFrontier().tag_llr <= 3.5
     names = {n.name: n for n in build_hierarchy("autonomous").nodes}

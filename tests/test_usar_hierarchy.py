@@ -3,11 +3,13 @@ resume, determinism, team runs, operator, Gymnasium wrapper."""
 
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env
 
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.actions import CLAIM_0, NAV_FORWARD, REQUEST_HUMAN, nav_action
 from maxq.domains.usar.baselines import GreedyFrontier, run_policy_mission
 from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig
+from maxq.domains.usar.executor import StackExecutor
 from maxq.domains.usar.features import RobotState
 from maxq.domains.usar.gym_env import UsarGymEnv
 from maxq.domains.usar.hierarchy import build_hierarchy
@@ -15,6 +17,7 @@ from maxq.domains.usar.robot_mdp import UsarRobotMDP
 from maxq.domains.usar.task_config import Rewards, TaskConfig
 from maxq.domains.usar.team import UsarTeam
 from maxq.persistence import PolicyFileError
+from maxq.random_stream import RandomStream
 from worlds.random_scene import random_world_spec
 from worlds.spec import load_world_spec, parse_world_spec
 
@@ -181,8 +184,6 @@ def test_operator_requests_necessary_only_when_stuck_or_out_of_frontiers():
 
 
 def test_gym_env_passes_the_checker_and_is_seeded():
-    from gymnasium.utils.env_checker import check_env
-
     env = UsarGymEnv([random_world_spec(k) for k in range(3)])
     check_env(env, skip_render_check=True)
 
@@ -212,9 +213,6 @@ def test_team_training_shares_tables_and_map():
 def test_stack_executor_learns_exactly_as_run_episode():
     # The step-by-step learner (every teammate's) makes the same choices and the same table
     # updates as the library's recursive episode, for one robot with the same stream.
-    from maxq.domains.usar.executor import StackExecutor
-    from maxq.random_stream import RandomStream
-
     spec = random_world_spec(3)
     ref = E.make_learner("maxq", control_mode="semi-autonomous")
     mdp = UsarRobotMDP([spec], config=TaskConfig(control_mode="semi-autonomous"),

@@ -21,6 +21,7 @@ from maxq.domains.usar.actions import (
 )
 from maxq.domains.usar.baselines import GreedyFrontier, run_policy_mission
 from maxq.domains.usar.domain import PERFECT_CONFUSION, DomainConfig
+from maxq.domains.usar.experiments import paired_difference
 from maxq.domains.usar.features import BLOCKED, FREE_NEW, FREE_SEEN, NAV_SIZE, RISKY, mission_over
 from maxq.domains.usar.hierarchy import backward_offered, build_hierarchy, forward_offered
 from maxq.domains.usar.robot_mdp import UsarRobotMDP
@@ -140,8 +141,6 @@ def test_an_open_victim_candidate_out_of_reach_keeps_the_mission_open():
 
 
 def test_greedy_frontier_drives_to_an_open_candidate_when_nothing_else_is_left():
-    from maxq.domains.usar.baselines import GreedyFrontier
-
     team = closed_corridor()
     team.map.record_victim_evidence(0, 0, 2, 1.0)
     team.refresh_state(0)
@@ -159,8 +158,6 @@ def test_greedy_frontier_tags_only_on_the_hierarchys_high_certainty(llr, action)
 
 
 def test_paired_difference_counts_only_missions_both_finished():
-    from maxq.domains.usar.experiments import paired_difference
-
     a = [{"t": 10.0}, {"t": 20.0}, {"t": math.inf}, {"t": 7.0}]
     b = [{"t": 12.0}, {"t": 16.0}, {"t": 5.0}, {"t": math.inf}]
     d = paired_difference(a, b, "t")

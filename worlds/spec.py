@@ -29,6 +29,7 @@ import yaml
 
 from fileio import write_text
 from worlds.grid import Grid
+from worlds.headings import HEADINGS
 
 WORLDS_DIR = Path(__file__).resolve().parent
 NAMED_WORLDS = ("world1", "world2", "world3", "world4")
@@ -299,7 +300,7 @@ def _validate_plan(rows: list[str], source: str, line0: int, col0: int) -> None:
                 continue
             for heading, (dr, dc) in enumerate(NEIGHBOUR_STEPS):
                 if rows[pr + dr][pc + dc] == " " and not is_real(r + dr, c + dc):
-                    side = ("east", "north", "west", "south")[heading]
+                    side = HEADINGS[heading]
                     raise err(pr + dr, pc + dc,
                               f"missing border: the {side} edge of cell (row {r}, col {c}) is open "
                               "to the outside of the scene; expected a wall ('#')")

@@ -16,6 +16,7 @@ import warnings
 
 from maxq.domains import taxi
 from maxq.flat_q import FlatQLearner
+from maxq.gym_adapter import GymnasiumMDP, make_taxi, taxi_hierarchy_for_gym
 from maxq.maxq_q import MaxqLearner
 from maxq.random_stream import RandomStream
 from maxq.training import train
@@ -49,8 +50,6 @@ def _flat_rate() -> float:
 
 
 def _gym_rate() -> tuple[float, str]:
-    from maxq.gym_adapter import GymnasiumMDP, make_taxi, taxi_hierarchy_for_gym
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         env, env_id = make_taxi("v3")

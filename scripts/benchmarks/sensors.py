@@ -10,18 +10,17 @@
   diagram), of which the sweep (``scan_sweep_sim_s``) is what the thesis timed at about 10 s.
 """
 
-import importlib.util
 import math
 import pathlib
 import time
 
 import numpy as np
 
+from scripts import depth_profile
 from systems.kinematic_scan import KinematicScanRig
 from systems.terrain_categorizer import CategorizerConfig, TerrainThresholds, categorize_scan
 from systems.victim_sensor import AddVictimSensor
 
-HERE = pathlib.Path(__file__).resolve().parent
 
 
 def _add_victim_sensor(builder, plant, scene_graph, robot, renderer):
@@ -54,10 +53,6 @@ def run(out_dir: pathlib.Path, *, repeats: int = 5) -> dict:
         victim.ExecuteForcedEvents(vctx)
     victim_wall = (time.perf_counter() - t0) / repeats
 
-    path = HERE.parent / "depth_profile.py"
-    module_spec = importlib.util.spec_from_file_location("depth_profile", path)
-    depth_profile = importlib.util.module_from_spec(module_spec)
-    module_spec.loader.exec_module(depth_profile)
     diagram, handles = depth_profile.MakeScanDiagram(spec=spec, heading_yaw=0.0)
     physics_scan, status, primitive_wall = depth_profile.RunScan(diagram, handles)
     return {
