@@ -2,11 +2,9 @@
 commands by source, the teleop script, a person as the operator of the MAXQ executive, tags reaching
 the team map, and the map tiles and depth scan drawn."""
 
-import importlib.util
 import dataclasses
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +12,7 @@ import pytest
 from diagrams.mission_runner import load_mission_learner
 from diagrams.scenario import RobotConfig, Scenario, with_control_mode
 from diagrams.teleop import MakeTeleopDiagram, MakeTeleopSimulator
+from scripts import teleop as teleop_script
 from systems.command_arbiter import (
     AUTONOMY,
     OPERATOR,
@@ -46,6 +45,20 @@ def _executive_kwargs(mode: str) -> dict:
 def _in_mode(scenario, mode: str):
     """``scenario`` with its executive and task in ``mode`` (unchanged when teleoperated)."""
     return scenario if mode != "semi-autonomous" else with_control_mode(scenario, mode)
+
+
+def _semi_autonomous_teleop(world_path):
+    """(fake clicks, teleop, initialized simulator) of robot 1 on the world file ``world_path``
+    facing east, driven by an untrained MaxqExecutive whose operator is the person."""
+    scenario = Scenario(world=str(world_path), robots=[RobotConfig(number=1, heading="east")])
+    scenario = _in_mode(scenario, "semi-autonomous")
+    fake = FakeClicks()
+    teleop = MakeTeleopDiagram(
+        scenario=scenario, click_source=fake, teleop=TeleopConfig(initial_human=False),
+        **_executive_kwargs("semi-autonomous"))
+    simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
+    simulator.Initialize()
+    return fake, teleop, simulator
 
 
 def test_hand_over_on_the_p3at_routes_commands_by_source(tmp_path):
@@ -117,20 +130,11 @@ def test_hand_over_on_the_p3at_routes_commands_by_source(tmp_path):
     assert all(p.exists() for p in metrics)
 
 
-def _teleop_script():
-    path = Path(__file__).resolve().parents[1] / "scripts" / "teleop.py"
-    spec = importlib.util.spec_from_file_location("teleop_script", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_teleop_script_writes_mission_metrics_at_the_time_limit(tmp_path, capsys):
     world = tmp_path / "teleop_corridor.yaml"
     world.write_text(TELEOP_WORLD)
     out = tmp_path / "run"
-    script = _teleop_script()
-    metrics = script.main(["--world", str(world), "--robots", "1", "--max-sim-time", "0.5",
+    metrics = teleop_script.main(["--world", str(world), "--robots", "1", "--max-sim-time", "0.5",
                            "--no-wait", "--realtime-rate", "0", "--out", str(out)])
     printed = capsys.readouterr().out
     assert "Teleop page: http://127.0.0.1:" in printed and "/?token=" in printed
@@ -149,7 +153,7 @@ def test_teleop_script_writes_mission_metrics_at_the_time_limit(tmp_path, capsys
     assert data["operator"] == {"robot1": {"primitives_sent": 0, "tags": 0}}
     assert data["real_time_factor"] > 0
     with pytest.raises(SystemExit):
-        script.main(["--world", str(world), "--robots", "2", "--no-wait", "--out", str(out)])
+        teleop_script.main(["--world", str(world), "--robots", "2", "--no-wait", "--out", str(out)])
     assert "no start cell for robot(s) [2]" in capsys.readouterr().err
 
 
@@ -159,15 +163,8 @@ def test_person_is_the_operator_of_the_maxq_executive(tmp_path):
     spec = parse_world_spec(TELEOP_WORLD)
     path = tmp_path / f"{spec.name}.yaml"
     path.write_text(TELEOP_WORLD)
-    scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east")])
-    scenario = _in_mode(scenario, "semi-autonomous")
-    fake = FakeClicks()
-    teleop = MakeTeleopDiagram(
-        scenario=scenario, click_source=fake, teleop=TeleopConfig(initial_human=False),
-        **_executive_kwargs("semi-autonomous"))
+    fake, teleop, simulator = _semi_autonomous_teleop(path)
     assert not teleop.arbiters and not teleop.diagram.HasInputPort("robot1.command")
-    simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
-    simulator.Initialize()
     diagram, context = teleop.diagram, simulator.get_mutable_context()
     status = diagram.GetOutputPort("robot1.status")
     op_context = teleop.teleop.GetMyContextFromRoot(context)
@@ -192,7 +189,7 @@ def test_person_is_the_operator_of_the_maxq_executive(tmp_path):
 def test_teleop_script_semi_autonomous_with_a_person(tmp_path, capsys):
     world = tmp_path / "teleop_corridor.yaml"
     world.write_text(TELEOP_WORLD)
-    metrics = _teleop_script().main([
+    metrics = teleop_script.main([
         "--world", str(world), "--mode", "semi-autonomous", "--untrained", "--max-sim-time",
         "1.0", "--no-wait", "--realtime-rate", "0", "--no-point-clouds", "--out",
         str(tmp_path / "run")])
@@ -295,14 +292,7 @@ def test_a_help_request_of_the_executive_is_served_by_the_person_and_learned_fro
     learns its reward; the run's metrics carry the count as scripts/teleop.py writes them."""
     path = tmp_path / "teleop_room2.yaml"
     path.write_text(ROOM_1X2)
-    scenario = Scenario(world=str(path), robots=[RobotConfig(number=1, heading="east")])
-    scenario = _in_mode(scenario, "semi-autonomous")
-    fake = FakeClicks()
-    teleop = MakeTeleopDiagram(
-        scenario=scenario, click_source=fake, teleop=TeleopConfig(initial_human=False),
-        **_executive_kwargs("semi-autonomous"))
-    simulator = MakeTeleopSimulator(teleop=teleop, scenario=scenario)
-    simulator.Initialize()
+    fake, teleop, simulator = _semi_autonomous_teleop(path)
     diagram, context = teleop.diagram, simulator.get_mutable_context()
     request_port = diagram.GetOutputPort("robot1.help_request")
     status = diagram.GetOutputPort("robot1.status")

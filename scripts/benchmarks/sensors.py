@@ -22,7 +22,6 @@ from systems.terrain_categorizer import CategorizerConfig, TerrainThresholds, ca
 from systems.victim_sensor import AddVictimSensor
 
 
-
 def _add_victim_sensor(builder, plant, scene_graph, robot, renderer):
     return AddVictimSensor(builder=builder, plant=plant, scene_graph=scene_graph,
                            model_instance=robot, renderer_name=renderer)
