@@ -43,7 +43,7 @@ from fileio import atomic_path, open_atomic, write_text
 from models import PACKAGE_XML
 from models.p3at import SCANNER_DIRECTIONS
 from systems.ins import InsConfig
-from systems.move_controller import MoveControllerConfig
+from systems.move_controller_config import MoveControllerConfig
 from systems.primitives import Primitive, Status, command
 from systems.range_scanner import AddSensorRenderers, RangeScannerConfig, scanner_mounts
 from systems.scan_assembler import AddRotatingScan
