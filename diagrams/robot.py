@@ -11,7 +11,6 @@ under the robot's prefix.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import Parser
@@ -22,7 +21,8 @@ from models import PACKAGE_XML
 from models.p3at import CHASSIS_HEIGHT
 from systems.ground_truth import GroundTruth
 from systems.ins import Ins, InsConfig
-from systems.move_controller import MoveController, MoveControllerConfig
+from systems.move_controller import MoveController
+from systems.move_controller_config import MoveControllerConfig
 from systems.wheel_drive import WheelDrive
 from systems.wheel_sensors import WheelSensors, WheelSensorsConfig
 
@@ -137,10 +137,3 @@ def AddRobotSystems(builder: DiagramBuilder, plant: MultibodyPlant, *, name: str
     return robot
 
 
-def heading_yaw(heading: str) -> float:
-    """Drake yaw (in rad) of a start heading name (east, north, west, south)."""
-    from diagrams.scenario import HEADINGS
-
-    if heading not in HEADINGS:
-        raise ValueError(f"unknown heading {heading!r}; expected one of {', '.join(HEADINGS)}")
-    return float(-((-HEADINGS.index(heading) * math.pi / 2 + math.pi) % (2 * math.pi) - math.pi))
