@@ -40,6 +40,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from diagrams.cli import REQUIRED, common, make_parser, positive_int
 from diagrams.results_report import markdown_table, write_report
@@ -116,12 +117,8 @@ def _online_means(curve) -> list[float]:
 
 
 def plot(out: Path, rows: list[dict], optimum: float, title: str) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    fig = Figure(figsize=(12, 4.5))
+    axes = fig.subplots(1, 2)
     for method in ALL_METHODS:
         mine = [r for r in rows if r["method"] == method]
         if not mine:
@@ -155,7 +152,6 @@ def plot(out: Path, rows: list[dict], optimum: float, title: str) -> Path:
     path = out / "learning_curves.png"
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110)
-    plt.close(fig)
     return path
 
 

@@ -26,10 +26,7 @@ OPTIONAL_IMPORTS = (
 # TEMPORARY: files owned by a change in progress (the Taxi / learner rewrite of maxq/domains/
 # taxi.py, maxq/flat_q.py, maxq/maxq_q.py, maxq/schedules.py, maxq/mdp.py and
 # scripts/taxi_benchmark.py). Rule -> {file: what it breaks}. Remove an entry once it is fixed.
-TEMPORARY_ALLOWLIST = {
-    "functions": {"maxq/domains/taxi.py": "taxi_hierarchy is 91 lines"},
-    "inner imports": {"scripts/taxi_benchmark.py": "plot imports matplotlib (use Figure)"},
-}
+TEMPORARY_ALLOWLIST = {"functions": {}, "inner imports": {}}
 
 
 def _rel(path: Path, root: Path) -> str:

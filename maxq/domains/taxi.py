@@ -233,6 +233,31 @@ def taxi_mdp(config: TaxiConfig = TaxiConfig(), *, horizon: int | None = None) -
                       action_names=ACTION_NAMES[:n_actions(config)])
 
 
+def _putdown_class(r, c, p, d, f) -> int:
+    """Putdown's abstract state: 0 at the destination with the passenger, 1 at another depot
+    with the passenger, 2 otherwise (an illegal putdown)."""
+    if p == IN_TAXI and (r, c) == DEPOTS[d]:
+        return 0
+    if p == IN_TAXI and (r, c) in DEPOTS:
+        return 1
+    return 2
+
+
+def _primitive_nodes(table, *, fuel: bool, abstraction: bool, n: int) -> list[MaxNode]:
+    """The four moves, pickup and putdown of :func:`taxi_hierarchy`, with their abstractions
+    (``table(fn, size, name)`` makes one from a function of (row, col, passenger, destination,
+    fuel); ``n`` is the number of states)."""
+    move_ab = (table(lambda r, c, p, d, f: int(f == 0), 2, "tank_empty") if fuel
+               else (Abstraction.constant() if abstraction else Abstraction.identity(n)))
+    nodes = [MaxNode.primitive(name, action=a, abstraction=move_ab)
+             for name, a in (("north", NORTH), ("south", SOUTH), ("east", EAST), ("west", WEST))]
+    nodes.append(MaxNode.primitive("pickup", action=PICKUP, abstraction=table(
+        lambda r, c, p, d, f: int(not (p < IN_TAXI and (r, c) == DEPOTS[p])), 2, "pickup_legal")))
+    nodes.append(MaxNode.primitive("putdown", action=PUTDOWN,
+                                   abstraction=table(_putdown_class, 3, "putdown_outcome")))
+    return nodes
+
+
 def taxi_hierarchy(config: TaxiConfig = TaxiConfig(), *, abstraction: bool = True,
                    put_non_goal_pseudo_reward: float = -100.0) -> Hierarchy:
     """Dietterich's MAXQ graph for the configured Taxi (see the module docstring).
@@ -299,22 +324,7 @@ def taxi_hierarchy(config: TaxiConfig = TaxiConfig(), *, abstraction: bool = Tru
                               "taxi,destination" + (",fuel" if fuel else ""))),
         *ground("Navigate", DEPOT_NAMES, navigate),
     ]
-    move_ab = (table(lambda r, c, p, d, f: int(f == 0), 2, "tank_empty") if fuel
-               else (Abstraction.constant() if abstraction else Abstraction.identity(n)))
-    for name, a in (("north", NORTH), ("south", SOUTH), ("east", EAST), ("west", WEST)):
-        nodes.append(MaxNode.primitive(name, action=a, abstraction=move_ab))
-    nodes.append(MaxNode.primitive("pickup", action=PICKUP, abstraction=table(
-        lambda r, c, p, d, f: int(not (p < IN_TAXI and (r, c) == DEPOTS[p])), 2, "pickup_legal")))
-
-    def putdown_class(r, c, p, d, f):
-        if p == IN_TAXI and (r, c) == DEPOTS[d]:
-            return 0
-        if p == IN_TAXI and (r, c) in DEPOTS:
-            return 1
-        return 2
-
-    nodes.append(MaxNode.primitive("putdown", action=PUTDOWN,
-                                   abstraction=table(putdown_class, 3, "putdown_outcome")))
+    nodes += _primitive_nodes(table, fuel=fuel, abstraction=abstraction, n=n)
     if fuel:
         nodes.append(MaxNode.composite(
             "Refuel", children=("fillup", "Navigate(F)"),
