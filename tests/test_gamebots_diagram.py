@@ -1,9 +1,12 @@
 """The Gamebots server in the diagram, end to end over loopback sockets with a plain client:
 greeting, start poses, INIT in both forms, DRIVE forward and turning, the range scanner and the
 victim sensor, two clients at once beside a misbehaving one, and a recorded session replayed to
-the same trajectories. The simulator runs as fast as it can (no real time) one pump at a time."""
+the same trajectories. The simulator runs as fast as it can (no real time) one pump at a time;
+between pumps the sockets are let settle (what was sent is in the receiving socket), so that
+what each pump reads and what each client has received do not depend on the machine's load."""
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -32,6 +35,7 @@ floor: |
   ###################
 """
 RADIUS = 0.11  # m, the P3AT's wheels
+SETTLE_TIMEOUT = 10.0  # s of wall clock for loopback bytes to reach the other socket
 
 
 @pytest.fixture(scope="module")
@@ -44,9 +48,9 @@ def hall(tmp_path_factory):
 class Session:
     """A diagram on a live listener, its runner, and helpers for the clients."""
 
-    def __init__(self, world, *, pool=2, link=None):
-        self.listener = GamebotsListener(0) if link is None else None
-        self.link = link if link is not None else RecordingLink(self.listener)
+    def __init__(self, world, *, pool=2):
+        self.listener = GamebotsListener(0)
+        self.link = RecordingLink(self.listener)
         self.gamebots = MakeGamebotsDiagram(world=world, link=self.link, pool_size=pool)
         self.runner = GamebotsRunner(self.gamebots, realtime_rate=0.0)
         self.clients = []
@@ -57,11 +61,22 @@ class Session:
         return client
 
     def run(self, seconds):
+        """Steps the runner for ``seconds`` of simulated time; before each pump the server's
+        socket has what the clients sent, after it the clients read every reply."""
         steps = int(round(seconds / self.gamebots.server.config.pump_period))
         for _ in range(steps):
-            self.runner.step()
             for c in self.clients:
-                c.receive()
+                assert c.wait_sent(SETTLE_TIMEOUT), "a client's lines did not reach the server"
+            self.runner.step()
+            self._receive_everything()
+
+    def _receive_everything(self):
+        end = time.monotonic() + SETTLE_TIMEOUT
+        while self.listener.undelivered() and time.monotonic() < end:
+            time.sleep(0.0005)
+        assert self.listener.undelivered() == 0, "the server's replies did not reach the clients"
+        for c in self.clients:
+            c.receive()
 
     def close(self):
         for c in self.clients:

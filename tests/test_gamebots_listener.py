@@ -1,12 +1,15 @@
 """The Gamebots listener's socket: loopback only, line splitting, the line-length and output
-bounds, clients that vanish mid-line. No Drake; a few loopback sockets; fast."""
+bounds, clients that vanish mid-line, no Nagle delay, and the send-queue sizes a caller waits
+on (what was written has reached the other socket). No Drake; a few loopback sockets; fast."""
 
 import socket
 import time
 
 import pytest
 
+from systems.gamebots.client import GamebotsClient
 from systems.gamebots.server import CLOSE, CONNECT, LINE, OVERLONG, GamebotsListener
+from systems.gamebots.tcp import in_flight, unacknowledged
 
 
 def _poll_until(listener, predicate, *, timeout=2.0):
@@ -130,3 +133,67 @@ def test_connections_over_the_client_bound_are_closed_on_accept():
         assert listener.clients == [1]
         a.close()
         b.close()
+
+
+def _wait(predicate, *, timeout=5.0):
+    """Whether ``predicate()`` came true within ``timeout`` s of wall clock."""
+    end = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() >= end:
+            return False
+        time.sleep(0.001)
+    return True
+
+
+def test_both_ends_send_small_lines_at_once():
+    with GamebotsListener(0) as listener:
+        client = GamebotsClient(listener.address)
+        _poll_until(listener, lambda ev: ev)
+        (server_side,) = listener._clients.values()
+        for sock in (client._sock, server_side.sock):
+            assert sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY) == 1
+        client.close()
+
+
+def test_send_queue_sizes_count_until_the_peer_has_the_bytes():
+    with GamebotsListener(0) as listener:
+        peer = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        peer.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # before the handshake
+        peer.connect(listener.address)
+        _poll_until(listener, lambda ev: ev)
+        (server_side,) = listener._clients.values()
+        sock = server_side.sock
+        sock.setblocking(True)
+        sock.sendall(b"x" * (1 << 16))  # more than the peer's receive buffer takes
+        sock.setblocking(False)
+        # Held back by the peer's full window: unacknowledged, yet nothing left in flight.
+        assert _wait(lambda: in_flight(sock) == 0)
+        assert unacknowledged(sock) > 0
+        got = 0
+        peer.settimeout(5.0)
+        while got < 1 << 16:
+            got += len(peer.recv(1 << 16))
+        assert _wait(lambda: unacknowledged(sock) == 0)
+        peer.close()
+
+
+def test_undelivered_counts_output_until_the_client_has_it_and_polls_write_the_rest():
+    with GamebotsListener(0, max_pending_output=16 << 20) as listener:
+        a = socket.create_connection(listener.address)
+        _poll_until(listener, lambda ev: ev)
+        assert listener.undelivered() == 0
+        data = "SEN " + "x" * (8 << 20) + "\r\n"
+        listener.send(1, data)  # more than the sockets take: the rest waits in the outbox
+        assert listener.undelivered() > 0
+        got = b""
+        a.setblocking(False)
+        end = time.monotonic() + 5.0
+        while len(got) < len(data) and time.monotonic() < end:
+            listener.poll()  # writes what the outbox still holds
+            try:
+                got += a.recv(1 << 20)
+            except BlockingIOError:
+                time.sleep(0.001)
+        assert got == data.encode()
+        assert _wait(lambda: listener.undelivered() == 0)
+        a.close()

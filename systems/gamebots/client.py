@@ -3,14 +3,19 @@
 Connect to a server's address, :meth:`GamebotsClient.send` command lines (CRLF is added), and
 :meth:`GamebotsClient.receive` the complete lines that have arrived so far, parsed by
 :func:`parse_message` into (kind, {key: value}). Nothing blocks: a test interleaves its sends and
-receives with the simulator's steps.
+receives with the simulator's steps. Lines go out at once (no Nagle delay); before a step,
+:meth:`GamebotsClient.wait_sent` makes sure the server's next read finds what was sent, whatever
+the machine's load (and :meth:`systems.gamebots.server.GamebotsListener.undelivered` does the
+same for the replies).
 """
 
 from __future__ import annotations
 
 import socket
+import time
 
 from systems.gamebots.protocol import EOL, ProtocolError, parse_line
+from systems.gamebots.tcp import in_flight, no_delay
 
 
 def parse_message(line: str) -> tuple[str, dict]:
@@ -37,6 +42,7 @@ class GamebotsClient:
     def __init__(self, address, *, timeout: float = 5.0):
         self._sock = socket.create_connection(address, timeout=timeout)
         self._sock.setblocking(False)
+        no_delay(self._sock)
         self._buffer = b""
         self.lines: list[str] = []  # every complete line received, in order
 
@@ -50,6 +56,18 @@ class GamebotsClient:
             self._sock.sendall(data)
         finally:
             self._sock.setblocking(False)
+
+    def wait_sent(self, timeout: float = 5.0) -> bool:
+        """Waits (at most ``timeout`` s of wall clock) until everything sent so far is in the
+        server's socket, where its next read finds it; only what the server's full receive
+        buffer holds back (a bulk send) waits for the server to read. Returns whether it came
+        (False after ``timeout``)."""
+        end = time.monotonic() + timeout
+        while in_flight(self._sock):
+            if time.monotonic() >= end:
+                return False
+            time.sleep(0.0005)
+        return True
 
     def receive(self) -> list[str]:
         """The complete lines that arrived since the last call (without CRLF)."""

@@ -4,7 +4,10 @@ A non-blocking listener that the diagram's :class:`systems.gamebots.system.Gameb
 from its periodic event: :meth:`GamebotsListener.poll` accepts waiting connections, reads what
 every client sent and returns :class:`LinkEvent` s (``connect``, ``line``, ``overlong``,
 ``close``); :meth:`GamebotsListener.send` queues text for a client and writes what the socket
-takes now. Nothing blocks and every loop is bounded (clients, bytes per poll).
+takes now (a poll writes what is left). Nothing blocks and every loop is bounded (clients,
+bytes per poll). Replies go out at once (no Nagle delay, see :mod:`systems.gamebots.tcp`);
+:meth:`GamebotsListener.undelivered` says how much output has not reached the clients yet, for a
+caller (a test) that waits until every reply is in its client's socket.
 
 Bounds, per client:
 
@@ -25,6 +28,7 @@ import errno
 import ipaddress
 import socket
 
+from systems.gamebots.tcp import no_delay, unacknowledged
 LOOPBACK_HOSTS = ("127.0.0.1", "localhost")
 CONNECT, LINE, OVERLONG, CLOSE = "connect", "line", "overlong", "close"
 
@@ -93,8 +97,11 @@ class GamebotsListener:
         return sorted(self._clients)
 
     def poll(self, time: float | None = None) -> list[LinkEvent]:
-        """Accepts waiting connections and reads every client; returns the events in order.
-        ``time`` is ignored (the replay link uses it)."""
+        """Accepts waiting connections, writes output still queued and reads every client;
+        returns the events in order. ``time`` is ignored (the replay link uses it)."""
+        for client, c in list(self._clients.items()):
+            if c.outbox:
+                self._flush(client, c)
         events, self._pending = self._pending, []
         for _ in range(self._max_clients + 8):  # bounded: a few accepts per poll
             try:
@@ -106,6 +113,7 @@ class GamebotsListener:
                 sock.close()
                 continue
             sock.setblocking(False)
+            no_delay(sock)
             client = self._next_id
             self._next_id += 1
             self._clients[client] = _Client(sock)
@@ -173,6 +181,12 @@ class GamebotsListener:
             del c.outbox[:n]
         if len(c.outbox) > self._max_out:
             self._pending.append(self._drop(client, "not reading: output bound exceeded"))
+
+    def undelivered(self) -> int:
+        """The bytes sent to the connected clients that are not in their sockets yet: queued
+        here, or written and not acknowledged by the client's TCP. 0 once every client's next
+        read finds everything sent to it so far."""
+        return sum(len(c.outbox) + unacknowledged(c.sock) for c in self._clients.values())
 
     def _drop(self, client: int, reason: str) -> LinkEvent:
         c = self._clients.pop(client)
