@@ -29,6 +29,7 @@ import ipaddress
 import socket
 
 from systems.gamebots.tcp import no_delay, unacknowledged
+
 LOOPBACK_HOSTS = ("127.0.0.1", "localhost")
 CONNECT, LINE, OVERLONG, CLOSE = "connect", "line", "overlong", "close"
 
