@@ -85,7 +85,7 @@ class MaxqExecutiveConfig:
     back_off: bool = True
     # A task FORWARD/BACKWARD whose robot stands farther than this (in m, INS) from its cell's
     # centre line along the move, or a SCAN farther than this from the centre, is preceded by
-    # a CENTRE. None: never. See docs/decisions/centre-before-moves.md.
+    # a CENTRE. None: never. See docs/decisions/centre-before-move.md.
     centre_offset: float | None = 0.12
     # A re-command of a blocked move turns back to the task's heading first when the INS yaw
     # is farther than this (in rad) from it (a first command: farther than 45 deg).

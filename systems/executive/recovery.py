@@ -14,7 +14,7 @@
   by a rotation back to it.
 
 Why: ``docs/decisions/recovery-rocking.md``, ``docs/decisions/back-off.md``,
-``docs/decisions/centre-before-moves.md``.
+``docs/decisions/centre-before-move.md``.
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@
 * **Standby.** A robot with nothing reachable left waits while a teammate still explores
   (:meth:`TrafficRules.stands_by`).
 
-Why: ``docs/decisions/cell-reservation.md`` and ``docs/decisions/turning-clearance.md``.
+Why: ``docs/decisions/cell-reservation.md`` and ``docs/decisions/turning-clearance-for-sweeps.md``.
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@
   ``tag_llr``, dismiss below ``dismiss_llr``, at most ``max_scans``). ``tag_llr`` is the
   hierarchy's evidence standard for a tag (``HIGH_CERTAINTY_LLR``, 3: the TagCandidate
   subtask is available from there): one decoy false alarm at high certainty gives 2.75, so a
-  lower threshold tags on a single false alarm (docs/decisions/frontier-tag-threshold.md).
+  lower threshold tags on a single false alarm (docs/decisions/frontier-tag-evidence.md).
 * Flat Q-learning on the same state features: :class:`FlatUsarMDP` exposes the task with one
   integer state (Navigate features x victim-identification features) and the primitive actions
   only; claims and aims are made by the nearest-frontier rule, as a flat learner has no subtasks

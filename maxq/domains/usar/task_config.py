@@ -84,12 +84,12 @@ class TaskConfig:
         hard_turn_cost: with ``turn_aware``, the extra planning cost (in flat moves) of a
             quarter turn at a cell where a robot of the team could not turn
             (``RescueInterface.turn_failed``); plans then reach such a cell along the axis
-            they leave it on (docs/decisions/hard-turn-cost.md).
+            they leave it on (docs/decisions/hard-turns.md).
         reclaim_margin: a held claim moves to the nearest free sub-scene (claim slot 0) when
             that one's nearest target is nearer than the claimed one's by more than this (in
             planning cost: flat moves, see ``climb_cost`` and ``turn_aware``); None: a claim
             is kept until its sub-scene is explored or given up
-            (docs/decisions/reclaim-margin.md).
+            (docs/decisions/reclaim-to-nearest.md).
         standby_s: in a team, how long a robot whose map has nothing reachable left while a
             teammate still explores stands by before it looks again (in seconds;
             :meth:`UsarTeam.stand_by`).
