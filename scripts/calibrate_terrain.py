@@ -138,10 +138,10 @@ def write_csv(path: Path, rows: list[dict], fields) -> None:
 
 
 def main(argv=None) -> int:
-    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(5)))])
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(5)), quiet=True)])
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    rows = survey(args.seeds)
+    rows = survey(args.seeds, progress=not args.quiet)
     write_csv(args.out / "terrain_features.csv", rows, FEATURES)
     print(f"{'kind':14s} {'n':>4s} {'tilt deg':>17s} {'mean res mm':>15s} {'top mm':>17s} "
           f"{'median mm':>17s} {'drop frac':>11s}")

@@ -168,7 +168,7 @@ def _victim_cells(rig, cell, error: PoseError, certainty: float) -> set:
 
 
 def main(argv=None) -> int:
-    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(3)))])
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(3)), quiet=True)])
     parser.add_argument("--travel", type=float, default=20.0,
                         help="metres travelled before each scan (sets the INS error)")
     parser.add_argument("--turn", type=float, default=4 * math.pi,
@@ -182,10 +182,10 @@ def main(argv=None) -> int:
         parser.error("--travel and --turn must be >= 0")
     args.out.mkdir(parents=True, exist_ok=True)
     if args.physics:
-        result = evaluate_physics(seeds=args.seeds)
+        result = evaluate_physics(seeds=args.seeds, progress=not args.quiet)
     else:
-        result = evaluate(seeds=args.seeds, travel=args.travel, turn=args.turn,
-                          victim_certainty=args.victim_certainty)
+        result = evaluate(seeds=args.seeds, progress=not args.quiet, travel=args.travel,
+                          turn=args.turn, victim_certainty=args.victim_certainty)
     path = args.out / ("categorize_accuracy_physics.json" if args.physics
                        else "categorize_accuracy.json")
     write_text(path, json.dumps(result, indent=2) + "\n")

@@ -99,7 +99,7 @@ def parser():
     p = make_parser(__doc__, parents=[common(
         world=None, worlds=True, seed=0, robots=[1], teams=True,
         helps={"--seed": "seed of the held-out maps and of the missions"},
-        mode=["semi-autonomous", "autonomous"], modes=True, out=REQUIRED)])
+        mode=["semi-autonomous", "autonomous"], modes=True, out=REQUIRED, quiet=True)])
     p.add_argument("--policy", type=Path, help="MAXQ policy file (for maxq, maxq-frozen)")
     p.add_argument("--flat-policy", type=Path, help="flat-Q policy file (for flat-q)")
     p.add_argument("--maps", type=positive_int, default=100,
@@ -178,7 +178,8 @@ def _evaluate_mode(args, mode: str, methods, scenes, domain, summary: dict, rows
             tables = L.tables() if L is not None and m.startswith("maxq") else None
             key = f"{m}/{mode}/{robots}"
             batch = []
-            for k, spec in enumerate(tqdm(scenes, desc=key, unit="map", leave=False)):
+            bar = tqdm(scenes, desc=key, unit="map", leave=False, disable=args.quiet)
+            for k, spec in enumerate(bar):
                 metrics, cov = E.run_mission(m, spec, robots=robots, seed=args.seed * 7919 + k,
                                              control_mode=mode, domain_config=dc,
                                              learner=L, trained_tables=tables,

@@ -110,7 +110,7 @@ def summarize(char: str, seed: int, rows: np.ndarray, spec) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(12)))])
+    parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(12)), quiet=True)])
     parser.add_argument("--kinds", default=KINDS, help="cell characters to drive onto")
     parser.add_argument("--speed", type=float, default=4.0, help="wheel speed (rad/s)")
     parser.add_argument("--duration", type=float, default=6.0, help="drive time (s)")
@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         p3at = p3at_with_effort(args.effort, Path(tmp)) if args.effort is not None else None
         jobs = [(c, s) for c in args.kinds for s in args.seeds]
-        for char, seed in tqdm(jobs, desc="drives", unit="run"):
+        for char, seed in tqdm(jobs, desc="drives", unit="run", disable=args.quiet):
             spec = probe_spec(char)
             rows = drive(spec, seed=seed, wheel_speed=args.speed, duration=args.duration,
                          p3at_file=p3at)
