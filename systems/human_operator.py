@@ -124,6 +124,7 @@ class HumanOperator(LeafSystem):
         self._config = cfg = dataclasses.replace(config) if config else HumanOperatorConfig()
         cfg.validate()
         self._spec = spec
+        self._grid = spec.grid
         self._robots = [str(r) for r in robots]
         self._rule = ScriptedOperator(delay_s=cfg.delay_s, max_steps=cfg.max_steps)
         self._state_index = self.DeclareAbstractState(
@@ -164,8 +165,7 @@ class HumanOperator(LeafSystem):
 
     def _cell(self, context, k):
         pose = self._inputs[k]["pose"].Eval(context)
-        return snap_pose(pose[0], pose[1], pose[5], cell_size=self._spec.cell_size,
-                         num_rows=self._spec.height)
+        return snap_pose(pose[0], pose[1], pose[5], grid=self._grid)
 
     def _update(self, context, state):
         runs = state.get_mutable_abstract_state(self._state_index).get_value()

@@ -32,7 +32,7 @@ import math
 from maxq.domains.usar.interface import Detection, Observation, Outcome, Primitive
 from maxq.domains.usar.task_config import TaskConfig
 from maxq.domains.usar.team import UsarTeam
-from worlds.grid import cell_of
+from worlds.grid import Grid
 from worlds.spec import WorldSpec
 
 
@@ -283,9 +283,10 @@ class RemoteOperator:
         return n
 
 
-def snap_pose(x: float, y: float, yaw: float, *, cell_size: float, num_rows: int):
-    """(row, col, heading id) of a metric pose: the cell under (x, y), the nearest quarter turn."""
-    row, col = cell_of(x, y, cell_size, num_rows)
+def snap_pose(x: float, y: float, yaw: float, *, grid: Grid):
+    """(row, col, heading id) of a metric pose: the cell of ``grid`` under (x, y), the nearest
+    quarter turn."""
+    row, col = grid.cell_of(x, y)
     heading = int(round(yaw / (math.pi / 2))) % 4
     return row, col, heading
 

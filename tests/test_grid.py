@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from worlds.grid import Grid, cell_of
+from worlds.grid import Grid
 from worlds.spec import parse_world_spec
 
 GRID = Grid(0.6, num_rows=4, num_cols=7)
@@ -100,7 +100,7 @@ def test_the_grid_reproduces_the_old_formulas_to_the_last_bit():
         pts = np.concatenate([pts, np.stack([np.nextafter(edges, np.inf), edges], axis=1),
                               np.stack([edges, np.nextafter(edges, -np.inf)], axis=1)])
         for x, y in pts:
-            assert grid.cell_of(x, y) == _old_cell_of(x, y, cs, rows) == cell_of(x, y, cs, rows)
+            assert grid.cell_of(x, y) == _old_cell_of(x, y, cs, rows)
             assert grid.snap(x, y) == _old_snap(x, y, cs)
         for row in range(-1, rows + 1):
             for col in range(-1, 5):

@@ -13,6 +13,7 @@ from systems.primitives import Primitive
 from systems.replay_interface import (WAIT, NeedPrimitive, NeedWait, PrimitiveRecord, ReplayRescue,
                                       snap_pose)
 from systems.observations import OBS_FIELDS, OBS_HEADER, OBS_SIZE
+from worlds.grid import Grid
 
 from replay_worlds import ROOM
 
@@ -69,9 +70,10 @@ def test_tags_are_scored_against_the_victims():
 
 
 def test_snap_pose_uses_the_world_spec_grid():
-    assert snap_pose(0.3, 0.9, 0.0, cell_size=0.6, num_rows=2) == (0, 0, 0)
-    assert snap_pose(1.5, 0.3, math.pi / 2 + 0.2, cell_size=0.6, num_rows=2) == (1, 2, 1)
-    assert snap_pose(0.3, 0.3, -math.pi / 2, cell_size=0.6, num_rows=2)[2] == 3
+    grid = Grid(0.6, 2)
+    assert snap_pose(0.3, 0.9, 0.0, grid=grid) == (0, 0, 0)
+    assert snap_pose(1.5, 0.3, math.pi / 2 + 0.2, grid=grid) == (1, 2, 1)
+    assert snap_pose(0.3, 0.3, -math.pi / 2, grid=grid)[2] == 3
 
 
 @pytest.fixture(scope="module")

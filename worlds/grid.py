@@ -131,7 +131,3 @@ class Grid:
             raise ValueError("Grid.extent: the grid has no num_cols")
         return (self.num_cols * self.cell_size, self.num_rows * self.cell_size)
 
-
-def cell_of(x: float, y: float, cell_size: float, num_rows: int) -> tuple[int, int]:
-    """``Grid(cell_size, num_rows).cell_of(x, y)``, for a caller holding the two numbers."""
-    return Grid(cell_size, num_rows).cell_of(x, y)

@@ -27,8 +27,7 @@ class ExecutiveGrid(Grid):
 
     def snapped(self, pose) -> tuple[int, int, int]:
         """The task pose under an INS pose [x, y, z, roll, pitch, yaw]."""
-        return snap_pose(pose[0], pose[1], pose[5], cell_size=self.cell_size,
-                         num_rows=self.num_rows)
+        return snap_pose(pose[0], pose[1], pose[5], grid=self)
 
 
 def move_target(before, primitive: Primitive) -> tuple[int, tuple[int, int]]:

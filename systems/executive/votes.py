@@ -14,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 
 from maxq.domains.usar.interface import Detection
-from worlds.grid import cell_of
 from systems.victim_sensor import decode_detections
 
 
@@ -41,7 +40,7 @@ class VictimVotes:
         self.detection_updates += 1
         strongest: dict = {}
         for d in dets:
-            cell = cell_of(d["x"], d["y"], grid.cell_size, grid.num_rows)
+            cell = grid.cell_of(d["x"], d["y"])
             strongest[cell] = max(strongest.get(cell, 0.0), float(d["certainty"]))
         for cell, cert in strongest.items():
             count, total = self.detections.get(cell, (0, 0.0))
