@@ -120,7 +120,6 @@ class FlatQLearner:
         explore = learn if explore is None else explore
         q = self._q
         valid = self._valid
-        all_acts = self._all
         gamma = self.gamma
         alpha = self._alpha
         visits = self._visits
