@@ -10,6 +10,8 @@ and writes the results into ``options.out``:
 * ``metrics.json`` and ``timeseries.csv`` of the :class:`~systems.mission_monitor.MissionMonitor`
   (ground truth: coverage, victims, collisions, incapacitations), plus the executive's own
   numbers (decisions, primitives, return per robot) under ``"executive"``;
+* with ``Scenario.faults``, ``"faults"`` in ``metrics.json``: per fault when it began and what
+  it cost the robot (:func:`systems.fault_report.fault_records`);
 * ``explored.png``: explored percentage against simulated time, as the thesis's Figure 18;
 * with ``html``, a self-contained Meshcat replay (``StartRecording`` / ``PublishRecording`` /
   ``StaticHtml``) that opens in a browser without a server.
@@ -39,6 +41,7 @@ from diagrams.scenario import RobotConfig, Scenario, load_scenario, with_control
 from maxq.domains.usar.experiments import load_policy, make_learner
 from systems.executive import SUMMARY_FIELDS
 from systems.executive.policy import FlatQPolicy, FrontierPolicy
+from systems.fault_report import fault_records
 from fileio import atomic_path, write_text
 from worlds.spec import load_world_spec
 
@@ -191,7 +194,8 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
     if options.out is not None:
         out = Path(options.out)
         extra = {k: metrics[k] for k in ("real_time_factor", "finished", "executive", "policy",
-                                         "seed", "time_to_coverage_s")}
+                                         "seed", "time_to_coverage_s", "faults")
+                 if k in metrics}
         m_path, s_path = mission.write_metrics(
             context, out, wall_time_s=wall, control_mode=mode,
             human_requests=_human_requests(mission, context), extra=extra)
@@ -265,6 +269,11 @@ def _metrics(mission, context, options, *, wall: float, finished: bool):
     metrics["seed"] = options.scenario.random_seed
     series = mission.monitor.series(mission.monitor_context(context))
     metrics["time_to_coverage_s"] = time_to_coverage(series)
+    schedule = mission.rescue.faults
+    if schedule is not None:
+        metrics["faults"] = fault_records(
+            schedule.faults, schedule.starts(schedule.GetMyContextFromRoot(context)), metrics,
+            series, cell_size=mission.spec.cell_size, end_time=context.get_time())
     return metrics, series
 
 

@@ -12,6 +12,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
+from diagrams.faults import AddFaultSchedule
 from diagrams.robot import AddP3at, AddRobotSystems, RobotSystems
 from diagrams.scenario import Scenario
 from diagrams.senses import AddRobotSenses
@@ -61,6 +62,8 @@ class RescueDiagram:
     meshcat: Meshcat | None = None
     # Robot name -> its senses (diagrams.senses.RobotSenses) when Scenario.senses is set.
     senses: dict = dataclasses.field(default_factory=dict)
+    # The FaultSchedule of Scenario.faults (systems.fault_schedule), None without faults.
+    faults: object = None
 
     def body_of_geometry(self, geometry_id):
         """The plant body a collision geometry belongs to, seeing through the anchoring: a wall
@@ -124,7 +127,9 @@ def MakeRescueDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None) -> 
     ``robotK.drive``, ``robotK.status``, ``robotK.scan_capture``, ``robotK.target``; and the
     plant's ``query_object``, ``contact_results`` and ``plant_state``. With ``scenario.senses``
     also the senses' ports of ``diagrams.senses.SENSES_OUTPUTS`` / ``SENSES_INPUTS``
-    (``robotK.terrain_observations``, ``robotK.victim_detections``, ...).
+    (``robotK.terrain_observations``, ``robotK.victim_detections``, ...). With
+    ``scenario.faults`` a FaultSchedule (:func:`diagrams.faults.AddFaultSchedule`) and each
+    faulted robot's ``robotK.comms``.
 
     The world's static geometry (structure and objects) is anchored for speed (see
     :mod:`diagrams.static_geometry`): contacts with it report the world body; use
@@ -162,6 +167,8 @@ def MakeRescueDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None) -> 
                 stream=r.number,
                 teammate_pose_ports=[robots[o.name].ins.GetOutputPort("ins_pose")
                                      for o in scenario.robots if o.name != r.name])
+    faults = AddFaultSchedule(builder, plant, scenario=scenario, spec=spec, robots=robots,
+                              senses=senses, instances=instances)
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")
@@ -176,7 +183,8 @@ def MakeRescueDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None) -> 
     return RescueDiagram(diagram=diagram, plant=plant, scene_graph=scene_graph, spec=spec,
                          world=world_models, robots=robots,
                          anchored_geometry_bodies=anchored,
-                         meshcat=meshcat if scenario.meshcat else None, senses=senses)
+                         meshcat=meshcat if scenario.meshcat else None, senses=senses,
+                         faults=faults)
 
 
 def MakeSimulator(*, rescue: RescueDiagram, scenario: Scenario,

@@ -31,6 +31,7 @@ from systems.human_operator import HumanOperatorConfig
 from systems.ins import InsConfig
 from systems.map_visualizer import MapVisualizerConfig
 from systems.executive import MaxqExecutiveConfig
+from systems.fault_config import FaultConfig
 from systems.mission_monitor import MissionMonitorConfig
 from systems.move_controller_config import MoveControllerConfig
 from systems.terrain_categorizer import CategorizerConfig
@@ -132,6 +133,9 @@ class Scenario:
     # A scripted HumanOperator answering the executive's Human Control requests; None: the
     # operator ports are exported (no operator, or a person at diagrams.teleop).
     operator: Optional[HumanOperatorConfig] = None
+    # Faults injected on purpose (systems.fault_config: a robot flipped, a motor dead or weak,
+    # a sensor blind or noisy, INS drift, messages lost, a robot killed); none by default.
+    faults: List[FaultConfig] = dataclasses.field(default_factory=list)
 
     @property
     def control_mode(self) -> str:
@@ -178,6 +182,8 @@ class Scenario:
                              f"and {self.executive.control_mode!r}")
         if self.operator is not None:
             self.operator.validate()
+        for i, fault in enumerate(self.faults):
+            fault.validate(numbers, f"Scenario.faults[{i}]")
 
 
 def load_scenario(*, filename: Optional[str | os.PathLike] = None,

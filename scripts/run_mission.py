@@ -4,6 +4,7 @@
     python scripts/run_mission.py --world world4 --robots 3 --out out/w4_team
     python scripts/run_mission.py --mode semi-autonomous --html out/mission/replay.html
     python scripts/run_mission.py --method frontier      # the greedy frontier baseline drives
+    python scripts/run_mission.py --fault "robot=1 kind=scanner_blind at=30 for=20"
 
 Builds the mission diagram (P3AT plant on the world's SDF; per robot INS, move controller,
 rotating scanners, terrain categorizer, victim sensor; the team's FrontierMap; the
@@ -18,6 +19,7 @@ The shipped policy ``policies/usar_maxq.npz`` is made by ``python scripts/train_
 """
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -26,6 +28,7 @@ from diagrams.cli import common, make_parser, positive_float
 from diagrams.mission_runner import (DEFAULT_FLAT_POLICY, DEFAULT_POLICY, DEFAULT_SCENARIO,
                                      METHODS, MissionOptions, mission_scenario, run_mission)
 from diagrams.scenario import SCENARIOS_FILE, load_scenario
+from systems.fault_config import FAULT_KINDS, FAULT_TRIGGERS, parse_fault
 from worlds.headings import HEADINGS
 
 PRINTED = ("explored_fraction", "victims_found", "victims_total", "false_tags", "collisions",
@@ -64,6 +67,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--untrained", action="store_true", help="start from empty tables")
     p.add_argument("--html", type=Path, metavar="FILE",
                    help="save a self-contained Meshcat replay here")
+    p.add_argument("--fault", action="append", default=[], metavar="SPEC",
+                   help="inject a fault (repeatable; added to the scenario's faults), e.g. "
+                        "'robot=1 kind=scanner_blind at=30 for=20' or 'robot=2 kind=flip "
+                        "on=rubble'; kinds: " + ", ".join(FAULT_KINDS) + "; triggers (on=): "
+                        + ", ".join(FAULT_TRIGGERS) + " (see systems/fault_config.py)")
     return p
 
 
@@ -78,6 +86,11 @@ def options_of(args) -> MissionOptions:
         heading=given.get("heading"), mode=given.get("mode"), seed=given.get("seed"),
         max_sim_time=given.get("max_sim_time"),
         learn=False if given.get("no_learn") else None, meshcat=given.get("meshcat"))
+    if args.fault:
+        numbers = [r.number for r in scenario.robots]
+        added = [parse_fault(text, numbers, f"--fault {text!r}") for text in args.fault]
+        scenario = dataclasses.replace(scenario, faults=[*scenario.faults, *added])
+        scenario.validate()
     defaults = {"maxq": DEFAULT_POLICY, "flat-q": DEFAULT_FLAT_POLICY}
     policy = args.policy or defaults.get(args.method)
     if args.untrained:

@@ -34,6 +34,11 @@ kept in this system's Context and updated from the 3D robots' sensors:
   its class VICTIM (:meth:`TeamMap.record_victim_state`), and the tag is appended to the tag log
   (the ``victim_tags`` output, which the :class:`~systems.mission_monitor.MissionMonitor` scores).
 
+* ``robotK.comms`` (optional, from :class:`~systems.fault_schedule.FaultSchedule`): [1 or 0];
+  while connected and 0 the robot's messages are lost: its new scans and tags are dropped (their
+  serials are taken as seen, so they are not merged later) and its visits not marked (a
+  person's operator tags, sent from the base, still arrive).
+
 * ``robotK.operator_victim_tags`` (optional): the same ``[serial, row, col]`` format from the
   person operating the robot (:class:`~systems.teleop.MeshcatTeleop` in a semi-autonomous
   mission, where the robot's executive holds ``robotK.victim_tags``), with its own serial count;
@@ -179,6 +184,7 @@ class FrontierMap(LeafSystem):
         - robot1.ins_pose
         - robot1.victim_tags (optional)
         - robot1.operator_victim_tags (optional)
+        - robot1.comms (optional)
         - ...
         output_ports:
         - team_map
@@ -192,6 +198,7 @@ class FrontierMap(LeafSystem):
     ``<name>.victim_tags`` (optional, leave unconnected for none): [serial, row, col] of the
     robot's latest tag (:func:`victim_tag`). ``<name>.operator_victim_tags`` (optional): the
     same for the tags of a person operating the robot (its own serial count).
+    ``<name>.comms`` (optional): [1 = the robot's messages arrive, 0 = they are lost].
 
     ``team_map``: the :class:`~maxq.domains.usar.team_map.TeamMap` (abstract; read it, do not
     modify it). ``victim_tags``: the tuple of :class:`VictimTag` merged so far (abstract).
@@ -235,7 +242,7 @@ class FrontierMap(LeafSystem):
                            operator_tag_serials=[0] * n)
         self._state_index = self.DeclareAbstractState(Value[object](initial))
         self._obs_inputs, self._pose_inputs, self._tag_inputs = [], [], []
-        self._operator_tag_inputs = []
+        self._operator_tag_inputs, self._comms_inputs = [], []
         for name in self._robots:
             self._obs_inputs.append(
                 self.DeclareVectorInputPort(f"{name}.terrain_observations", OBS_SIZE))
@@ -243,6 +250,7 @@ class FrontierMap(LeafSystem):
             self._tag_inputs.append(self.DeclareVectorInputPort(f"{name}.victim_tags", TAG_SIZE))
             self._operator_tag_inputs.append(
                 self.DeclareVectorInputPort(f"{name}.operator_victim_tags", TAG_SIZE))
+            self._comms_inputs.append(self.DeclareVectorInputPort(f"{name}.comms", 1))
         self.DeclarePeriodicUnrestrictedUpdateEvent(config.period, 0.0, self._update)
         self.DeclareForcedUnrestrictedUpdateEvent(self._update)
         ticket = {self.abstract_state_ticket(self._state_index)}
@@ -282,6 +290,9 @@ class FrontierMap(LeafSystem):
     def operator_victim_tags_input(self, robot: str):
         return self._operator_tag_inputs[self._robot_index(robot)]
 
+    def comms_input(self, robot: str):
+        return self._comms_inputs[self._robot_index(robot)]
+
     def get_map_state(self, context) -> MapState:
         """The map state in ``context`` (this system's context; read only)."""
         return context.get_abstract_state(self._state_index).get_value()
@@ -290,6 +301,10 @@ class FrontierMap(LeafSystem):
     def _update(self, context, state):
         s: MapState = state.get_mutable_abstract_state(self._state_index).get_value()
         for k in range(len(self._robots)):
+            comms = self._comms_inputs[k]
+            if comms.HasValue(context) and comms.Eval(context)[0] < 0.5:
+                self._drop_messages(context, s, k)
+                continue
             self._merge_scan(context, s, k)
             pose = np.asarray(self._pose_inputs[k].Eval(context), dtype=float)
             cell = self._visited_cell(pose[0], pose[1])
@@ -303,6 +318,18 @@ class FrontierMap(LeafSystem):
             if port.HasValue(context):
                 self._merge_tag(context, s, k, np.asarray(port.Eval(context), dtype=float),
                                 s.operator_tag_serials)
+
+    def _drop_messages(self, context, s: MapState, k: int) -> None:
+        """Robot k's messages are lost: its new scan and tags are taken as seen, unmerged."""
+        s.scan_serials[k] = max(s.scan_serials[k],
+                                int(self._obs_inputs[k].Eval(context)[0]))
+        port = self._tag_inputs[k]
+        if port.HasValue(context):
+            s.tag_serials[k] = max(s.tag_serials[k], int(round(port.Eval(context)[0])))
+        port = self._operator_tag_inputs[k]  # a person's tags come from the base, not the robot
+        if port.HasValue(context):
+            self._merge_tag(context, s, k, np.asarray(port.Eval(context), dtype=float),
+                            s.operator_tag_serials)
 
     def _merge_scan(self, context, s: MapState, k: int) -> None:
         obs = np.asarray(self._obs_inputs[k].Eval(context), dtype=float)

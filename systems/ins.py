@@ -82,14 +82,17 @@ class Ins(LeafSystem):
         name: Ins
         input_ports:
         - ground_truth_pose
+        - drift (optional)
         output_ports:
         - ins_pose
 
     ``ground_truth_pose`` = [x, y, z (m), roll, pitch, yaw (rad)] from :class:`GroundTruth`.
     ``ins_pose`` = the estimate in the same layout and world frame. At initialization the
     estimate equals the ground truth (the INS is started at the robot's known start pose); it is
-    then updated every ``config.period`` seconds. Discrete state: the estimate, the ground truth
-    at the last update, the update counter and the per-run drift bias.
+    then updated every ``config.period`` seconds. ``drift`` (optional, from
+    :class:`~systems.fault_schedule.FaultSchedule`): [rad per m], when connected an extra
+    heading drift added to the per-run bias (a faulted gyro). Discrete state: the estimate,
+    the ground truth at the last update, the update counter and the per-run drift bias.
 
     Args:
         config: noise and period.
@@ -111,6 +114,7 @@ class Ins(LeafSystem):
         initial[_DRIFT] = drift
         self._state_index = self.DeclareDiscreteState(initial)
         self._truth_input = self.DeclareVectorInputPort("ground_truth_pose", POSE_SIZE)
+        self._drift_input = self.DeclareVectorInputPort("drift", 1)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(config.period, 0.0, self._update)
         self.DeclareVectorOutputPort(
@@ -160,6 +164,8 @@ class Ins(LeafSystem):
             e += d + cfg.sigma_angle * math.sqrt(abs(d)) * noise[3 + i]
             if i == 2:
                 e += x[_DRIFT] * distance
+                if self._drift_input.HasValue(context):
+                    e += float(self._drift_input.Eval(context)[0]) * distance
             x[3 + i] = wrap_angle_scalar(e)
         x[_LAST] = truth
         x[_COUNTER] += 1.0

@@ -53,6 +53,7 @@ from pydrake.systems.framework import (
 from pydrake.systems.sensors import CameraInfo, ImageDepth32F, RgbdSensor
 
 from models.p3at import SCANNER_DIRECTIONS
+from systems.fault_schedule import SENSOR_BLIND, SENSOR_NOISY
 
 # Rotation from a scanner frame (x forward, z up) to Drake's camera frame (z forward, x right,
 # y down): the camera's axes expressed in the scanner frame are its columns.
@@ -61,6 +62,7 @@ R_SCANNER_CAMERA = RotationMatrix(np.array([[0.0, 0.0, 1.0],
                                             [0.0, -1.0, 0.0]]))
 
 RENDERER_PREFIX = "senses:"
+_FAULT_STREAM = 0xFA17  # the noise stream of a noisy-scanner fault
 
 
 @dataclasses.dataclass
@@ -147,10 +149,16 @@ class RangeScanner(LeafSystem):
         name: RangeScanner
         input_ports:
         - depth_image
+        - fault (optional)
         output_ports:
         - ranges
 
     ``depth_image``: the RgbdSensor's ``depth_image_32f`` (1 x num_rays, z-depth in metres).
+    ``fault`` (optional, from :class:`~systems.fault_schedule.FaultSchedule`): [mode, noise];
+    when connected and the mode is blind every range is NaN (no reading: neither a return nor a
+    miss, so nothing downstream reads it as free or occupied; the strip is not rendered), when
+    noisy the finite ranges get a further relative Gaussian noise of standard deviation
+    ``noise`` (its own stream, so the sound noise stays the same).
     ``ranges``: num_rays ranges along the rays (in metres), row 0 = top ray (elevation +fov/2);
     +inf = no return within ``max_range``, -inf = closer than ``min_range``; finite ranges carry
     Gaussian noise of standard deviation ``range_noise * range``.
@@ -178,10 +186,11 @@ class RangeScanner(LeafSystem):
         self._seed_param = self.DeclareNumericParameter(BasicVector([float(seed)]))
         self._depth_input = self.DeclareAbstractInputPort(
             "depth_image", Value[ImageDepth32F](ImageDepth32F(1, config.num_rays)))
+        self._fault_input = self.DeclareVectorInputPort("fault", 2)
         self.DeclareVectorOutputPort(
             "ranges", BasicVector(config.num_rays), self._calc_ranges,
             prerequisites_of_calc={
-                self._depth_input.ticket(), self.time_ticket(),
+                self._depth_input.ticket(), self.time_ticket(), self._fault_input.ticket(),
                 self.numeric_parameter_ticket(NumericParameterIndex(self._seed_param))})
 
     @property
@@ -189,6 +198,10 @@ class RangeScanner(LeafSystem):
         return dataclasses.replace(self._config)
 
     def _calc_ranges(self, context, output):
+        fault = self._fault_input.Eval(context) if self._fault_input.HasValue(context) else None
+        if fault is not None and fault[0] == SENSOR_BLIND:
+            output.SetFromVector(np.full(self._config.num_rays, np.nan))
+            return
         image = self._depth_input.Eval(context)
         ranges = depth_to_range(np.asarray(image.data).reshape(-1), self._config)
         if self._config.range_noise > 0:
@@ -198,6 +211,13 @@ class RangeScanner(LeafSystem):
             noise = rng.standard_normal(ranges.shape)
             finite = np.isfinite(ranges)
             ranges[finite] *= 1.0 + self._config.range_noise * noise[finite]
+        if fault is not None and fault[0] == SENSOR_NOISY:
+            seed = int(context.get_numeric_parameter(self._seed_param).GetAtIndex(0))
+            tick = int(round(context.get_time() * 1e6))
+            rng = np.random.default_rng([seed, self._stream, self._index, tick, _FAULT_STREAM])
+            noise = rng.standard_normal(ranges.shape)
+            finite = np.isfinite(ranges)
+            ranges[finite] *= 1.0 + float(fault[1]) * noise[finite]
         output.SetFromVector(ranges)
 
 

@@ -50,6 +50,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.sensors import CameraInfo, ImageDepth32F, ImageLabel16I, RgbdSensor
 
 from models.p3at import POSE_SIZE
+from systems.fault_schedule import SENSOR_BLIND, SENSOR_NOISY
 from systems.range_scanner import R_SCANNER_CAMERA, model_frame
 from systems.scan_points import pose_to_matrix
 from worlds.geometry_names import victim_part_of
@@ -184,6 +185,7 @@ class VictimSensor(LeafSystem):
         - depth_image
         - ins_pose
         - enabled (optional)
+        - fault (optional)
         output_ports:
         - detections
         - ground_truth_sources
@@ -198,7 +200,11 @@ class VictimSensor(LeafSystem):
     ``enabled`` (optional): [0 or 1]; while connected and 0 the sensor neither renders nor
     updates (the outputs keep the last update). The rescue diagram enables it during its robot's
     SCAN sweeps only (the sweep is when the robot looks around; rendering the label image every
-    period all mission long cost a third of a mission's wall time).
+    period all mission long cost a third of a mission's wall time). ``fault`` (optional, from
+    :class:`~systems.fault_schedule.FaultSchedule`): [mode, noise]; while connected and blind
+    the sensor takes no reading (as when disabled: no detection, and no update whose silence
+    could count as evidence), while noisy its location noise is ``noise`` (m per m) instead of
+    ``location_noise``.
 
     State (discrete): the detection vector, the sources and the update counter.
 
@@ -242,6 +248,7 @@ class VictimSensor(LeafSystem):
                 f"depth_image{suffix}", Value[ImageDepth32F](ImageDepth32F(w, h))))
         self._pose_input = self.DeclareVectorInputPort("ins_pose", POSE_SIZE)
         self._enabled_input = self.DeclareVectorInputPort("enabled", 1)
+        self._fault_input = self.DeclareVectorInputPort("fault", 2)
         self.DeclarePeriodicDiscreteUpdateEvent(config.period, 0.0, self._update)
         self.DeclareForcedDiscreteUpdateEvent(self._update)
         self.DeclareStateOutputPort("detections", self._det_index)
@@ -255,6 +262,13 @@ class VictimSensor(LeafSystem):
         cfg = self._config
         if self._enabled_input.HasValue(context) and self._enabled_input.Eval(context)[0] < 0.5:
             return
+        location_noise = cfg.location_noise
+        if self._fault_input.HasValue(context):
+            mode, noise = self._fault_input.Eval(context)
+            if mode == SENSOR_BLIND:
+                return
+            if mode == SENSOR_NOISY:
+                location_noise = float(noise)
         counter = int(context.get_discrete_state(self._counter_index).get_value()[0])
         rng = np.random.default_rng([self._seed, self._stream, counter])
         X_WB = pose_to_matrix(np.asarray(self._pose_input.Eval(context)))
@@ -291,7 +305,7 @@ class VictimSensor(LeafSystem):
             offset = centroid_B - origin_B
             distance = float(np.linalg.norm(offset))
             point_W = (X_WB @ np.append(centroid_B, 1.0))[:3]
-            point_W = point_W + rng.normal(0.0, cfg.location_noise * distance, size=3)
+            point_W = point_W + rng.normal(0.0, location_noise * distance, size=3)
             bearing = math.atan2(offset[1], offset[0])
             draw = rng.random()  # always drawn, so decoys do not shift the victims' noise
             if kind == _KIND_VICTIM:

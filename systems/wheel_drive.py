@@ -46,12 +46,16 @@ class WheelDrive(LeafSystem):
         input_ports:
         - drive
         - battery (optional)
+        - motor_gains (optional)
         output_ports:
         - desired_state
 
     ``drive`` = [left, right] wheel speeds (in rad/s, positive drives forward), clamped to
     +-``max_wheel_speed``. ``battery`` = [charge (J), fraction] from :class:`WheelSensors`; when
-    connected and the charge is <= 0 the robot is stopped (all wheel speeds 0). ``desired_state``
+    connected and the charge is <= 0 the robot is stopped (all wheel speeds 0). ``motor_gains``
+    = [left, right] (from :class:`~systems.fault_schedule.FaultSchedule`): when connected, each
+    side's clamped speed is scaled by its gain (1 = a sound motor, 0 = a dead one, whose servo
+    holds the wheels at rest). ``desired_state``
     = [q_desired (rad), v_desired (rad/s)] for the robot's actuated joints in the plant's actuator
     order, to connect to ``plant.get_desired_state_input_port(model_instance)``. Wheel position
     targets are 0 and ignored (the servos have zero position gain). No state.
@@ -73,9 +77,11 @@ class WheelDrive(LeafSystem):
         self._buffer = np.zeros(2 * self._n)  # scratch space only (q_desired stays 0)
         self._drive_input = self.DeclareVectorInputPort("drive", DRIVE_SIZE)
         self._battery_input = self.DeclareVectorInputPort("battery", BATTERY_SIZE)
+        self._gains_input = self.DeclareVectorInputPort("motor_gains", 2)
         self.DeclareVectorOutputPort(
             "desired_state", BasicVector(2 * self._n), self._calc_desired_state,
-            prerequisites_of_calc={self._drive_input.ticket(), self._battery_input.ticket()})
+            prerequisites_of_calc={self._drive_input.ticket(), self._battery_input.ticket(),
+                                   self._gains_input.ticket()})
 
     def _calc_desired_state(self, context, output):
         left, right = self._drive_input.Eval(context)
@@ -83,5 +89,8 @@ class WheelDrive(LeafSystem):
         left, right = min(m, max(-m, left)), min(m, max(-m, right))
         if self._battery_input.HasValue(context) and self._battery_input.Eval(context)[0] <= 0:
             left = right = 0.0
+        if self._gains_input.HasValue(context):
+            gain_left, gain_right = self._gains_input.Eval(context)
+            left, right = left * gain_left, right * gain_right
         self._buffer[self._n:] = np.where(self._left, left, right)
         output.SetFromVector(self._buffer)
