@@ -4,7 +4,9 @@ Adds one :class:`~systems.fault_schedule.FaultSchedule` for ``Scenario.faults`` 
 to the faulted robots' wheel drives (``motor_gains``), INS (``drift``), range scanners and
 victim sensor (``fault``), and, for flips, to the plant's applied-force input; it reads their
 ground-truth poses and move controllers. Each faulted robot's ``comms`` output is exported as
-``robotK.comms`` (:func:`diagrams.mission.MakeMissionDiagram` connects it to the FrontierMap).
+``robotK.comms`` and its ScanAssembler's ``untrusted_scan`` as ``robotK.untrusted_scan``
+(:func:`diagrams.mission.MakeMissionDiagram` connects both to the FrontierMap: no data from a
+failed scanner, no message from a silenced robot, reaches the team map).
 With no faults nothing is added, so a mission without faults is the mission it always was.
 """
 
@@ -61,6 +63,10 @@ def _connect_robot(builder, schedule, name: str, robot, senses) -> None:
     if senses is not None:
         for _, scanner in senses.scanners:
             builder.Connect(out(f"{name}.scanner_fault"), scanner.GetInputPort("fault"))
+        builder.Connect(out(f"{name}.scanner_fault"),
+                        senses.assembler.GetInputPort("scanner_fault"))
+        builder.ExportOutput(senses.assembler.GetOutputPort("untrusted_scan"),
+                             f"{name}.untrusted_scan")
         builder.Connect(out(f"{name}.victim_fault"), senses.victim_sensor.GetInputPort("fault"))
     builder.ExportOutput(out(f"{name}.comms"), f"{name}.comms")
 

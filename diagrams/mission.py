@@ -143,6 +143,8 @@ def _add_map_and_monitor(builder, inner, rescue, scenario, *, export_victim_tags
         builder.Connect(inner.GetOutputPort(f"{name}.ins_pose"), fmap.ins_pose_input(name))
         if inner.HasOutputPort(f"{name}.comms"):  # a faulted robot (diagrams.faults)
             builder.Connect(inner.GetOutputPort(f"{name}.comms"), fmap.comms_input(name))
+            builder.Connect(inner.GetOutputPort(f"{name}.untrusted_scan"),
+                            fmap.untrusted_scan_input(name))
         if export_victim_tags:
             builder.ExportInput(fmap.victim_tags_input(name), f"{name}.victim_tags")
         for signal in ("ground_truth_pose", "ins_pose", "status"):

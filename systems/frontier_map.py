@@ -39,6 +39,10 @@ kept in this system's Context and updated from the 3D robots' sensors:
   serials are taken as seen, so they are not merged later) and its visits not marked (a
   person's operator tags, sent from the base, still arrive).
 
+* ``robotK.untrusted_scan`` (optional, the ScanAssembler's ``untrusted_scan``): [serial]; the
+  scan of that serial was captured with a faulted scanner (blind or noisy) and is not merged:
+  the team map takes no data from a failed sensor.
+
 * ``robotK.operator_victim_tags`` (optional): the same ``[serial, row, col]`` format from the
   person operating the robot (:class:`~systems.teleop.MeshcatTeleop` in a semi-autonomous
   mission, where the robot's executive holds ``robotK.victim_tags``), with its own serial count;
@@ -185,6 +189,7 @@ class FrontierMap(LeafSystem):
         - robot1.victim_tags (optional)
         - robot1.operator_victim_tags (optional)
         - robot1.comms (optional)
+        - robot1.untrusted_scan (optional)
         - ...
         output_ports:
         - team_map
@@ -199,6 +204,7 @@ class FrontierMap(LeafSystem):
     robot's latest tag (:func:`victim_tag`). ``<name>.operator_victim_tags`` (optional): the
     same for the tags of a person operating the robot (its own serial count).
     ``<name>.comms`` (optional): [1 = the robot's messages arrive, 0 = they are lost].
+    ``<name>.untrusted_scan`` (optional): [serial of a scan taken with a faulted scanner].
 
     ``team_map``: the :class:`~maxq.domains.usar.team_map.TeamMap` (abstract; read it, do not
     modify it). ``victim_tags``: the tuple of :class:`VictimTag` merged so far (abstract).
@@ -242,7 +248,7 @@ class FrontierMap(LeafSystem):
                            operator_tag_serials=[0] * n)
         self._state_index = self.DeclareAbstractState(Value[object](initial))
         self._obs_inputs, self._pose_inputs, self._tag_inputs = [], [], []
-        self._operator_tag_inputs, self._comms_inputs = [], []
+        self._operator_tag_inputs, self._comms_inputs, self._untrusted_inputs = [], [], []
         for name in self._robots:
             self._obs_inputs.append(
                 self.DeclareVectorInputPort(f"{name}.terrain_observations", OBS_SIZE))
@@ -251,6 +257,8 @@ class FrontierMap(LeafSystem):
             self._operator_tag_inputs.append(
                 self.DeclareVectorInputPort(f"{name}.operator_victim_tags", TAG_SIZE))
             self._comms_inputs.append(self.DeclareVectorInputPort(f"{name}.comms", 1))
+            self._untrusted_inputs.append(
+                self.DeclareVectorInputPort(f"{name}.untrusted_scan", 1))
         self.DeclarePeriodicUnrestrictedUpdateEvent(config.period, 0.0, self._update)
         self.DeclareForcedUnrestrictedUpdateEvent(self._update)
         ticket = {self.abstract_state_ticket(self._state_index)}
@@ -293,6 +301,9 @@ class FrontierMap(LeafSystem):
     def comms_input(self, robot: str):
         return self._comms_inputs[self._robot_index(robot)]
 
+    def untrusted_scan_input(self, robot: str):
+        return self._untrusted_inputs[self._robot_index(robot)]
+
     def get_map_state(self, context) -> MapState:
         """The map state in ``context`` (this system's context; read only)."""
         return context.get_abstract_state(self._state_index).get_value()
@@ -334,6 +345,10 @@ class FrontierMap(LeafSystem):
     def _merge_scan(self, context, s: MapState, k: int) -> None:
         obs = np.asarray(self._obs_inputs[k].Eval(context), dtype=float)
         if int(obs[0]) <= s.scan_serials[k]:
+            return
+        untrusted = self._untrusted_inputs[k]
+        if untrusted.HasValue(context) and int(untrusted.Eval(context)[0]) == int(obs[0]):
+            s.scan_serials[k] = int(obs[0])  # taken with a faulted scanner: not merged
             return
         serial, (row, col), cells = decode_observations(obs)
         s.own_team()

@@ -67,9 +67,11 @@ class ScanAssembler(LeafSystem):
         - ranges_back
         - ranges_right
         - teammate_poses (when num_teammates > 0)
+        - scanner_fault (optional)
         output_ports:
         - depth_scan
         - scan_count
+        - untrusted_scan
 
     ``scan_capture``: [k], the capture step the move controller is settled at (0..num_steps-1),
     [``SCAN_END``] when a SCAN ends, or [-1]. ``ins_pose``: [x, y, z (m), roll, pitch, yaw (rad)] of the chassis (the INS
@@ -78,10 +80,14 @@ class ScanAssembler(LeafSystem):
     other robots (their INS estimates, as the team radio shares them), stored with each capture
     (:attr:`DepthScan.teammates`). ``depth_scan``: the latest :class:`DepthScan` (abstract; the
     one being captured while a SCAN runs). ``scan_count``: [number of finished scans] (complete, or
-    ended early with some steps captured).
+    ended early with some steps captured). ``scanner_fault`` (optional, from
+    :class:`~systems.fault_schedule.FaultSchedule`): [mode, noise] of the scanners' fault; a
+    scan with a step captured while it is not OK is *untrusted*: ``untrusted_scan`` is [the
+    serial of the latest finished untrusted scan] (0: none), which the team map refuses.
 
-    State (discrete, one vector): the ranges and poses of every step, the captured flags and
-    [scans completed, capturing, last step seen, first and last capture time]. The ranges inputs
+    State (discrete): one vector of the ranges and poses of every step, the captured flags and
+    [scans completed, capturing, last step seen, first and last capture time]; and [the
+    current scan is untrusted, the latest untrusted serial]. The ranges inputs
     are evaluated (and the strips rendered) only inside the poll update at a new capture step.
     A forced discrete update runs the same poll (used by kinematic scans, see
     :func:`capture_kinematic_scan`).
@@ -105,6 +111,8 @@ class ScanAssembler(LeafSystem):
             for d in SCANNER_DIRECTIONS]
         self._teammates_input = self.DeclareVectorInputPort(
             "teammate_poses", POSE_SIZE * self._num_teammates) if self._num_teammates else None
+        self._fault_input = self.DeclareVectorInputPort("scanner_fault", 2)
+        self._trust_index = self.DeclareDiscreteState(np.zeros(2))
         self.DeclarePeriodicDiscreteUpdateEvent(config.poll_period, 0.0, self._poll)
         self.DeclareForcedDiscreteUpdateEvent(self._poll)
         state_ticket = {self.discrete_state_ticket(self._state_index)}
@@ -114,6 +122,11 @@ class ScanAssembler(LeafSystem):
             prerequisites_of_calc=state_ticket)
         self.DeclareVectorOutputPort(
             "scan_count", BasicVector(1), self._calc_count, prerequisites_of_calc=state_ticket)
+        self.DeclareVectorOutputPort(
+            "untrusted_scan", BasicVector(1),
+            lambda context, out: out.SetAtIndex(
+                0, context.get_discrete_state(self._trust_index).get_value()[1]),
+            prerequisites_of_calc={self.discrete_state_ticket(self._trust_index)})
 
     @property
     def config(self) -> ScanConfig:
@@ -135,6 +148,7 @@ class ScanAssembler(LeafSystem):
                 x[m + CAPTURING] = 0.0
                 x[m + LAST_K] = -1.0
                 discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
+                self._finish_trust(context, discrete_state, x[m + COMPLETED])
                 return EventStatus.Succeeded()
             return EventStatus.DidNothing()
         if k < 0 and current[lay["meta"].start + LAST_K] < 0:
@@ -156,6 +170,7 @@ class ScanAssembler(LeafSystem):
             meta[CAPTURING] = 1.0
             meta[T_START] = context.get_time()
             meta[T_END] = np.nan
+            self._mark_trust(context, discrete_state, new_scan=True)
         if meta[CAPTURING] and k >= 0 and not captured[k]:
             ranges = x[lay["ranges"]].reshape(NUM_DIRECTIONS, cfg.num_steps, cfg.num_rays)
             for d, port in enumerate(self._ranges_inputs):
@@ -170,14 +185,35 @@ class ScanAssembler(LeafSystem):
                 x[lay["teammates"]] = mates.reshape(-1)
             captured[k] = 1.0
             meta[T_END] = context.get_time()
+            self._mark_trust(context, discrete_state)
             if np.all(captured > 0):
                 meta[COMPLETED] += 1.0
                 meta[CAPTURING] = 0.0
+                self._finish_trust(context, discrete_state, meta[COMPLETED])
         meta[LAST_K] = k
         x[lay["captured"]] = captured
         x[lay["meta"]] = meta
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
         return EventStatus.Succeeded()
+
+    def _mark_trust(self, context, discrete_state, *, new_scan: bool = False) -> None:
+        """A new scan starts trusted; a step captured with the scanners faulted (the
+        ``scanner_fault`` input, when connected) makes it untrusted."""
+        if not self._fault_input.HasValue(context):
+            return
+        trust = discrete_state.get_mutable_vector(self._trust_index)
+        if new_scan:
+            trust.SetAtIndex(0, 0.0)
+        elif self._fault_input.Eval(context)[0] != 0.0:
+            trust.SetAtIndex(0, 1.0)
+
+    def _finish_trust(self, context, discrete_state, serial: float) -> None:
+        """Scan ``serial`` finished: if untrusted, it is the latest untrusted serial."""
+        if not self._fault_input.HasValue(context):
+            return
+        trust = discrete_state.get_mutable_vector(self._trust_index)
+        if trust.GetAtIndex(0):
+            trust.SetAtIndex(1, float(serial))
 
     def _calc_scan(self, context, output):
         output.set_value(self.scan_from_state(
