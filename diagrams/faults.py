@@ -31,8 +31,8 @@ def AddFaultSchedule(builder, plant, *, scenario, spec, robots: dict, senses: di
         if fault.kind in SENSOR_KINDS and name not in senses:
             raise ValueError(f"Scenario.faults[{i}]: a {fault.kind} needs the robots' senses "
                              "(Scenario.senses, on in every mission)")
-        if fault.on in ("scan", "primitive") and robots[name].move_controller is None:
-            raise ValueError(f"Scenario.faults[{i}]: on: {fault.on} needs the robot's move "
+        if fault.trigger in ("scan", "primitive") and robots[name].move_controller is None:
+            raise ValueError(f"Scenario.faults[{i}]: trigger {fault.trigger} needs the robot's move "
                              "controller")
     terrain = spec.terrain_grid()
     rubble = [(int(r), int(c)) for r, c in zip(*(terrain == int(Terrain.CLIMBABLE)).nonzero())]

@@ -21,9 +21,10 @@ kind               what breaks (``value``: its size, default in :data:`DEFAULT_V
 ``kill``           the robot dies: motors dead, every sensor blind, no messages (permanent)
 =================  ==========================================================================
 
-Triggers (``on``, :data:`FAULT_TRIGGERS`): ``time`` (at simulated time ``at``), ``scan`` (when
-the robot's ``n``-th SCAN sweep begins), ``primitive`` (when its ``n``-th primitive ends, DONE or
-STUCK) and ``rubble`` (when its chassis first enters a small-rubble cell; ground truth).
+Triggers (``trigger``, ``on=`` in the text form; :data:`FAULT_TRIGGERS`): ``time`` (at
+simulated time ``at``), ``scan`` (when the robot's ``n``-th SCAN sweep begins), ``primitive``
+(when its ``n``-th primitive ends, DONE or STUCK) and ``rubble`` (when its chassis first enters
+a small-rubble cell; ground truth).
 ``duration`` (``for`` in the text form) is how long the fault lasts (s); None (left out) is
 until the mission ends. ``flip`` and ``kill`` are permanent.
 
@@ -31,7 +32,7 @@ In a scenario (``Scenario.faults``)::
 
     faults:
       - {robot: 1, kind: scanner_blind, at: 30, duration: 20}
-      - {robot: 2, kind: motor_weak, side: left, value: 0.3, on: scan, n: 2}
+      - {robot: 2, kind: motor_weak, side: left, value: 0.3, trigger: scan, n: 2}
 
 and on ``scripts/run_mission.py``'s command line (:func:`parse_fault`)::
 
@@ -59,9 +60,11 @@ DEFAULT_VALUES = {
     "victim_noisy": (0.3, 0.0, 10.0, "location noise, m per m of range"),
     "ins_drift": (0.05, -1.0, 1.0, "heading drift, rad per m travelled"),
 }
-# Text-form keys -> FaultConfig fields ("for" is a Python keyword).
+# Text-form keys -> FaultConfig fields ("for" is a Python keyword, "on" YAML's true).
 _TEXT_KEYS = {"robot": "robot", "kind": "kind", "at": "at", "for": "duration",
-              "duration": "duration", "on": "on", "n": "n", "side": "side", "value": "value"}
+              "duration": "duration", "on": "trigger", "trigger": "trigger", "n": "n",
+              "side": "side", "value": "value"}
+_ALIASES = ("duration", "trigger")
 
 
 @dataclasses.dataclass
@@ -72,11 +75,12 @@ class FaultConfig:
     robot: int = 1
     # One of FAULT_KINDS.
     kind: str = "scanner_blind"
-    # The trigger: one of FAULT_TRIGGERS.
-    on: str = "time"
-    # With on: time, the fault's start (in simulated seconds); other triggers leave it 0.
+    # One of FAULT_TRIGGERS (``on=`` in the text form; not ``on`` in YAML, which reads it as
+    # true).
+    trigger: str = "time"
+    # With trigger: time, the fault's start (in simulated seconds); other triggers leave it 0.
     at: float = 0.0
-    # With on: scan or primitive, the count of the event that starts the fault (1 = first).
+    # With trigger: scan or primitive, the count of the event that starts the fault (1 = first).
     n: int = 1
     # How long it lasts (in seconds); None: until the mission ends. None for flip and kill.
     duration: Optional[float] = None
@@ -95,8 +99,8 @@ class FaultConfig:
     def describe(self) -> str:
         """The fault in the text form of :func:`parse_fault`."""
         parts = [f"robot={self.robot}", f"kind={self.kind}"]
-        parts.append(f"at={self.at:g}" if self.on == "time" else f"on={self.on}")
-        if self.on in ("scan", "primitive"):
+        parts.append(f"at={self.at:g}" if self.trigger == "time" else f"on={self.trigger}")
+        if self.trigger in ("scan", "primitive"):
             parts.append(f"n={self.n}")
         if self.duration is not None:
             parts.append(f"for={self.duration:g}")
@@ -114,17 +118,17 @@ class FaultConfig:
 
         if self.kind not in FAULT_KINDS:
             bad(f"kind {self.kind!r} is unknown; expected one of {', '.join(FAULT_KINDS)}")
-        if self.on not in FAULT_TRIGGERS:
-            bad(f"on {self.on!r} is unknown; expected one of {', '.join(FAULT_TRIGGERS)}")
+        if self.trigger not in FAULT_TRIGGERS:
+            bad(f"trigger (on) {self.trigger!r} is unknown; expected one of {', '.join(FAULT_TRIGGERS)}")
         if int(self.robot) != self.robot or (robots is not None and self.robot not in robots):
             bad(f"robot {self.robot!r} is not a robot of the scenario"
                 + (f" (robots {sorted(robots)})" if robots is not None else ""))
         if not (math.isfinite(self.at) and self.at >= 0):
             bad(f"at must be a time >= 0 (in seconds), got {self.at!r}")
-        if self.on != "time" and self.at != 0:
-            bad(f"at is the start time of on: time; with on: {self.on} leave it out")
+        if self.trigger != "time" and self.at != 0:
+            bad(f"at is the start time of trigger (on) time; with {self.trigger} leave it out")
         if int(self.n) != self.n or self.n < 1:
-            bad(f"n must be an integer >= 1 (the n-th {self.on}), got {self.n!r}")
+            bad(f"n must be an integer >= 1 (the n-th {self.trigger}), got {self.n!r}")
         if self.duration is not None:
             if self.kind in PERMANENT_KINDS:
                 bad(f"a {self.kind} is permanent: leave duration (for) out")
@@ -147,13 +151,13 @@ def _number(key: str, text: str, kind: type, where: str):
     try:
         return kind(text)
     except ValueError:
-        raise ValueError(f"{where}: {key}={text!r} is not {'an integer' if kind is int else 'a number'}"
-                         ) from None
+        what = "an integer" if kind is int else "a number"
+        raise ValueError(f"{where}: {key}={text!r} is not {what}") from None
 
 
 def parse_fault(text: str, robots=None, where: str = "--fault") -> FaultConfig:
     """A :class:`FaultConfig` from its compact text form: space-separated ``key=value`` pairs
-    with keys robot, kind, at, for (or duration), on, n, side, value, e.g. ``"robot=1
+    with keys robot, kind, at, for (or duration), on (or trigger), n, side, value, e.g. ``"robot=1
     kind=scanner_blind at=30 for=20"``; validated (``robots``: the scenario's robot numbers).
     Raises ValueError naming ``where`` and the bad pair."""
     fields: dict = {}
@@ -163,7 +167,7 @@ def parse_fault(text: str, robots=None, where: str = "--fault") -> FaultConfig:
             raise ValueError(f"{where}: {item!r} is not key=value (e.g. robot=1 kind=flip at=30)")
         if key not in _TEXT_KEYS:
             raise ValueError(f"{where}: unknown key {key!r}; expected one of "
-                             f"{', '.join(k for k in _TEXT_KEYS if k != 'duration')}")
+                             f"{', '.join(k for k in _TEXT_KEYS if k not in _ALIASES)}")
         name = _TEXT_KEYS[key]
         if name in fields:
             raise ValueError(f"{where}: {key} is given twice")
@@ -175,8 +179,8 @@ def parse_fault(text: str, robots=None, where: str = "--fault") -> FaultConfig:
             fields[name] = raw
     if "kind" not in fields:
         raise ValueError(f"{where}: kind=... is missing; expected one of {', '.join(FAULT_KINDS)}")
-    if "at" in fields and "on" not in fields:
-        fields["on"] = "time"
+    if "at" in fields and "trigger" not in fields:
+        fields["trigger"] = "time"
     fault = FaultConfig(**fields)
     fault.validate(robots, where)
     return fault

@@ -43,7 +43,7 @@ def fault_records(faults, starts, metrics: dict, series: dict, *, cell_size: flo
     out = []
     for (robot, fault), start in zip(faults, starts):
         record = {"robot": robot, "kind": fault.kind, "fault": fault.describe(),
-                  "trigger": fault.on, "start_s": start}
+                  "trigger": fault.trigger, "start_s": start}
         out.append(record)
         if start is None:
             continue

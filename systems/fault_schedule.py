@@ -116,7 +116,7 @@ class FaultSchedule(LeafSystem):
             raise ValueError(f"FaultSchedule: flips of {missing} need chassis_bodies")
         initial = np.zeros(_PER_FAULT * len(self._faults))
         for i, (_, fault) in enumerate(self._faults):
-            initial[i * _PER_FAULT + _START] = fault.at if fault.on == "time" else math.nan
+            initial[i * _PER_FAULT + _START] = fault.at if fault.trigger == "time" else math.nan
             initial[i * _PER_FAULT + _LAST] = 0.0
         self._state_index = self.DeclareDiscreteState(initial)
         self._pose, self._status, self._scanning = {}, {}, {}
@@ -124,7 +124,7 @@ class FaultSchedule(LeafSystem):
             self._pose[name] = self.DeclareVectorInputPort(f"{name}.ground_truth_pose", POSE_SIZE)
             self._status[name] = self.DeclareVectorInputPort(f"{name}.status", STATUS_SIZE)
             self._scanning[name] = self.DeclareVectorInputPort(f"{name}.scanning", 1)
-        if any(f.on != "time" or f.kind == "flip" for _, f in self._faults):
+        if any(f.trigger != "time" or f.kind == "flip" for _, f in self._faults):
             self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._poll)
         ticket = {self.discrete_state_ticket(self._state_index), self.time_ticket()}
         for name in self._robots:
@@ -170,16 +170,16 @@ class FaultSchedule(LeafSystem):
                     _tilt_cos(self._pose[name].Eval(context)) < math.cos(FLIP_UNTIL_TILT):
                 x[j + _COUNT] = 1.0  # over: the push is done
                 changed = True
-            if fault.on == "time" or not math.isnan(x[j + _START]):
+            if fault.trigger == "time" or not math.isnan(x[j + _START]):
                 continue
-            if fault.on == "scan":
+            if fault.trigger == "scan":
                 flag = float(self._scanning[name].Eval(context)[0] > 0.5)
                 if flag and not x[j + _LAST]:
                     x[j + _COUNT] += 1
                 changed |= flag != x[j + _LAST]
                 x[j + _LAST] = flag
                 hit = x[j + _COUNT] >= fault.n
-            elif fault.on == "primitive":
+            elif fault.trigger == "primitive":
                 state, seq = self._status[name].Eval(context)[:2]
                 if seq != x[j + _LAST] and int(state) in (Status.DONE, Status.STUCK):
                     x[j + _COUNT] += 1

@@ -3,7 +3,7 @@ parsed and validated, scheduled by time and by event, act on the robot's systems
 in metrics.json with their cost, and the team map takes no data from a failed sensor.
 
 The missions (World 3, three robots, tens of simulated seconds) are shared across assertions:
-one in the default suite (a blind scanner, lost messages, a dead motor), two marked slow (a flip,
+one in the default suite (a blind scanner; lost messages and a dead motor), two marked slow (a flip,
 a kill and a blind victim sensor; noisy sensors, INS drift, a weak motor and event triggers).
 """
 
@@ -29,7 +29,7 @@ from worlds.grid import Grid
 # ---- configuration ----------------------------------------------------------------------------
 def test_the_text_form_parses_and_describes_itself():
     fault = parse_fault("robot=2 kind=motor_weak side=left value=0.4 on=scan n=2 for=15")
-    assert fault == FaultConfig(robot=2, kind="motor_weak", on="scan", n=2, duration=15.0,
+    assert fault == FaultConfig(robot=2, kind="motor_weak", trigger="scan", n=2, duration=15.0,
                                 side="left", value=0.4)
     assert parse_fault(fault.describe()) == fault
     assert parse_fault("robot=1 kind=scanner_blind at=30 for=20") == FaultConfig(
@@ -45,10 +45,10 @@ def test_the_text_form_parses_and_describes_itself():
     ("robot=1 kind=flip at", "'at' is not key=value"),
     ("robot=1 kind=motor_weak value=2", "must be in [0, 1]"),
     ("robot=1 kind=scanner_blind side=left", "side is for the motor kinds"),
-    ("robot=1 kind=comms_drop on=scan at=3", "with on: scan leave it out"),
+    ("robot=1 kind=comms_drop on=scan at=3", "with scan leave it out"),
     ("robot=1 kind=comms_drop on=primitive n=0", "n must be an integer >= 1"),
     ("robot=1 kind=kill at=-1", "at must be a time >= 0"),
-    ("robot=1 kind=kill on=radio", "on 'radio' is unknown"),
+    ("robot=1 kind=kill on=radio", "trigger (on) 'radio' is unknown"),
     ("robot=1 kind=ins_drift value=0.1 value=0.2", "value is given twice"),
     ("robot=4 kind=kill", "robot 4 is not a robot of the scenario"),
 ])
@@ -61,10 +61,10 @@ def test_bad_faults_are_clear_errors_naming_the_flag(text, message):
 def test_a_scenarios_faults_load_and_are_validated_against_its_team():
     scenario = load_scenario(scenario_text="{robots: [{number: 1}, {number: 2}], faults: ["
                              "{robot: 2, kind: motor_dead, side: right, at: 4.5, duration: 2},"
-                             "{robot: 1, kind: flip, on: rubble}]}")
+                             "{robot: 1, kind: flip, trigger: rubble}]}")
     assert scenario.faults == [
         FaultConfig(robot=2, kind="motor_dead", side="right", at=4.5, duration=2.0),
-        FaultConfig(robot=1, kind="flip", on="rubble")]
+        FaultConfig(robot=1, kind="flip", trigger="rubble")]
     with pytest.raises(ValueError, match=r"Scenario.faults\[0\]: robot 3 is not a robot"):
         load_scenario(scenario_text="{faults: [{robot: 3, kind: kill}]}")
 
@@ -131,9 +131,9 @@ def test_a_killed_robot_is_dead_blind_and_silent():
 
 
 @pytest.mark.parametrize("fault, inputs", [
-    (FaultConfig(robot=1, kind="comms_drop", on="scan"), {"scanning": 1.0}),
-    (FaultConfig(robot=1, kind="comms_drop", on="primitive"), {"status": (Status.DONE, 3, 0)}),
-    (FaultConfig(robot=1, kind="comms_drop", on="rubble"), {"pose": (0.3, 0.3, 0.11, 0, 0, 0)}),
+    (FaultConfig(robot=1, kind="comms_drop", trigger="scan"), {"scanning": 1.0}),
+    (FaultConfig(robot=1, kind="comms_drop", trigger="primitive"), {"status": (Status.DONE, 3, 0)}),
+    (FaultConfig(robot=1, kind="comms_drop", trigger="rubble"), {"pose": (0.3, 0.3, 0.11, 0, 0, 0)}),
 ])
 def test_event_triggers_start_a_fault_when_the_event_happens(fault, inputs):
     schedule, sub, at = _schedule([fault], **inputs)
@@ -145,7 +145,7 @@ def test_event_triggers_start_a_fault_when_the_event_happens(fault, inputs):
 
 
 def test_the_nth_event_is_counted():
-    schedule, sub, at = _schedule([FaultConfig(robot=1, kind="kill", on="scan", n=2)],
+    schedule, sub, at = _schedule([FaultConfig(robot=1, kind="kill", trigger="scan", n=2)],
                                   scanning=1.0)
     assert at(1.0, "robot1.comms") == [1.0]  # one sweep (held): not the second
     assert schedule.starts(sub) == [None]
@@ -179,17 +179,18 @@ def _record(metrics, robot: str, kind: str) -> dict:
 def blind_silent_dead(tmp_path_factory):
     return _mission(tmp_path_factory, ["robot=1 kind=scanner_blind at=0",
                                        "robot=2 kind=comms_drop at=0",
-                                       "robot=3 kind=motor_dead side=left at=10 for=10"])
+                                       "robot=2 kind=motor_dead side=left at=10 for=10"],
+                    time=40.0)
 
 
 def test_faults_are_counted_in_metrics_json_with_their_cost(blind_silent_dead):
     _, metrics = blind_silent_dead
     assert [(f["robot"], f["kind"], f["start_s"]) for f in metrics["faults"]] == [
         ("robot1", "scanner_blind", 0.0), ("robot2", "comms_drop", 0.0),
-        ("robot3", "motor_dead", 10.0)]
-    dead = _record(metrics, "robot3", "motor_dead")
+        ("robot2", "motor_dead", 10.0)]
+    dead = _record(metrics, "robot2", "motor_dead")
     assert dead["end_s"] == 20.0 and not dead["active_at_end"]
-    assert dead["fault"] == "robot=3 kind=motor_dead at=10 for=10 side=left"
+    assert dead["fault"] == "robot=2 kind=motor_dead at=10 for=10 side=left"
     for record in metrics["faults"]:
         assert 0 <= record["downtime_s"] <= metrics["sim_time_s"] - record["start_s"] + 1e-9
         assert record["incapacitated"] in (None, "flipped", "fell", "stuck")
@@ -197,10 +198,10 @@ def test_faults_are_counted_in_metrics_json_with_their_cost(blind_silent_dead):
 
 def test_the_team_goes_on(blind_silent_dead):
     result, metrics = blind_silent_dead
-    assert not metrics["finished"] and metrics["sim_time_s"] >= 30.0
-    assert metrics["explored_fraction"] > _record(metrics, "robot3", "motor_dead")[
+    assert not metrics["finished"] and metrics["sim_time_s"] >= 40.0
+    assert metrics["explored_fraction"] > _record(metrics, "robot2", "motor_dead")[
         "explored_at_start"]
-    assert _own_grid(result, 2).wall.any()  # robot 3 mapped walls
+    assert _own_grid(result, 2).wall.any()  # robot 3, sound, mapped walls
 
 
 def test_a_blind_scanner_gives_the_team_map_nothing(blind_silent_dead):
