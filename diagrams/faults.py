@@ -32,8 +32,8 @@ def AddFaultSchedule(builder, plant, *, scenario, spec, robots: dict, senses: di
             raise ValueError(f"Scenario.faults[{i}]: a {fault.kind} needs the robots' senses "
                              "(Scenario.senses, on in every mission)")
         if fault.trigger in ("scan", "primitive") and robots[name].move_controller is None:
-            raise ValueError(f"Scenario.faults[{i}]: trigger {fault.trigger} needs the robot's move "
-                             "controller")
+            raise ValueError(f"Scenario.faults[{i}]: trigger {fault.trigger} needs the robot's "
+                             "move controller")
     terrain = spec.terrain_grid()
     rubble = [(int(r), int(c)) for r, c in zip(*(terrain == int(Terrain.CLIMBABLE)).nonzero())]
     chassis = {name: plant.GetBodyByName("chassis", instances[name]).index()

@@ -119,7 +119,8 @@ class FaultConfig:
         if self.kind not in FAULT_KINDS:
             bad(f"kind {self.kind!r} is unknown; expected one of {', '.join(FAULT_KINDS)}")
         if self.trigger not in FAULT_TRIGGERS:
-            bad(f"trigger (on) {self.trigger!r} is unknown; expected one of {', '.join(FAULT_TRIGGERS)}")
+            bad(f"trigger (on) {self.trigger!r} is unknown; expected one of "
+                f"{', '.join(FAULT_TRIGGERS)}")
         if int(self.robot) != self.robot or (robots is not None and self.robot not in robots):
             bad(f"robot {self.robot!r} is not a robot of the scenario"
                 + (f" (robots {sorted(robots)})" if robots is not None else ""))

@@ -133,7 +133,8 @@ def test_a_killed_robot_is_dead_blind_and_silent():
 @pytest.mark.parametrize("fault, inputs", [
     (FaultConfig(robot=1, kind="comms_drop", trigger="scan"), {"scanning": 1.0}),
     (FaultConfig(robot=1, kind="comms_drop", trigger="primitive"), {"status": (Status.DONE, 3, 0)}),
-    (FaultConfig(robot=1, kind="comms_drop", trigger="rubble"), {"pose": (0.3, 0.3, 0.11, 0, 0, 0)}),
+    (FaultConfig(robot=1, kind="comms_drop", trigger="rubble"),
+     {"pose": (0.3, 0.3, 0.11, 0, 0, 0)}),
 ])
 def test_event_triggers_start_a_fault_when_the_event_happens(fault, inputs):
     schedule, sub, at = _schedule([fault], **inputs)
