@@ -139,8 +139,9 @@ def report_body(rows: list[dict], args) -> str:
              "no-fault mission of the same world, team and seed (pp: percentage points of the "
              "explored fraction; s: time to that coverage, \"never\": not reached). downtime: "
              "from the fault until robot 1 was a cell from where it stood "
-             "(systems/fault_report.py). Faults: " + ", ".join(f"`{fault_text(k, args.fault_time, args.fault_duration)}`"
-                                     for k in faults) + ".", "", table_markdown(rows)]
+             "(systems/fault_report.py). Faults: "
+             + ", ".join(f"`{fault_text(k, args.fault_time, args.fault_duration)}`"
+                         for k in faults) + ".", "", table_markdown(rows)]
     return "\n".join(lines)
 
 
