@@ -18,6 +18,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from diagrams.mission_runner import MissionOptions, mission_scenario, run_mission
 from diagrams.scenario import load_scenario
+from scripts import fault_costs
 from scripts import run_mission as run_mission_script
 from systems.fault_config import FaultConfig, parse_fault
 from systems.fault_schedule import SENSOR_BLIND, SENSOR_NOISY, SENSOR_OK, FaultSchedule
@@ -297,3 +298,21 @@ def test_ins_drift_pulls_the_estimate_off_and_a_noisy_victim_sensor_tags_no_fals
     t, _ = decode_detections(result.mission.diagram.GetOutputPort(
         "robot2.victim_detections").Eval(result.simulator.get_context()))
     assert t > 0  # the noisy sensor kept reading
+
+
+# ---- the cost table ----------------------------------------------------------------------------
+def test_the_cost_table_compares_each_fault_with_the_no_fault_mission():
+    def metrics(explored, t50, faults=None):
+        m = {"explored_fraction": explored, "time_to_coverage_s": {"0.5": t50, "0.9": None},
+             "victims_found": 1, "victims_total": 3, "false_tags": 0, "sim_time_s": 300.0}
+        return {**m, "faults": faults} if faults else m
+
+    kill = {"start_s": 30.0, "downtime_s": 270.0, "incapacitated": "stuck"}
+    rows = fault_costs.rows_of([
+        {"world": "world3", "robots": 1, "fault": "none", "metrics": metrics(0.8, 100.0)},
+        {"world": "world3", "robots": 1, "fault": "kill", "metrics": metrics(0.3, None, [kill])}])
+    assert rows[1]["explored_change_pp"] == -50.0 and rows[1]["t50_change_s"] is None
+    assert rows[1]["downtime_s"] == 270.0 and rows[1]["incapacitated"] == "stuck"
+    assert fault_costs.fault_text("motor_weak", 30, 60) == \
+        "robot=1 kind=motor_weak side=left at=30 for=60"
+    assert "| world3 | 1 | kill | 30.0 | -50.0 | never |" in fault_costs.table_markdown(rows)
