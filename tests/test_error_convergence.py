@@ -62,9 +62,24 @@ def _check_convergence(s: dict, *, rubble_at: int, turn_at: int, total: int) -> 
         assert math.hypot(r["ins_x"] - r["target_x"], r["ins_y"] - r["target_y"]) < bound
 
 
+@pytest.fixture(scope="module")
+def short_runs(tmp_path_factory):
+    """Short runs by noise seed, each run once per module (``short_runs(seed)``); ``again=True``
+    runs it a second time in a fresh folder (the determinism check)."""
+    runs = {}
+
+    def run(seed: int, again: bool = False):
+        key = (seed, again)
+        if key not in runs:
+            folder = tmp_path_factory.mktemp(f"short{seed}{'b' if again else ''}")
+            runs[key] = (_run_short(folder, seed), folder)
+        return runs[key]
+    return run
+
+
 @pytest.mark.parametrize("seed", [0, 5])
-def test_short_figure13_errors_rise_on_rubble_and_converge(tmp_path, seed):
-    s = _run_short(tmp_path, seed)
+def test_short_figure13_errors_rise_on_rubble_and_converge(short_runs, seed):
+    s, tmp_path = short_runs(seed)
     _check_convergence(s, **SHORT_PLAN)
     spec = parse_world_spec(ec.l_corridor_yaml(name="short_corridor", **SHORT))
     assert s["end_cell"] == (SHORT["moves_south"] + 1, SHORT["moves_east"])
@@ -72,13 +87,12 @@ def test_short_figure13_errors_rise_on_rubble_and_converge(tmp_path, seed):
     assert (tmp_path / f"out{seed}" / "error_convergence.png").stat().st_size > 10000
 
 
-def test_csv_has_the_exact_columns_and_is_bit_identical_for_a_seed(tmp_path):
-    a = _run_short(tmp_path / "a", 3)
-    b = _run_short(tmp_path / "b", 3)
-    c = _run_short(tmp_path / "c", 4)
-    text_a = (tmp_path / "a" / "out3" / "error_convergence.csv").read_text()
-    text_b = (tmp_path / "b" / "out3" / "error_convergence.csv").read_text()
-    text_c = (tmp_path / "c" / "out4" / "error_convergence.csv").read_text()
+def test_csv_has_the_exact_columns_and_is_bit_identical_for_a_seed(short_runs):
+    (a, folder_a), (b, folder_b), (c, folder_c) = (short_runs(0), short_runs(0, again=True),
+                                                   short_runs(5))
+    text_a = (folder_a / "out0" / "error_convergence.csv").read_text()
+    text_b = (folder_b / "out0" / "error_convergence.csv").read_text()
+    text_c = (folder_c / "out5" / "error_convergence.csv").read_text()
     assert text_a.splitlines()[0] == ("movement,target_x,target_y,target_yaw,true_x,true_y,"
                                       "true_yaw,ins_x,ins_y,ins_yaw,position_error_m,"
                                       "heading_error_rad")

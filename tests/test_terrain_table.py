@@ -108,10 +108,10 @@ def test_wall_is_steep_and_smooth_flat_plane_level_and_smooth(rows):
         rows["large rubble"]["tilt_deg"] + 1.0
 
 
-def test_equation_6_as_printed_misfits_the_wall(module):
+def test_equation_6_as_printed_misfits_the_wall(module, per_seed):
     """The evidence for the principal-axes fit: regressing height on x, y (Eq. 6 as printed)
     leaves the wall's residuals tens of centimetres per voxel instead of about a millimetre."""
-    principal = {r["terrain"]: r for r in module.measure(0)}
+    principal = per_seed[0]  # module.measure(0) with the default (principal-axes) fit
     height = {r["terrain"]: r for r in module.measure(0, config=CategorizerConfig(
         plane_fit="height"))}
     assert height["wall"]["mean_residual"] > 0.1 > 30 * principal["wall"]["mean_residual"]
