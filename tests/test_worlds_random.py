@@ -109,7 +109,7 @@ def test_average_time_per_map_is_well_under_10_ms():
     ({"victims": -1}, "victims must be an integer"),
     ({"large_rubble": 0.4, "chairs": 0.3}, "exceeds 0.6"),
     ({"name": "bad name"}, "name must be a letter"),
-    ({"cell_size": 0}, "cell_size must be a positive number"),
+    ({"cell_size": 0}, "cell_size must be a finite number"),
 ])
 def test_options_are_validated_with_clear_errors(kwargs, message):
     with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("]", r"\]")):

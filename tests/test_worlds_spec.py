@@ -99,7 +99,7 @@ def test_unindented_first_line_trap_is_reported():
 def test_bad_cell_character_names_file_line_and_column():
     err = error_of(spec_text("#####", "#1 q#", "#####"))
     assert (err.source, err.line, err.column) == ("my_world.yaml", 4, 6)
-    assert str(err).startswith("my_world.yaml, line 4, column 6: bad cell character 'q'")
+    assert str(err).startswith("my_world.yaml:4:6: bad cell character 'q'")
     for char in ".rRcdhsvx":
         assert repr(char)[1] in str(err)  # lists the valid characters
 
@@ -154,7 +154,7 @@ def test_bad_numbers(key, value):
     text = spec_text("###", "#1#", "###", header=f"name: t\n{key}: {value}\n")
     err = error_of(text)
     assert (err.line, err.column) == (2, len(key) + 3)
-    assert f"{key} must be a positive number (in metres)" in str(err)
+    assert f"{key} must be a finite number in" in str(err)
 
 
 def test_unknown_and_duplicate_keys():
@@ -183,9 +183,9 @@ def test_bad_names(name):
 def test_make_world_spec_validates_like_the_parser():
     spec = make_world_spec(["#####", "#1 v#", "#####"], name="mini", cell_size=0.5)
     assert spec.cell_size == 0.5 and spec.victims == [(0, 1)]
-    with pytest.raises(WorldSpecError, match=r"<generated>, line 2, column 4: bad cell"):
+    with pytest.raises(WorldSpecError, match=r"<generated>:2:4: bad cell"):
         make_world_spec(["#####", "#1 ?#", "#####"], name="mini")
-    with pytest.raises(WorldSpecError, match="cell_size must be a positive number"):
+    with pytest.raises(WorldSpecError, match="cell_size must be a finite number"):
         make_world_spec(["###", "#1#", "###"], name="mini", cell_size=0)
     with pytest.raises(WorldSpecError, match="bad world name"):
         make_world_spec(["###", "#1#", "###"], name="a b")

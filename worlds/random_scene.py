@@ -30,10 +30,9 @@ import argparse
 import sys
 import numpy as np
 
-from worlds.spec import MAX_ROBOTS, NAME_PATTERN, WorldSpec, make_world_spec
+from worlds.spec import MAX_ROBOTS, MAX_SIDE, NAME_PATTERN, WorldSpec, make_world_spec
 
 MIN_SIDE = 2  # cells; the smallest plan and room side
-MAX_SIDE = 64  # cells
 MAX_BLOCKING_FRACTION = 0.6  # the densities of blocking kinds may add up to at most this
 
 # Traversal classes of the cell characters (worlds.reachability's rules, on characters).

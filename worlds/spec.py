@@ -11,7 +11,12 @@ Frames: the world origin is the plan's south-west corner on the floor; cell (row
 centre at ``x = (col + 0.5) * cell_size``, ``y = (H - row - 0.5) * cell_size``. Headings follow
 Drake: yaw 0 faces +x (FRONT/east), +pi/2 faces +y (LEFT/north).
 
-Errors are :class:`WorldSpecError` (a ``ValueError``) naming the file, line and column.
+Limits (``docs/limits.md``): at most :data:`MAX_SIDE` x :data:`MAX_SIDE` cells, at most
+:data:`MAX_ROBOTS` robots (the start digits), ``cell_size`` in :data:`CELL_SIZE_RANGE` and
+``wall_height`` in :data:`WALL_HEIGHT_RANGE` (finite numbers, in metres); the file is UTF-8 YAML
+without anchors or aliases (:mod:`worlds.yaml_nodes`).
+
+Errors are :class:`WorldSpecError` (a :class:`fileio.UserError`) naming ``file:line:column``.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import functools
-import io
+import math
 import os
 import re
 from pathlib import Path
@@ -27,13 +32,17 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from fileio import write_text
+from fileio import UserError, where, write_text
 from worlds.grid import Grid
 from worlds.headings import HEADINGS
+from worlds.yaml_nodes import compose_yaml, construct_yaml
 
 WORLDS_DIR = Path(__file__).resolve().parent
 NAMED_WORLDS = ("world1", "world2", "world3", "world4")
 MAX_ROBOTS = 9
+MAX_SIDE = 64  # cells: the widest and tallest plan (a 64 x 64 mission builds in seconds)
+CELL_SIZE_RANGE = (0.3, 3.0)  # m: a cell holds one P3AT (0.5 m wide) and its scans see across it
+WALL_HEIGHT_RANGE = (0.1, 5.0)  # m
 # A world name is used as an SDF model name and in file names.
 NAME_PATTERN = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
 
@@ -70,16 +79,11 @@ EAST, NORTH, WEST, SOUTH = 0, 1, 2, 3
 NEIGHBOUR_STEPS = ((0, 1), (-1, 0), (0, -1), (1, 0))
 
 
-class WorldSpecError(ValueError):
-    """A world spec that cannot be used; the message names the file, line and column."""
+class WorldSpecError(UserError):
+    """A world spec that cannot be used; the message names ``file:line:column``."""
 
     def __init__(self, source: str, line: int | None, column: int | None, message: str):
-        where = source
-        if line is not None:
-            where += f", line {line}"
-            if column is not None:
-                where += f", column {column}"
-        super().__init__(f"{where}: {message}")
+        super().__init__(where(source, line, column), message)
         self.source = source
         self.line = line
         self.column = column
@@ -276,6 +280,9 @@ def _validate_plan(rows: list[str], source: str, line0: int, col0: int) -> None:
                       "(every line needs 2W+1 characters; keep trailing spaces, or close the "
                       "scene with '#')")
     H, W = (len(rows) - 1) // 2, (width - 1) // 2
+    if H > MAX_SIDE or W > MAX_SIDE:
+        raise err(None, None, f"the plan is {W} x {H} cells; at most {MAX_SIDE} x {MAX_SIDE} "
+                              "cells are supported")
 
     def is_real(r: int, c: int) -> bool:
         return 0 <= r < H and 0 <= c < W and rows[2 * r + 1][2 * c + 1] != VOID
@@ -323,22 +330,33 @@ def make_world_spec(plan, *, name: str, cell_size: float = 0.6, wall_height: flo
         raise WorldSpecError(source, None, None, f"bad world name {name!r}; expected a letter "
                                                  "followed by letters, digits, '_' or '-'")
     for key, value in (("cell_size", cell_size), ("wall_height", wall_height)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-            raise WorldSpecError(source, None, None,
-                                 f"{key} must be a positive number (in metres), got {value!r}")
+        check_length(key, value, source)
     _validate_plan(rows, source, 1, 1)
     return WorldSpec(name=name, cell_size=float(cell_size), wall_height=float(wall_height),
                      plan=tuple(rows), source=source)
 
 
+_LIMITS = {"cell_size": CELL_SIZE_RANGE, "wall_height": WALL_HEIGHT_RANGE}
+
+
+def check_length(key: str, value, source: str, line: int | None = None,
+                 column: int | None = None) -> float:
+    """``value`` of ``cell_size`` or ``wall_height`` as a float, when it is a finite number in
+    its range (:data:`CELL_SIZE_RANGE`, :data:`WALL_HEIGHT_RANGE`); else WorldSpecError."""
+    low, high = _LIMITS[key]
+    number = not isinstance(value, bool) and isinstance(value, (int, float))
+    if not number or not math.isfinite(value) or not low <= value <= high:
+        raise WorldSpecError(source, line, column, f"{key} must be a finite number in "
+                                                   f"{low:g}..{high:g} (in metres), got {value!r}")
+    return float(value)
+
+
 def parse_world_spec(text: str, source: str = "<string>") -> WorldSpec:
     """Parses spec YAML text. ``source`` names the file in error messages."""
     try:
-        node = yaml.compose(io.StringIO(text))
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        raise WorldSpecError(source, mark.line + 1 if mark else None,
-                             mark.column + 1 if mark else None, f"invalid YAML: {e}") from None
+        node = compose_yaml(text, source)
+    except UserError as e:
+        raise WorldSpecError(e.location, None, None, e.message) from None
     if not isinstance(node, yaml.MappingNode):
         raise WorldSpecError(source, 1, None, "expected a YAML mapping with keys name, "
                                               "cell_size, wall_height, floor")
@@ -359,17 +377,13 @@ def parse_world_spec(text: str, source: str = "<string>") -> WorldSpec:
     for key in ("name", "floor"):
         if key not in fields:
             raise WorldSpecError(source, None, None, f"missing key {key!r}")
-    data = yaml.safe_load(text)
+    data = construct_yaml(node)
 
     def number(key: str, default: float) -> float:
         if key not in fields:
             return default
-        value = data[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or value <= 0:
-            mark = fields[key].start_mark
-            raise WorldSpecError(source, mark.line + 1, mark.column + 1,
-                                 f"{key} must be a positive number (in metres), got {value!r}")
-        return float(value)
+        mark = fields[key].start_mark
+        return check_length(key, data[key], source, mark.line + 1, mark.column + 1)
 
     name = data["name"]
     if not isinstance(name, str) or not NAME_PATTERN.match(name):
@@ -415,13 +429,32 @@ def world_path(name_or_file: str | os.PathLike) -> Path:
     if s in NAMED_WORLDS:
         return WORLDS_DIR / f"{s}.yaml"
     path = Path(s)
-    if path.suffix in (".yaml", ".yml") and path.exists():
+    if path.suffix in (".yaml", ".yml") and path.is_file():
         return path
-    raise ValueError(f"unknown world {s!r}: expected one of {', '.join(NAMED_WORLDS)} or the "
+    raise UserError(s, f"unknown world {s!r}: expected one of {', '.join(NAMED_WORLDS)} or the "
                      "path of an existing .yaml spec file")
 
 
 def load_world_spec(name_or_file: str | os.PathLike) -> WorldSpec:
-    """Loads a named world or a spec file."""
+    """Loads a named world or a spec file (UTF-8 text; an unreadable file or bytes that are
+    not UTF-8 are a WorldSpecError naming the file and the position)."""
     path = world_path(name_or_file)
-    return parse_world_spec(path.read_text(), source=str(path))
+    return parse_world_spec(read_user_text(path), source=str(path))
+
+
+def read_user_text(path: str | os.PathLike) -> str:
+    """The UTF-8 text of a user's file; a UserError naming ``path`` (with the line and column of
+    the first byte that is not UTF-8) when it cannot be read or decoded."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise UserError(str(path), f"cannot read the file ({e.strerror or e})") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        head = data[:e.start]
+        line = head.count(b"\n") + 1
+        column = e.start - (head.rfind(b"\n") + 1) + 1
+        raise UserError(where(path, line, column), f"byte 0x{data[e.start]:02x} is not UTF-8 "
+                                                   "text; expected a UTF-8 YAML file") from None
