@@ -11,6 +11,10 @@ Each option means the same in every script that takes it:
   ``semi-autonomous``.
 * ``--out DIR``: the output directory (created when missing).
 * ``--quiet``: no progress bars. ``--jobs N``: missions run at a time (processes).
+* ``--allow-unreachable``: run a world with cells no robot can reach or see (an error
+  otherwise; the metrics then count them).
+* ``--debug`` (every script): a user error shows its Python traceback (as does the environment
+  variable ``USAR_DEBUG=1``).
 
 Use::
 
@@ -19,14 +23,32 @@ Use::
     args = parser.parse_args(argv)
 
 :func:`make_parser` shows every default in ``--help``; a bad value is an argparse error naming
-the flag (``argument --seeds: ...``). Reads and writes nothing.
+the flag (``argument --seeds: ...``). A ``--world`` is parsed while the arguments are (a bad
+spec is an error naming ``--world`` and the spec's ``file:line:column``).
+
+Every script's ``main`` is wrapped in :func:`user_errors`: a :class:`fileio.UserError` raised
+anywhere in it prints ``error: <file or flag>: <what was expected>`` on stderr and returns
+exit status 2, with no traceback::
+
+    @user_errors
+    def main(argv=None) -> int:
+        ...
+
+Reads the world specs named by ``--world``; writes nothing.
 """
 
 import argparse
+import functools
+import math
+import os
 import re
+import sys
 from pathlib import Path
 
 from diagrams.rescue import resolve_world
+from fileio import UserError
+from fileio.errors import EXIT_USER_ERROR
+from worlds.spec import load_world_spec
 
 MODES = ("autonomous", "semi-autonomous")
 REQUIRED = object()  # a default meaning "the option must be given"
@@ -58,11 +80,40 @@ class _SeedList(argparse.Action):
         setattr(namespace, self.dest, seeds)
 
 
+DEBUG_FLAG, DEBUG_ENV = "--debug", "USAR_DEBUG"
+
+
+def debugging(argv=None) -> bool:
+    """True when user errors should show their traceback: ``--debug`` in ``argv`` (default
+    ``sys.argv``) or the environment variable ``USAR_DEBUG`` set to anything but ``""``/``0``."""
+    args = sys.argv[1:] if argv is None else list(argv)
+    return DEBUG_FLAG in args or os.environ.get(DEBUG_ENV, "") not in ("", "0")
+
+
+def user_errors(main):
+    """Wraps a script's ``main(argv=None)``: a :class:`fileio.UserError` prints
+    ``error: <where>: <message>`` on stderr and returns :data:`fileio.errors.EXIT_USER_ERROR`
+    (2), without a traceback, unless :func:`debugging` (then it is raised as is)."""
+
+    @functools.wraps(main)
+    def wrapper(argv=None, *args, **kwargs):
+        try:
+            return main(argv, *args, **kwargs)
+        except UserError as e:
+            if debugging(argv):
+                raise
+            print(f"error: {e}", file=sys.stderr)
+            return EXIT_USER_ERROR
+
+    return wrapper
+
+
 def world_name(text: str) -> str:
-    """A ``--world`` item, checked to name a world (the name is returned unchanged)."""
+    """A ``--world`` item, checked to name a world whose spec loads (the name is returned
+    unchanged); a bad spec's error names its ``file:line:column``."""
     try:
-        resolve_world(text)
-    except ValueError as e:
+        load_world_spec(resolve_world(text))
+    except UserError as e:
         raise argparse.ArgumentTypeError(str(e).removeprefix("Scenario.world: "))
     return text
 
@@ -89,8 +140,18 @@ def positive_int(text: str) -> int:
 
 
 def positive_float(text: str) -> float:
-    """A number > 0 (times in seconds)."""
-    return _number(text, float, lambda x: x > 0, "a number > 0")
+    """A finite number > 0 (times in seconds)."""
+    return _number(text, float, lambda x: math.isfinite(x) and x > 0, "a finite number > 0")
+
+
+def finite_float(text: str) -> float:
+    """Any finite number (``nan`` and ``inf`` refused)."""
+    return _number(text, float, math.isfinite, "a finite number")
+
+
+def probability(text: str) -> float:
+    """A probability: a number in 0..1."""
+    return _number(text, float, lambda x: 0 <= x <= 1, "a probability (expected 0..1)")
 
 
 def _add(p, flag: str, default, *, many: bool, helps: dict, **kwargs) -> None:
@@ -108,12 +169,13 @@ def _add(p, flag: str, default, *, many: bool, helps: dict, **kwargs) -> None:
 
 def common(*, world=_OMIT, worlds: bool = False, seeds=_OMIT, seed=_OMIT, robots=_OMIT,
            teams: bool = False, mode=_OMIT, modes: bool = False, mode_choices=MODES,
-           out=_OMIT, quiet: bool = False, jobs=_OMIT,
+           out=_OMIT, quiet: bool = False, jobs=_OMIT, allow_unreachable: bool = False,
            helps: dict | None = None) -> argparse.ArgumentParser:
     """A parent parser (``parents=[...]``) holding the shared options a script takes: each one
     whose default is given (:data:`REQUIRED` makes it required; None is a default too).
     ``worlds`` / ``teams`` / ``modes``: ``--world`` / ``--robots`` / ``--mode`` take one or more
-    values (a list) instead of one. ``quiet``: add ``--quiet``. ``helps``: flag -> the help
+    values (a list) instead of one. ``quiet``: add ``--quiet``; ``allow_unreachable``: add
+    ``--allow-unreachable`` (see :mod:`diagrams.preflight`). ``helps``: flag -> the help
     text of that option in this script (e.g. what ``--seed`` seeds)."""
     helps = helps or {}
     p = argparse.ArgumentParser(add_help=False)
@@ -134,6 +196,10 @@ def common(*, world=_OMIT, worlds: bool = False, seeds=_OMIT, seed=_OMIT, robots
         p.add_argument("--quiet", action="store_true", help="no progress bars")
     _add(p, "--jobs", jobs, many=False, helps=helps, type=positive_int, metavar="N",
          help="missions run at a time (processes)")
+    if allow_unreachable:
+        p.add_argument("--allow-unreachable", action="store_true",
+                       help="run a world with cells no robot can reach or see (the metrics "
+                            "count them) instead of refusing it")
     return p
 
 
@@ -155,13 +221,17 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
 def make_parser(doc: str, *, parents=()) -> argparse.ArgumentParser:
     """A script's parser: the first line of its docstring ``doc`` (reST markup removed) as the
-    description, every default shown in ``--help``. An option whose default is
-    ``argparse.SUPPRESS`` (a shorthand that only overrides when given) shows none."""
+    description, every default shown in ``--help``, and ``--debug`` (see :func:`user_errors`).
+    An option whose default is ``argparse.SUPPRESS`` (a shorthand that only overrides when
+    given) shows none."""
     line = (doc or "").strip().splitlines()[0] if (doc or "").strip() else ""
-    return argparse.ArgumentParser(description=plain(line),
-                                   parents=list(parents),
-                                   formatter_class=_HelpFormatter)
+    p = argparse.ArgumentParser(description=plain(line), parents=list(parents),
+                                formatter_class=_HelpFormatter)
+    p.add_argument(DEBUG_FLAG, action="store_true",
+                   help=f"show the traceback of a user error (or set {DEBUG_ENV}=1)")
+    return p
 
 
-__all__ = ["MODES", "REQUIRED", "common", "make_parser", "plain", "positive_float", "positive_int",
-           "seed_items", "team_size", "world_name"]
+__all__ = ["MODES", "REQUIRED", "common", "debugging", "finite_float", "make_parser", "plain",
+           "positive_float", "positive_int", "probability", "seed_items", "team_size",
+           "user_errors", "world_name"]

@@ -16,6 +16,7 @@ from diagrams.robot import AddP3at, AddRobotSystems, RobotSystems
 from diagrams.scenario import Scenario
 from diagrams.senses import AddRobotSenses
 from diagrams.static_geometry import AnchorStaticGeometry
+from fileio import UserError
 from models import PACKAGE_XML
 from systems.primitives import Primitive, command
 from systems.range_scanner import AddSensorRenderers
@@ -37,10 +38,10 @@ def resolve_world(world: str) -> Path | str:
     if world in NAMED_WORLDS:
         return world
     for candidate in (Path(world), REPO_DIR / world, WORLDS_DIR / f"{world}.yaml"):
-        if candidate.suffix in (".yaml", ".yml") and candidate.exists():
+        if candidate.suffix in (".yaml", ".yml") and candidate.is_file():
             return candidate
     in_dir = sorted(p.stem for p in WORLDS_DIR.glob("*.yaml"))
-    raise ValueError(f"Scenario.world: unknown world {world!r}; expected one of "
+    raise UserError("Scenario.world", f"unknown world {world!r}; expected one of "
                      f"{', '.join(in_dir) or ', '.join(NAMED_WORLDS)} or the path of a world-spec "
                      ".yaml file")
 

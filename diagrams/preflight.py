@@ -1,0 +1,80 @@
+"""Checks run before any work: output paths proved writable, worlds proved explorable.
+
+A script calls these after parsing its arguments and before it simulates, trains or evaluates,
+so a mistake ends the run at once (a :class:`fileio.UserError` naming the flag and the path)
+instead of after an hour of simulation::
+
+    out = writable_dir(args.out, "--out")          # created when missing, a probe file written
+    html = writable_file(args.html, "--html")      # its folder created and written in
+    unreachable = check_explorable(spec, allow=args.allow_unreachable)
+
+:func:`writable_dir` creates the folder (as the script would) and writes and removes one hidden
+probe file in it; :func:`writable_file` does the same for the file's folder. Nothing else is
+written. :func:`check_explorable` reads the spec only.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from fileio import UserError
+from worlds.reachability import unexplorable_cells
+from worlds.spec import WorldSpec
+
+ALLOW_UNREACHABLE = "--allow-unreachable"
+
+
+def _why(error: OSError) -> str:
+    return error.strerror or str(error)
+
+
+def writable_dir(path: str | os.PathLike, flag: str) -> Path:
+    """``path`` as a Path, once it is a folder this process can write in (created with its
+    parents when missing). UserError naming ``flag`` and ``path`` when it is a file, lies under
+    a file, or cannot be created or written."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UserError(flag, f"{path} is a file; expected a folder (or a path to create one)")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise UserError(flag, f"cannot create the folder {path}: a part of the path is a "
+                              "file") from None
+    except OSError as e:
+        raise UserError(flag, f"cannot create the folder {path} ({_why(e)})") from None
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".write-probe-", dir=path)
+    except OSError as e:
+        raise UserError(flag, f"cannot write in the folder {path} ({_why(e)})") from None
+    os.close(fd)
+    os.remove(probe)
+    return path
+
+
+def writable_file(path: str | os.PathLike, flag: str) -> Path:
+    """``path`` as a Path, once its folder is writable (see :func:`writable_dir`) and ``path``
+    itself is not a folder. UserError naming ``flag`` otherwise."""
+    path = Path(path)
+    if path.is_dir():
+        raise UserError(flag, f"{path} is a folder; expected a file name")
+    writable_dir(path.parent, flag)
+    return path
+
+
+def check_explorable(spec: WorldSpec, *, allow: bool, flag: str = ALLOW_UNREACHABLE) -> int:
+    """The number of cells of ``spec`` no robot can reach or see from robot 1's start
+    (:func:`worlds.reachability.unexplorable_cells`). When there are some and ``allow`` is
+    false, a UserError naming the spec file, the first cells and ``flag``."""
+    bad = unexplorable_cells(spec)
+    if bad and not allow:
+        shown = ", ".join(f"(row {r}, col {c})" for r, c in bad[:5])
+        more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""
+        raise UserError(spec.source, f"{len(bad)} cell(s) of world {spec.name!r} can be neither "
+                                     f"reached nor seen from robot 1's start: {shown}{more}; "
+                                     f"open a way to them, or pass {flag} to run anyway")
+    return len(bad)
+
+
+__all__ = ["ALLOW_UNREACHABLE", "check_explorable", "writable_dir", "writable_file"]
