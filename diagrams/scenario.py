@@ -9,6 +9,10 @@ override string such as ``"{random_seed: 3, executive: {learn: false}}"``::
 
     scenario = load_scenario(scenario_name="Table7_3auto", scenario_text="{world: world4}")
 
+Every layer is checked against the schema first (:mod:`diagrams.scenario_check`: unknown fields,
+wrong types, a robot without its ``number``, YAML aliases), and a bad scenario is a
+:class:`fileio.UserError` naming ``file:line:column`` (or ``--scenario-text:line:column``).
+
 :func:`diagrams.rescue.MakeRescueDiagram` reads the world, robot, noise and sense fields;
 :func:`diagrams.mission.MakeMissionDiagram` also the mission fields. Neither writes to it.
 """
@@ -20,11 +24,12 @@ import os
 from pathlib import Path
 from typing import List, Optional
 
-import yaml
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 
+from diagrams.scenario_check import check_scenario_yaml
 from diagrams.typed_yaml import load_typed
+from fileio import UserError
 from maxq.domains.usar.task_config import TaskConfig
 from systems.frontier_map import FrontierMapConfig
 from systems.human_operator import HumanOperatorConfig
@@ -37,13 +42,17 @@ from systems.terrain_categorizer import CategorizerConfig
 from systems.victim_sensor import VictimSensorConfig
 from systems.wheel_sensors import WheelSensorsConfig
 from worlds.headings import HEADINGS
+from worlds.spec import read_user_text
+from worlds.yaml_nodes import compose_yaml
 
 SCENARIOS_FILE = Path(__file__).resolve().parent / "scenarios.yaml"
 
 
 @dataclasses.dataclass
 class RobotConfig:
-    """One robot of the team."""
+    """One robot of the team (in YAML its ``number`` must be given)."""
+
+    YAML_REQUIRED = ("number",)  # fields a scenario file must give (diagrams.scenario_check)
 
     # The robot's number: it starts on the world spec's cell holding this digit (1..9) and is
     # named ``robot<number>`` (model instance and port prefix).
@@ -132,6 +141,9 @@ class Scenario:
     # A scripted HumanOperator answering the executive's Human Control requests; None: the
     # operator ports are exported (no operator, or a person at diagrams.teleop).
     operator: Optional[HumanOperatorConfig] = None
+    # Run a world with cells no robot can reach or see from robot 1's start (refused when
+    # false; diagrams.preflight.check_explorable); the metrics count them.
+    allow_unreachable: bool = False
 
     @property
     def control_mode(self) -> str:
@@ -182,23 +194,49 @@ class Scenario:
 
 def load_scenario(*, filename: Optional[str | os.PathLike] = None,
                   scenario_name: Optional[str] = None,
-                  scenario_text: str = "{}") -> Scenario:
+                  scenario_text: str = "{}", text_source: str = "scenario_text") -> Scenario:
     """Loads a Scenario in layers: defaults, then ``scenario_name`` of ``filename`` (default
-    ``diagrams/scenarios.yaml`` when a name is given), then the YAML ``scenario_text``."""
+    ``diagrams/scenarios.yaml`` when a name is given), then the YAML ``scenario_text``
+    (``text_source`` names it in errors, e.g. ``--scenario-text``). Raises UserError."""
     result = Scenario()
+    sources = []
     if scenario_name is not None or filename is not None:
         path = Path(filename) if filename is not None else SCENARIOS_FILE
-        if not path.exists():
-            raise ValueError(f"scenario file {str(path)!r} does not exist")
+        if not path.is_file():
+            raise UserError(str(path), "no such scenario file")
+        text = read_user_text(path)
         if scenario_name is not None:
-            names = scenario_names(path)
+            names = _top_level_keys(text, str(path))
             if scenario_name not in names:
-                raise ValueError(f"unknown scenario {scenario_name!r} in {path}; expected one of "
-                                 f"{', '.join(names)}")
-        result = load_typed(result, filename=str(path), child_name=scenario_name)
-    result = load_typed(result, data=scenario_text)
-    result.validate()
+                raise UserError(str(path), f"unknown scenario {scenario_name!r}; expected one "
+                                           f"of {', '.join(map(str, names))}")
+        check_scenario_yaml(text, str(path), Scenario, child_name=scenario_name)
+        sources.append(str(path) + (f" ({scenario_name})" if scenario_name else ""))
+        result = _load_layer(result, sources[-1], filename=str(path), child_name=scenario_name)
+    check_scenario_yaml(scenario_text, text_source, Scenario)
+    if scenario_text.strip() not in ("", "{}"):
+        sources.append(text_source)
+    result = _load_layer(result, text_source, data=scenario_text)
+    try:
+        result.validate()
+    except ValueError as e:
+        raise UserError(" + ".join(sources) or "the default scenario", str(e)) from None
     return result
+
+
+def _load_layer(result: Scenario, source: str, **kwargs) -> Scenario:
+    """One layer of :func:`load_scenario` (Drake's loader; what its schema check missed is a
+    UserError naming ``source``)."""
+    try:
+        return load_typed(result, **kwargs)
+    except (RuntimeError, ValueError, TypeError) as e:
+        raise UserError(source, str(e)) from None
+
+
+def _top_level_keys(text: str, source: str) -> list:
+    node = compose_yaml(text, source)
+    return [k.value for k, _ in node.value] if hasattr(node, "value") and isinstance(
+        node.value, list) else []
 
 
 def with_control_mode(scenario: Scenario, mode: str, *, operator: bool = False) -> Scenario:
@@ -217,4 +255,4 @@ def with_control_mode(scenario: Scenario, mode: str, *, operator: bool = False) 
 
 def scenario_names(filename: str | os.PathLike = SCENARIOS_FILE) -> list[str]:
     """The names of the scenarios in a scenario file (its top-level keys), in file order."""
-    return list((yaml.safe_load(Path(filename).read_text()) or {}).keys())
+    return _top_level_keys(read_user_text(filename), str(filename))
