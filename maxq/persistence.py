@@ -10,25 +10,33 @@ place (:mod:`fileio`), so a crash never leaves a half-written policy behind.
 The same two functions serve any learner (:func:`save_learner` / :func:`load_learner` wrap them
 for :class:`~maxq.maxq_q.MaxqLearner` and :class:`~maxq.flat_q.FlatQLearner`, including
 checkpoints with the random stream's state for a bit-identical resume).
+
+A file that cannot be used (missing, truncated, not an ``.npz``, metadata missing a key, a table
+holding ``nan`` or ``inf``) is a :class:`PolicyFileError`, a :class:`fileio.UserError` naming the
+file; nothing is loaded from it.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
-from fileio import open_atomic
+from fileio import UserError, open_atomic
 from maxq.flat_q import FlatQLearner
 
 FORMAT_VERSION = 1
 _META_KEY = "__metadata__"
 
 
-class PolicyFileError(ValueError):
-    """A policy file that cannot be used here; the message names the file and the mismatch."""
+class PolicyFileError(UserError):
+    """A policy file that cannot be used here: ``PolicyFileError(path, what is wrong)``."""
+
+    def __init__(self, path: str | os.PathLike, message: str):
+        super().__init__(str(path), message)
 
 
 def save_arrays(path: str | os.PathLike, arrays: dict[str, np.ndarray], metadata: dict) -> Path:
@@ -38,9 +46,9 @@ def save_arrays(path: str | os.PathLike, arrays: dict[str, np.ndarray], metadata
     """
     path = Path(path)
     if path.suffix != ".npz":
-        raise PolicyFileError(f"{path}: policy files must end in .npz")
+        raise PolicyFileError(path, "policy files must end in .npz")
     if _META_KEY in arrays:
-        raise PolicyFileError(f"{path}: array name {_META_KEY!r} is reserved")
+        raise PolicyFileError(path, f"array name {_META_KEY!r} is reserved")
     meta = dict(metadata)
     meta["format_version"] = FORMAT_VERSION
     blob = np.frombuffer(json.dumps(meta, sort_keys=True).encode(), dtype=np.uint8)
@@ -60,24 +68,35 @@ def load_arrays(path: str | os.PathLike, *, kind: str | None = None,
     """
     path = Path(path)
     if not path.is_file():
-        raise PolicyFileError(f"{path}: no such policy file")
+        raise PolicyFileError(path, "no such policy file")
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
-    except (OSError, ValueError) as err:
-        raise PolicyFileError(f"{path}: not a readable .npz policy file ({err})") from err
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+        raise PolicyFileError(path, f"not a readable .npz policy file ({err}); expected a file "
+                                    "written by scripts/train_maxq.py") from None
     if _META_KEY not in arrays:
-        raise PolicyFileError(f"{path}: no metadata; not written by maxq.persistence")
-    meta = json.loads(arrays.pop(_META_KEY).tobytes().decode())
+        raise PolicyFileError(path, "no metadata; not written by maxq.persistence")
+    try:
+        meta = json.loads(arrays.pop(_META_KEY).tobytes().decode())
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise PolicyFileError(path, f"unreadable metadata ({err})") from None
+    if not isinstance(meta, dict):
+        raise PolicyFileError(path, "unreadable metadata (not a JSON object)")
+    bad = sorted(k for k, a in arrays.items() if a.dtype.kind in "fc" and not np.isfinite(a).all())
+    if bad:
+        raise PolicyFileError(path, f"table {bad[0]!r} holds non-finite values (nan or inf)"
+                                    + (f", and {len(bad) - 1} more tables" if len(bad) > 1 else "")
+                                    + "; the file is corrupt or the learning diverged")
     version = meta.get("format_version")
     if version != FORMAT_VERSION:
-        raise PolicyFileError(f"{path}: format version {version}, this library reads "
+        raise PolicyFileError(path, f"format version {version}, this library reads "
                               f"version {FORMAT_VERSION}")
     if kind is not None and meta.get("kind") != kind:
-        raise PolicyFileError(f"{path}: holds a {meta.get('kind')!r} policy, expected {kind!r}")
+        raise PolicyFileError(path, f"holds a {meta.get('kind')!r} policy, expected {kind!r}")
     if signature is not None and meta.get("signature") != signature:
         raise PolicyFileError(
-            f"{path}: the tables were learned for a different hierarchy (signature "
+            path, f"the tables were learned for a different hierarchy (signature "
             f"{str(meta.get('signature'))[:12]}..., this hierarchy {signature[:12]}...); "
             "node names, children, actions or abstractions differ")
     return arrays, meta
@@ -107,11 +126,18 @@ def load_learner(path: str | os.PathLike, learner, *, stream=None) -> dict:
     else:
         kind, sig = learner.variant, learner.hierarchy.signature()
     arrays, meta = load_arrays(path, kind=kind, signature=sig)
-    learner.set_tables(arrays)
-    learner.episodes = int(meta["episodes"])
-    learner.total_steps = int(meta["total_steps"])
+    for key in ("episodes", "total_steps"):
+        if not isinstance(meta.get(key), int) or isinstance(meta.get(key), bool):
+            raise PolicyFileError(path, f"the metadata has no integer {key!r}; not a complete "
+                                        "policy file")
+    try:
+        learner.set_tables(arrays)
+    except (KeyError, ValueError) as err:
+        raise PolicyFileError(path, f"the tables do not fit this learner ({err})") from None
+    learner.episodes = meta["episodes"]
+    learner.total_steps = meta["total_steps"]
     if stream is not None:
         if "stream" not in meta:
-            raise PolicyFileError(f"{path}: no random-stream state saved (not a checkpoint)")
+            raise PolicyFileError(path, "no random-stream state saved (not a checkpoint)")
         stream.set_state(meta["stream"])
     return meta
