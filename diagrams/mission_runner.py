@@ -34,12 +34,13 @@ from matplotlib.figure import Figure
 from tqdm import tqdm
 
 from diagrams.mission import MakeMissionDiagram
+from diagrams.preflight import check_scenario_world
 from diagrams.rescue import MakeSimulator, resolve_world
 from diagrams.scenario import RobotConfig, Scenario, load_scenario, with_control_mode
 from maxq.domains.usar.experiments import load_policy, make_learner
 from systems.executive import SUMMARY_FIELDS
 from systems.executive.policy import FlatQPolicy, FrontierPolicy
-from fileio import atomic_path, write_text
+from fileio import UserError, atomic_path, write_text
 from worlds.spec import load_world_spec
 
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "policies" / "usar_maxq.npz"
@@ -82,8 +83,8 @@ class MissionOptions:
         if self.method not in METHODS:
             raise ValueError(f"method {self.method!r}: expected one of {', '.join(METHODS)}")
         if self.policy is not None and not Path(self.policy).is_file():
-            raise FileNotFoundError(f"policy file {self.policy} does not exist (train one with "
-                                    "scripts/train_maxq.py, or run untrained)")
+            raise UserError(str(self.policy), "no such policy file (train one with "
+                                              "scripts/train_maxq.py, or run untrained)")
 
 
 METHODS = ("maxq", "frontier", "flat-q")  # who decides in a mission (see mission_policy)
@@ -102,7 +103,7 @@ def mission_policy(method: str, policy: Path | None, *, num_robots: int, mode: s
         return FrontierPolicy(num_robots=num_robots)
     if method == "flat-q":
         if policy is None:
-            raise ValueError("--method flat-q needs a flat-Q policy file (--policy)")
+            raise UserError("--policy", "--method flat-q needs a flat-Q policy file")
         learner, _ = load_policy(Path(policy), "flat-q", control_mode=mode)
         return FlatQPolicy(learner)
     raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
@@ -144,7 +145,7 @@ def mission_scenario(base: Scenario | None = None, *, world: str | None = None,
         spec = load_world_spec(resolve_world(s.world))
         missing = [k for k in range(1, robots + 1) if k not in spec.starts]
         if missing:
-            raise ValueError(f"world {spec.name!r} has starts for robots "
+            raise UserError("--robots", f"world {spec.name!r} has starts for robots "
                              f"{sorted(spec.starts)}, not for {missing} (--robots {robots})")
     s.validate()
     return s
@@ -164,8 +165,10 @@ class MissionResult:
 
 def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
     """Runs the mission of ``options`` (see the module docstring). ``learner`` overrides the
-    policy file (its tables are copied; the caller's learner is not changed)."""
+    policy file (its tables are copied; the caller's learner is not changed). Every input is
+    checked before the diagram is built (a UserError naming the file)."""
     options.validate()
+    _, unreachable = check_scenario_world(options.scenario)
     scenario = options.scenario
     if options.html is not None:
         scenario = dataclasses.replace(scenario, meshcat=True)
@@ -187,11 +190,12 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
     # One more monitor poll so the metrics see the final map.
     simulator.AdvanceTo(context.get_time() + mission.monitor.config.period)
     metrics, series = _metrics(mission, context, options, wall=wall, finished=finished)
+    metrics["unreachable_cells"] = unreachable
     paths = {}
     if options.out is not None:
         out = Path(options.out)
         extra = {k: metrics[k] for k in ("real_time_factor", "finished", "executive", "policy",
-                                         "seed", "time_to_coverage_s")}
+                                         "seed", "time_to_coverage_s", "unreachable_cells")}
         m_path, s_path = mission.write_metrics(
             context, out, wall_time_s=wall, control_mode=mode,
             human_requests=_human_requests(mission, context), extra=extra)

@@ -7,10 +7,12 @@ instead of after an hour of simulation::
     out = writable_dir(args.out, "--out")          # created when missing, a probe file written
     html = writable_file(args.html, "--html")      # its folder created and written in
     unreachable = check_explorable(spec, allow=args.allow_unreachable)
+    spec, unreachable = check_scenario_world(scenario)    # its world, starts, explorability
+    check_policy(args.policy, "maxq", "--policy")         # the file loads (then is loaded again)
 
 :func:`writable_dir` creates the folder (as the script would) and writes and removes one hidden
 probe file in it; :func:`writable_file` does the same for the file's folder. Nothing else is
-written. :func:`check_explorable` reads the spec only.
+written. The other checks read the spec or the policy file only.
 """
 
 from __future__ import annotations
@@ -19,9 +21,11 @@ import os
 import tempfile
 from pathlib import Path
 
+from diagrams.rescue import resolve_world
 from fileio import UserError
+from maxq.domains.usar.experiments import load_policy
 from worlds.reachability import unexplorable_cells
-from worlds.spec import WorldSpec
+from worlds.spec import WorldSpec, load_world_spec
 
 ALLOW_UNREACHABLE = "--allow-unreachable"
 
@@ -77,4 +81,30 @@ def check_explorable(spec: WorldSpec, *, allow: bool, flag: str = ALLOW_UNREACHA
     return len(bad)
 
 
-__all__ = ["ALLOW_UNREACHABLE", "check_explorable", "writable_dir", "writable_file"]
+def check_scenario_world(scenario) -> tuple[WorldSpec, int]:
+    """The world spec of a :class:`~diagrams.scenario.Scenario` and its number of unexplorable
+    cells, once the spec loads, has a start for every robot of the scenario, and is explorable
+    (or ``scenario.allow_unreachable``); a UserError otherwise."""
+    spec = load_world_spec(resolve_world(scenario.world))
+    missing = [r.number for r in scenario.robots if r.number not in spec.starts]
+    if missing:
+        raise UserError(spec.source, f"world {spec.name!r} has start cells for robots "
+                                     f"{sorted(spec.starts)}, not for robot(s) {missing} of the "
+                                     "scenario (fewer robots, or another world)")
+    return spec, check_explorable(spec, allow=scenario.allow_unreachable)
+
+
+def check_policy(path: str | os.PathLike | None, method: str, flag: str) -> None:
+    """Loads the policy file ``path`` of ``method`` (``"maxq"`` or ``"flat-q"``) once to prove
+    it usable (:class:`maxq.persistence.PolicyFileError` otherwise, naming the file); a missing
+    path is a UserError naming ``flag``. None: nothing to check."""
+    if path is None:
+        return
+    if not Path(path).is_file():
+        raise UserError(flag, f"{path}: no such policy file (train one with "
+                              "scripts/train_maxq.py)")
+    load_policy(Path(path), method)
+
+
+__all__ = ["ALLOW_UNREACHABLE", "check_explorable", "check_policy", "check_scenario_world",
+           "writable_dir", "writable_file"]

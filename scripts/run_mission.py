@@ -11,21 +11,26 @@ MaxqExecutive running the trained USAR hierarchy and learning online; the Missio
 it until every robot's mission is over or ``--max-sim-time`` passes, prints a progress bar in
 simulated time and the metrics, and writes ``metrics.json``, ``timeseries.csv`` and
 ``explored.png`` (Figure 18 style) into ``--out``. ``--meshcat`` serves the scene on
-localhost while it runs; ``--html FILE`` saves a self-contained replay.
+localhost while it runs; ``--html FILE`` saves a self-contained replay. Every input (the
+scenario, the world, the policy) is checked and ``--out`` / ``--html`` are proved writable
+before the mission is built; a mistake is an error naming the file or flag (exit status 2).
 
 The shipped policy ``policies/usar_maxq.npz`` is made by ``python scripts/train_maxq.py
 --maps 100 --trials 500 --robots 1 --seed 0 --out policies``.
 """
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
 
-from diagrams.cli import common, make_parser, positive_float
+from diagrams.cli import common, make_parser, positive_float, user_errors
 from diagrams.mission_runner import (DEFAULT_FLAT_POLICY, DEFAULT_POLICY, DEFAULT_SCENARIO,
                                      METHODS, MissionOptions, mission_scenario, run_mission)
+from diagrams.preflight import check_policy, writable_dir, writable_file
 from diagrams.scenario import SCENARIOS_FILE, load_scenario
+from fileio import UserError
 from worlds.headings import HEADINGS
 
 PRINTED = ("explored_fraction", "victims_found", "victims_total", "false_tags", "collisions",
@@ -37,7 +42,8 @@ GIVEN = argparse.SUPPRESS  # a scenario shorthand: overrides the scenario only w
 def parser() -> argparse.ArgumentParser:
     """The command line: a scenario (file and name, YAML overrides) and its shorthand flags."""
     p = make_parser(__doc__, parents=[common(world=GIVEN, robots=GIVEN, mode=GIVEN, seed=GIVEN,
-                                             out=Path("out/mission"), quiet=True)])
+                                             out=Path("out/mission"), quiet=True,
+                                             allow_unreachable=True)])
     p.epilog = ("--world, --robots, --heading, --mode, --seed, --max-sim-time, --no-learn and "
                 "--meshcat are shorthand for fields of the scenario: given, they override it.")
     p.add_argument("--scenario", type=Path, default=SCENARIOS_FILE, metavar="FILE",
@@ -69,9 +75,11 @@ def parser() -> argparse.ArgumentParser:
 
 def options_of(args) -> MissionOptions:
     """The MissionOptions of parsed ``args``: the named scenario of the file, the YAML
-    overrides, then every shorthand flag given; raises ValueError on a bad scenario."""
+    overrides, then every shorthand flag given; raises UserError on a bad scenario."""
     base = load_scenario(filename=args.scenario, scenario_name=args.name,
-                         scenario_text=args.scenario_text)
+                         scenario_text=args.scenario_text, text_source="--scenario-text")
+    if args.allow_unreachable:
+        base = dataclasses.replace(base, allow_unreachable=True)
     given = vars(args)
     scenario = mission_scenario(
         base, world=given.get("world"), robots=given.get("robots"),
@@ -82,20 +90,23 @@ def options_of(args) -> MissionOptions:
     policy = args.policy or defaults.get(args.method)
     if args.untrained:
         if args.method != "maxq":
-            raise ValueError("--untrained: only for --method maxq")
+            raise UserError("--untrained", "only for --method maxq")
         policy = None
     return MissionOptions(scenario=scenario, policy=policy, out=args.out, html=args.html,
                           progress=not args.quiet, method=args.method)
 
 
+@user_errors
 def main(argv=None) -> int:
     p = parser()
     args = p.parse_args(argv)
-    try:
-        result = run_mission(options_of(args))
-    except (ValueError, FileNotFoundError) as e:
-        print(f"run_mission.py: error: {e}", file=sys.stderr)
-        return 2
+    options = options_of(args)
+    writable_dir(args.out, "--out")
+    if args.html is not None:
+        writable_file(args.html, "--html")
+    if options.method != "frontier":
+        check_policy(options.policy, options.method, "--policy")
+    result = run_mission(options)
     m = result.metrics
     print(json.dumps({k: m[k] for k in PRINTED}, indent=2))
     for name, path in result.paths.items():
