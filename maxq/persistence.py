@@ -69,6 +69,10 @@ def load_arrays(path: str | os.PathLike, *, kind: str | None = None,
     path = Path(path)
     if not path.is_file():
         raise PolicyFileError(path, "no such policy file")
+    if not zipfile.is_zipfile(path):
+        raise PolicyFileError(path, "not an .npz policy file (not a zip archive: truncated, or "
+                                    "another format); expected a file written by "
+                                    "scripts/train_maxq.py")
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}

@@ -16,6 +16,9 @@ against team primitive steps). ``--frontier-tag-llr`` sets the frontier baseline
 a tag (default the hierarchy's high certainty, 3; see :mod:`maxq.domains.usar.baselines`).
 ``--report FILE.md`` also writes the summary's means and paired differences (no wall time) as
 stamped Markdown (:mod:`diagrams.results_report`), as ``docs/results/usar_evaluation.md`` is.
+Every input (the policies, the worlds, the curves, the team sizes) is checked and the outputs
+proved writable before the first mission; a combination that runs no mission is an error.
+``summary.json`` is always valid JSON (a mean over no finite value is ``null``).
 """
 
 from __future__ import annotations
@@ -28,8 +31,11 @@ import numpy as np
 from matplotlib.figure import Figure
 from tqdm import tqdm
 
-from diagrams.cli import REQUIRED, common, make_parser, positive_int
+from diagrams.cli import (REQUIRED, common, finite_float, make_parser, positive_int, probability,
+                          user_errors)
+from diagrams.preflight import check_explorable, check_policy, writable_dir, writable_file
 from diagrams.rescue import resolve_world
+from fileio import UserError
 from diagrams.results_report import markdown_table, write_report
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.baselines import GreedyFrontier
@@ -99,7 +105,8 @@ def parser():
     p = make_parser(__doc__, parents=[common(
         world=None, worlds=True, seed=0, robots=[1], teams=True,
         helps={"--seed": "seed of the held-out maps and of the missions"},
-        mode=["semi-autonomous", "autonomous"], modes=True, out=REQUIRED, quiet=True)])
+        mode=["semi-autonomous", "autonomous"], modes=True, out=REQUIRED, quiet=True,
+        allow_unreachable=True)])
     p.add_argument("--policy", type=Path, help="MAXQ policy file (for maxq, maxq-frozen)")
     p.add_argument("--flat-policy", type=Path, help="flat-Q policy file (for flat-q)")
     p.add_argument("--maps", type=positive_int, default=100,
@@ -108,9 +115,10 @@ def parser():
                    help="methods to compare (default: those whose policy files are given, and "
                         "frontier)")
     p.add_argument("--repeats", type=positive_int, default=1, help="missions per --world spec")
-    p.add_argument("--stuck-probability", type=float, default=DomainConfig().stuck_probability,
+    p.add_argument("--stuck-probability", type=probability,
+                   default=DomainConfig().stuck_probability,
                    help="chance that a move leaves the robot stuck (cell-level domain)")
-    p.add_argument("--frontier-tag-llr", type=float, default=GreedyFrontier().tag_llr,
+    p.add_argument("--frontier-tag-llr", type=finite_float, default=GreedyFrontier().tag_llr,
                    help="log-likelihood ratio from which the frontier baseline tags a candidate")
     p.add_argument("--curves", nargs="*", type=Path, default=[],
                    help="training curves (<policy>.curve.csv) to plot side by side")
@@ -119,9 +127,9 @@ def parser():
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = parser()
-    args = p.parse_args(argv)
+def check_inputs(p, args) -> tuple[list[str], list]:
+    """The methods and the scenes of parsed ``args``, once every input is usable and every
+    output writable (a UserError or a parser error naming the flag or file otherwise)."""
     methods = args.methods or [m for m in E.METHODS
                                if (m.startswith("maxq") and args.policy)
                                or (m == "flat-q" and args.flat_policy) or m == "frontier"]
@@ -129,12 +137,38 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--policy is needed for maxq methods")
     if "flat-q" in methods and not args.flat_policy:
         p.error("--flat-policy is needed for flat-q")
+    if not [m for m in methods for r in args.robots if m != "flat-q" or r == 1]:
+        raise UserError("--robots", "flat-q runs one robot only, so these methods and team "
+                                    "sizes run no mission; add --robots 1 or another method")
+    if any(m.startswith("maxq") for m in methods):
+        check_policy(args.policy, "maxq", "--policy")
+    if "flat-q" in methods:
+        check_policy(args.flat_policy, "flat-q", "--flat-policy")
+    for curve in args.curves:
+        if not curve.is_file():
+            raise UserError("--curves", f"{curve}: no such training curve file")
     if args.world:
         scenes = [load_world_spec(resolve_world(w)) for w in args.world
                   for _ in range(args.repeats)]
+        for spec in scenes[::args.repeats]:
+            if max(args.robots) > len(spec.starts):
+                raise UserError("--robots", f"world {spec.name!r} ({spec.source}) has "
+                                            f"{len(spec.starts)} start cells, fewer than "
+                                            f"--robots {max(args.robots)}")
+            check_explorable(spec, allow=args.allow_unreachable)
     else:
         scenes = E.held_out_scenes(args.maps, args.seed, robots=max(args.robots))
-    args.out.mkdir(parents=True, exist_ok=True)
+    writable_dir(args.out, "--out")
+    if args.report:
+        writable_file(args.report, "--report")
+    return methods, scenes
+
+
+@user_errors
+def main(argv: list[str] | None = None) -> int:
+    p = parser()
+    args = p.parse_args(argv)
+    methods, scenes = check_inputs(p, args)
     summary = {"format_version": 1, "scenes": len(scenes),
                "worlds": args.world or "held-out random maps",
                "stuck_probability": args.stuck_probability,

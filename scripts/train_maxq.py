@@ -10,6 +10,7 @@ Writes the policy file (tables + how it was made; atomic, with a format version)
 checkpoint next to it every ``--checkpoint-every`` trials (``--resume`` continues from it
 bit-identically), the learning curve ``<out>.curve.csv`` and its plot ``<out>.curve.png``
 (explored fraction and victims found against training trials), and prints steps per second.
+The arguments are checked and ``--out`` proved writable before training starts.
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from diagrams.cli import REQUIRED, common, make_parser, positive_int
+from diagrams.cli import REQUIRED, common, make_parser, positive_int, probability, user_errors
+from diagrams.preflight import writable_dir, writable_file
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.domain import DomainConfig
 
@@ -49,6 +51,7 @@ def policy_path(out: Path, method: str) -> Path:
     return Path(out) / f"usar_{method.replace('-', '_')}.npz"
 
 
+@user_errors
 def main(argv: list[str] | None = None) -> int:
     p = make_parser(__doc__, parents=[common(
         robots=1, seed=0, mode="semi-autonomous", out=REQUIRED, quiet=True,
@@ -59,16 +62,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--maps", type=positive_int, default=100,
                    help="number of random training maps")
     p.add_argument("--trials", type=positive_int, default=500, help="training missions")
-    p.add_argument("--stuck-probability", type=float, default=DomainConfig().stuck_probability,
+    p.add_argument("--stuck-probability", type=probability,
+                   default=DomainConfig().stuck_probability,
                    help="chance that a move leaves the robot stuck (cell-level domain)")
     p.add_argument("--checkpoint-every", type=positive_int, default=100,
                    help="trials between checkpoints")
     p.add_argument("--resume", action="store_true",
                    help="continue from the checkpoint DIR/usar_METHOD.ckpt.npz")
     args = p.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
+    writable_dir(args.out, "--out")
     policy = policy_path(args.out, args.method)
     ckpt = policy.with_suffix(".ckpt.npz")
+    for path in (policy, ckpt, policy.with_suffix(".curve.csv"), policy.with_suffix(".curve.png")):
+        writable_file(path, "--out")
     result = E.train(args.method, maps=args.maps, trials=args.trials, robots=args.robots,
                      seed=args.seed, control_mode=args.mode,
                      domain_config=DomainConfig(stuck_probability=args.stuck_probability),

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import json
 import math
 import time
 from collections.abc import Sequence
@@ -39,7 +38,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from tqdm import tqdm
 
-from fileio import open_atomic, write_text
+from fileio import open_atomic
+from fileio import write_json as fileio_write_json
 from maxq.domains.usar.baselines import FlatUsarMDP, GreedyFrontier, run_policy_mission
 from maxq.domains.usar.domain import DomainConfig
 from maxq.domains.usar.executor import StackExecutor
@@ -272,7 +272,10 @@ def mission_team(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0
 
 
 def summarize(rows: list[dict]) -> dict:
-    """Means over missions, victims identified as a pooled fraction."""
+    """Means over missions (``inf`` for a metric with no finite value: ``null`` in
+    :func:`write_json`), victims identified as a pooled fraction. No missions: ValueError."""
+    if not rows:
+        raise ValueError("summarize: no missions to summarize")
     out = {}
     for key in METRIC_KEYS:
         vals = [r[key] for r in rows]
@@ -299,7 +302,8 @@ def paired_difference(rows_a: list[dict], rows_b: list[dict], key: str = "time_t
 
 
 def write_json(path: Path, data: dict) -> None:
-    write_text(path, json.dumps(data, indent=2, default=float) + "\n")
+    """``data`` as valid JSON, atomically (non-finite numbers as null: :mod:`fileio.json_out`)."""
+    fileio_write_json(path, data)
 
 
 def plot_coverage(path: Path, curves: dict[str, list[tuple[float, float]]], *, xlabel: str,
