@@ -6,6 +6,7 @@ instead of after an hour of simulation::
 
     out = writable_dir(args.out, "--out")          # created when missing, a probe file written
     html = writable_file(args.html, "--html")      # its folder created and written in
+    check_outputs(args)                            # every one of --out, --report, --html given
     unreachable = check_explorable(spec, allow=args.allow_unreachable)
     spec, unreachable = check_scenario_world(scenario)    # its world, starts, explorability
     check_policy(args.policy, "maxq", "--policy")         # the file loads (then is loaded again)
@@ -67,6 +68,19 @@ def writable_file(path: str | os.PathLike, flag: str) -> Path:
     return path
 
 
+# Output options of the scripts: attribute of the parsed arguments -> (flag, is a folder).
+OUTPUT_OPTIONS = {"out": ("--out", True), "report": ("--report", False), "html": ("--html", False)}
+
+
+def check_outputs(args) -> None:
+    """Proves every output option of parsed ``args`` that is set (``--out`` a folder,
+    ``--report`` and ``--html`` files; :data:`OUTPUT_OPTIONS`) writable."""
+    for name, (flag, folder) in OUTPUT_OPTIONS.items():
+        value = getattr(args, name, None)
+        if value is not None:
+            (writable_dir if folder else writable_file)(value, flag)
+
+
 def check_explorable(spec: WorldSpec, *, allow: bool, flag: str = ALLOW_UNREACHABLE) -> int:
     """The number of cells of ``spec`` no robot can reach or see from robot 1's start
     (:func:`worlds.reachability.unexplorable_cells`). When there are some and ``allow`` is
@@ -94,6 +108,18 @@ def check_scenario_world(scenario) -> tuple[WorldSpec, int]:
     return spec, check_explorable(spec, allow=scenario.allow_unreachable)
 
 
+def check_worlds(names, *, robots: int = 1, flag: str = "--world", allow: bool = False) -> None:
+    """Each world of ``names`` (names or spec files) loads, has at least ``robots`` start cells
+    and is explorable (unless ``allow``); a UserError naming ``flag`` or the spec otherwise."""
+    for name in names:
+        spec = load_world_spec(resolve_world(name))
+        if len(spec.starts) < robots:
+            raise UserError(flag, f"world {spec.name!r} ({spec.source}) has "
+                                  f"{len(spec.starts)} start cell(s); {robots} robots need "
+                                  f"{robots}")
+        check_explorable(spec, allow=allow)
+
+
 def check_policy(path: str | os.PathLike | None, method: str, flag: str) -> None:
     """Loads the policy file ``path`` of ``method`` (``"maxq"`` or ``"flat-q"``) once to prove
     it usable (:class:`maxq.persistence.PolicyFileError` otherwise, naming the file); a missing
@@ -106,5 +132,6 @@ def check_policy(path: str | os.PathLike | None, method: str, flag: str) -> None
     load_policy(Path(path), method)
 
 
-__all__ = ["ALLOW_UNREACHABLE", "check_explorable", "check_policy", "check_scenario_world",
-           "writable_dir", "writable_file"]
+__all__ = ["ALLOW_UNREACHABLE", "OUTPUT_OPTIONS", "check_explorable", "check_outputs",
+           "check_policy", "check_scenario_world", "check_worlds", "writable_dir",
+           "writable_file"]

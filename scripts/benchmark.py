@@ -26,7 +26,8 @@ from pathlib import Path
 
 from diagrams.results_report import markdown_table, write_report
 from fileio import write_text
-from diagrams.cli import REQUIRED, common, make_parser
+from diagrams.cli import REQUIRED, common, make_parser, user_errors
+from diagrams.preflight import check_outputs
 
 HERE = Path(__file__).resolve().parent
 FORMAT_VERSION = 1
@@ -64,6 +65,7 @@ def report_markdown(results: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+@user_errors
 def main(argv: list[str] | None = None) -> int:
     parser = make_parser(__doc__, parents=[common(out=REQUIRED)])
     parser.add_argument("--only", default="", help="comma-separated sections (empty: all of "
@@ -71,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--report", type=Path,
                         help="also write the numbers as stamped Markdown (docs/results/NAME.md)")
     args = parser.parse_args(argv)
+    check_outputs(args)
     sections = available_sections()
     chosen = [s for s in args.only.split(",") if s] or sections
     unknown = sorted(set(chosen) - set(sections))

@@ -24,7 +24,8 @@ import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-from diagrams.cli import REQUIRED, common, make_parser  # noqa: E402
+from diagrams.cli import REQUIRED, common, make_parser, user_errors  # noqa: E402
+from diagrams.preflight import check_outputs  # noqa: E402
 from diagrams.driver import PrimitiveDriver  # noqa: E402
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator  # noqa: E402
 from diagrams.scenario import load_scenario  # noqa: E402
@@ -128,10 +129,12 @@ def measure(world: str = "world3", senses: bool = True) -> dict:
             "primitives": [entry for r in recorders for entry in r.log]}
 
 
+@user_errors
 def main(argv=None) -> int:
     ap = make_parser(__doc__, parents=[common(out=REQUIRED, world="world3")])
     ap.add_argument("--no-senses", action="store_true", help="drive without the sensors")
     args = ap.parse_args(argv)
+    check_outputs(args)
     result = measure(args.world, senses=not args.no_senses)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "durations.json"

@@ -26,7 +26,8 @@ import yaml
 from tqdm import tqdm
 
 from fileio import open_atomic, write_text
-from diagrams.cli import REQUIRED, common, make_parser
+from diagrams.cli import REQUIRED, common, make_parser, user_errors
+from diagrams.preflight import check_outputs
 from systems.ins import InsConfig
 from systems.kinematic_scan import KinematicScanRig, PoseError
 from systems.terrain_categorizer import (
@@ -137,9 +138,11 @@ def write_csv(path: Path, rows: list[dict], fields) -> None:
             w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
 
 
+@user_errors
 def main(argv=None) -> int:
     parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(5)), quiet=True)])
     args = parser.parse_args(argv)
+    check_outputs(args)
     args.out.mkdir(parents=True, exist_ok=True)
     rows = survey(args.seeds, progress=not args.quiet)
     write_csv(args.out / "terrain_features.csv", rows, FEATURES)

@@ -28,7 +28,8 @@ import sys
 import numpy as np
 from tqdm import tqdm
 
-from diagrams.cli import REQUIRED, common, make_parser
+from diagrams.cli import REQUIRED, common, make_parser, user_errors
+from diagrams.preflight import check_outputs
 from fileio import write_text
 from scripts import depth_profile
 from systems.ins import InsConfig
@@ -167,6 +168,7 @@ def _victim_cells(rig, cell, error: PoseError, certainty: float) -> set:
     return out
 
 
+@user_errors
 def main(argv=None) -> int:
     parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(3)), quiet=True)])
     parser.add_argument("--travel", type=float, default=20.0,
@@ -178,6 +180,7 @@ def main(argv=None) -> int:
     parser.add_argument("--physics", action="store_true",
                         help="scan through the physics SCAN primitive and the real INS")
     args = parser.parse_args(argv)
+    check_outputs(args)
     if args.travel < 0 or args.turn < 0:
         parser.error("--travel and --turn must be >= 0")
     args.out.mkdir(parents=True, exist_ok=True)

@@ -35,7 +35,8 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from diagrams.cli import REQUIRED, common, make_parser
+from diagrams.cli import REQUIRED, common, make_parser, user_errors
+from diagrams.preflight import check_outputs
 from diagrams.rescue import resolve_world
 from diagrams.robot import AddP3at, AddRobotSystems
 from diagrams.static_geometry import AnchorStaticGeometry
@@ -150,6 +151,7 @@ def write_png(path: Path, image: np.ndarray, max_range: float, title: str) -> No
         fig.savefig(tmp, dpi=120)
 
 
+@user_errors
 def main(argv=None) -> int:
     parser = make_parser(__doc__, parents=[common(
         out=REQUIRED, world=None, seed=0,
@@ -160,6 +162,7 @@ def main(argv=None) -> int:
     parser.add_argument("--direction", default="front", choices=SCANNER_DIRECTIONS,
                         help="scanner whose image is written")
     args = parser.parse_args(argv)
+    check_outputs(args)
     spec = pillar_world() if args.world is None else load_world_spec(resolve_world(args.world))
     yaw = HEADINGS.index(args.heading) * math.pi / 2
     yaw = math.atan2(math.sin(yaw), math.cos(yaw))

@@ -26,7 +26,8 @@ from pathlib import Path
 
 import pydot
 
-from diagrams.cli import REQUIRED, common, make_parser
+from diagrams.cli import REQUIRED, common, make_parser, user_errors
+from diagrams.preflight import check_outputs
 from diagrams.mission_runner import MissionOptions, mission_scenario, run_mission
 from diagrams.rescue import MakeRescueDiagram
 from diagrams.scenario import load_scenario
@@ -91,6 +92,7 @@ def build(args):
     return MakeRescueDiagram(scenario=scenario).diagram, {}
 
 
+@user_errors
 def main(argv=None) -> int:
     parser = make_parser(__doc__, parents=[common(out=REQUIRED)])
     parser.add_argument("--max-depth", type=int, default=1,
@@ -110,6 +112,7 @@ def main(argv=None) -> int:
     parser.add_argument("--exported-outputs", action="store_true",
                         help="--mission / --teleop: also draw the root diagram's exported outputs")
     args = parser.parse_args(argv)
+    check_outputs(args)
     if args.max_depth < 0:
         parser.error("--max-depth must be >= 0")
     if shutil.which("dot") is None:

@@ -34,7 +34,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from tqdm import tqdm
 
-from diagrams.cli import REQUIRED, common, make_parser
+from diagrams.cli import REQUIRED, common, make_parser, user_errors
+from diagrams.preflight import check_outputs
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
 from diagrams.results_report import markdown_table, write_report
@@ -293,6 +294,7 @@ def _write_report(path: Path | None, summaries: list[dict], argv) -> None:
                      body=report_markdown(summaries), script=__file__, argv=argv)
 
 
+@user_errors
 def main(argv=None) -> int:
     parser = make_parser(__doc__, parents=[common(out=REQUIRED, quiet=True)])
     parser.add_argument("--speeds", default="",
@@ -305,6 +307,7 @@ def main(argv=None) -> int:
     parser.add_argument("--report", type=Path,
                         help="also write the summary as stamped Markdown (docs/results/NAME.md)")
     args = parser.parse_args(argv)
+    check_outputs(args)
     base = load_scenario(scenario_name=args.scenario, scenario_text=args.scenario_text)
     if not args.speeds:
         s = experiment(base, args.out, progress=not args.quiet)

@@ -71,7 +71,8 @@ import json
 import sys
 from pathlib import Path
 
-from diagrams.cli import REQUIRED, common, make_parser, positive_float, world_name
+from diagrams.cli import REQUIRED, common, make_parser, positive_float, user_errors, world_name
+from diagrams.preflight import check_outputs, check_policy, check_worlds
 from diagrams.mission_batch import run_jobs
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, mission_scenario, run_mission
 from diagrams.scenario import load_scenario
@@ -370,6 +371,7 @@ def write_results(trials: list[dict], out: Path, *, settings: dict) -> dict:
     return doc
 
 
+@user_errors
 def main(argv=None) -> int:
     p = make_parser(__doc__, parents=[common(seeds=list(range(8)), out=REQUIRED, quiet=True,
                                              jobs=2)])
@@ -392,9 +394,13 @@ def main(argv=None) -> int:
                    help="also write the table and claims as stamped Markdown "
                         "(docs/results/NAME.md)")
     args = p.parse_args(argv)
-    if not args.policy.is_file():
-        p.error(f"--policy {args.policy} does not exist (train one with scripts/train_maxq.py)")
+    check_outputs(args)
+    if not args.summarize_only:
+        check_policy(args.policy, "maxq", "--policy")
     worlds = {"structured": args.worlds_structured, "unstructured": args.worlds_unstructured}
+    for kind, names in worlds.items():
+        check_worlds(names, robots=max(c.robots for c in CONFIGS if c.kind == kind),
+                     flag=f"--worlds-{kind}")
     # Unstructured first, one robot before the team: a run cut short has whole claim pairs
     # (semi vs autonomous, then team vs one robot) rather than unmatched rows.
     chosen = sorted((BY_NAME[n] for n in args.configs),

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import sys
 
-from diagrams.cli import common, make_parser
+from diagrams.cli import common, make_parser, user_errors
 from worlds.sdf import WorldSdf, checked_in_sdf_path, write_world_sdf
 from worlds.spec import NAMED_WORLDS, load_world_spec
 
 
+@user_errors
 def main(argv: list[str] | None = None) -> int:
     parser = make_parser(__doc__, parents=[common(
         world=list(NAMED_WORLDS), worlds=True,

@@ -40,7 +40,8 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from diagrams.cli import REQUIRED, common, make_parser, positive_float
+from diagrams.cli import REQUIRED, common, make_parser, positive_float, user_errors
+from diagrams.preflight import check_outputs, check_policy, check_worlds
 from diagrams.mission_batch import run_jobs
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, mission_scenario, run_mission
 from diagrams.results_report import write_report
@@ -229,6 +230,7 @@ def plot(rows: list[dict], out: Path) -> Path:
     return path
 
 
+@user_errors
 def main(argv=None) -> int:
     p = make_parser(__doc__, parents=[common(world=list(THESIS_TELEOP), worlds=True, seeds=[0],
                                              out=REQUIRED, quiet=True, jobs=2)])
@@ -244,6 +246,10 @@ def main(argv=None) -> int:
     p.add_argument("--report", type=Path,
                    help="also write the tables as stamped Markdown (docs/results/NAME.md)")
     args = p.parse_args(argv)
+    check_outputs(args)
+    if not args.summarize_only:
+        check_policy(args.policy, "maxq", "--policy")
+        check_worlds(args.world, robots=max(CONFIGS[c][0] for c in args.configs))
     many = len(args.seeds) > 1
     folders = {s: args.out / f"s{s}" if many else args.out for s in args.seeds}
     for folder in folders.values():

@@ -42,7 +42,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from diagrams.cli import REQUIRED, common, make_parser, positive_int
+from diagrams.cli import REQUIRED, common, make_parser, positive_int, user_errors
+from diagrams.preflight import check_outputs
 from diagrams.results_report import markdown_table, write_report
 from fileio import atomic_path, write_text
 from maxq.domains import taxi
@@ -171,6 +172,7 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--report", type=Path, default=None,
                         help="also write the per-method table as stamped Markdown here")
     args = parser.parse_args(argv)
+    check_outputs(args)
     args.argv = sys.argv[1:] if argv is None else list(argv)
     default = METHODS + ((RATE_1,) if args.stochastic else ())
     args.methods = [m for m in (args.methods or ",".join(default)).split(",") if m]
@@ -250,6 +252,7 @@ def _domain_name(args) -> str:
     return ("stochastic_" if args.stochastic else "") + ("fuel_taxi" if args.fuel else "taxi")
 
 
+@user_errors
 def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
     steps = args.steps or DEFAULT_STEPS[args.fuel]

@@ -41,7 +41,8 @@ import sys
 import time
 from pathlib import Path
 
-from diagrams.cli import common, make_parser, positive_float
+from diagrams.cli import common, make_parser, positive_float, user_errors
+from diagrams.preflight import check_outputs
 from diagrams.mission_runner import (DEFAULT_POLICY, load_mission_learner, plot_explored,
                                      time_to_coverage)
 from diagrams.rescue import resolve_world
@@ -130,8 +131,10 @@ def _run(simulator, teleop, *, max_sim_time: float, semi: bool) -> str:
     return "time limit"
 
 
+@user_errors
 def main(argv=None) -> dict:
     args = _parser().parse_args(argv)
+    check_outputs(args)
     try:
         scenario = build_scenario(args)
     except ValueError as e:
@@ -194,10 +197,10 @@ def main(argv=None) -> dict:
 
 def console(argv=None) -> int:
     """The ``usar-teleop`` entry point: :func:`main` (its metrics are in the files it wrote);
-    exit status 0."""
-    main(argv)
-    return 0
+    exit status 0, or 2 for a user error (:func:`diagrams.cli.user_errors`)."""
+    result = main(argv)
+    return result if isinstance(result, int) else 0
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    sys.exit(console(sys.argv[1:]))

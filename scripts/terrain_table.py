@@ -49,7 +49,8 @@ import numpy as np
 from diagrams.results_report import write_report
 from fileio import open_atomic, write_text
 from systems.kinematic_scan import KinematicScanRig
-from diagrams.cli import REQUIRED, common, make_parser
+from diagrams.cli import REQUIRED, common, make_parser, user_errors
+from diagrams.preflight import check_outputs
 from systems.terrain_categorizer import (
     CategorizerConfig,
     TerrainThresholds,
@@ -212,6 +213,7 @@ def _write_csv(path: Path, rows: list[dict], fields) -> None:
             w.writerow({k: (f"{v:.4f}" if isinstance(v, float) else v) for k, v in r.items()})
 
 
+@user_errors
 def main(argv=None) -> int:
     parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=[0])])
     parser.add_argument("--compare-fits", action="store_true",
@@ -219,6 +221,7 @@ def main(argv=None) -> int:
     parser.add_argument("--report", type=Path,
                         help="also write the table as stamped Markdown (docs/results/NAME.md)")
     args = parser.parse_args(argv)
+    check_outputs(args)
     args.out.mkdir(parents=True, exist_ok=True)
     per_seed = [measure(seed) for seed in args.seeds]
     rows = mean_rows(per_seed)

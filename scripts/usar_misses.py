@@ -10,11 +10,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from diagrams.cli import REQUIRED, common, make_parser, positive_int
+from diagrams.cli import REQUIRED, common, make_parser, positive_int, user_errors
+from diagrams.preflight import check_outputs
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.diagnosis import diagnose
 
 
+@user_errors
 def main(argv=None) -> int:
     p = make_parser(__doc__, parents=[common(
         seed=0, mode="semi-autonomous", out=REQUIRED,
@@ -22,6 +24,7 @@ def main(argv=None) -> int:
     p.add_argument("--policy", type=Path, required=True, help="MAXQ policy file")
     p.add_argument("--maps", type=positive_int, default=100, help="held-out random maps")
     args = p.parse_args(argv)
+    check_outputs(args)
     res = diagnose(args.policy, args.maps, args.seed, args.mode)
     args.out.mkdir(parents=True, exist_ok=True)
     E.write_json(args.out / "misses.json", res)

@@ -19,7 +19,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from diagrams.cli import common, make_parser
+from diagrams.cli import common, make_parser, user_errors
 from diagrams.gamebots import GamebotsRunner, MakeGamebotsDiagram
 from diagrams.scenario import load_scenario
 from systems.gamebots.replay import RecordingLink, ReplayLink, load_log
@@ -40,6 +40,7 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+@user_errors
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     scenario = load_scenario(scenario_text=f"{{random_seed: {int(args.seed)}}}")

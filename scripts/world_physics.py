@@ -34,7 +34,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 from tqdm import tqdm
 
-from diagrams.cli import REQUIRED, common, make_parser
+from diagrams.cli import REQUIRED, common, make_parser, user_errors
+from diagrams.preflight import check_outputs
 from fileio import write_text
 from models import MODELS_DIR, PACKAGE_XML
 from models.p3at import CHASSIS_HEIGHT
@@ -109,6 +110,7 @@ def summarize(char: str, seed: int, rows: np.ndarray, spec) -> dict:
             "went_over": int(max(pitch, roll) > OVER_DEG)}
 
 
+@user_errors
 def main(argv: list[str] | None = None) -> int:
     parser = make_parser(__doc__, parents=[common(out=REQUIRED, seeds=list(range(12)), quiet=True)])
     parser.add_argument("--kinds", default=KINDS, help="cell characters to drive onto")
@@ -116,6 +118,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=6.0, help="drive time (s)")
     parser.add_argument("--effort", type=float, help="override the wheel effort limit (N m)")
     args = parser.parse_args(argv)
+    check_outputs(args)
     bad = sorted(set(args.kinds) - set(KINDS))
     if bad:
         parser.error(f"unknown cell kind(s) {bad}; expected characters of {KINDS!r}")

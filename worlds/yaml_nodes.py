@@ -1,4 +1,4 @@
-"""YAML for user files without alias bombs: composed to nodes (with file positions), aliases refused.
+"""YAML for user files without alias bombs: nodes with their file positions, aliases refused.
 
 A YAML alias (``*name``) repeats an anchored node; nested aliases grow exponentially when a
 loader expands them (a "billion laughs" document of a few hundred bytes fills any memory), and
