@@ -144,6 +144,16 @@ def positive_float(text: str) -> float:
     return _number(text, float, lambda x: math.isfinite(x) and x > 0, "a finite number > 0")
 
 
+def non_negative_float(text: str) -> float:
+    """A finite number >= 0 (a rate, a time where 0 means "no limit")."""
+    return _number(text, float, lambda x: math.isfinite(x) and x >= 0, "a finite number >= 0")
+
+
+def port_number(text: str) -> int:
+    """A TCP port: an integer 0..65535 (0: any free port)."""
+    return _number(text, int, lambda n: 0 <= n <= 65535, "a TCP port (expected 0..65535)")
+
+
 def finite_float(text: str) -> float:
     """Any finite number (``nan`` and ``inf`` refused)."""
     return _number(text, float, math.isfinite, "a finite number")
@@ -233,5 +243,5 @@ def make_parser(doc: str, *, parents=()) -> argparse.ArgumentParser:
 
 
 __all__ = ["MODES", "REQUIRED", "common", "debugging", "finite_float", "make_parser", "plain",
-           "positive_float", "positive_int", "probability", "seed_items", "team_size",
+           "non_negative_float", "port_number", "positive_float", "positive_int", "probability", "seed_items", "team_size",
            "user_errors", "world_name"]

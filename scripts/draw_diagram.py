@@ -78,7 +78,8 @@ def build(args):
     """The diagram the command line asks for, and its Graphviz options: the nested diagram that
     feeds the others and is fed back (``rescue`` in the mission, ``mission`` in the teleop) is
     split into its inputs and its outputs, so the graph reads left to right without loops."""
-    scenario = load_scenario(scenario_name=args.scenario, scenario_text=args.scenario_text)
+    scenario = load_scenario(scenario_name=args.scenario, scenario_text=args.scenario_text,
+                             text_source="--scenario-text")
     if args.mission:
         robots = len(scenario.robots) or 1
         options = MissionOptions(

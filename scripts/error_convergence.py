@@ -308,7 +308,8 @@ def main(argv=None) -> int:
                         help="also write the summary as stamped Markdown (docs/results/NAME.md)")
     args = parser.parse_args(argv)
     check_outputs(args)
-    base = load_scenario(scenario_name=args.scenario, scenario_text=args.scenario_text)
+    base = load_scenario(scenario_name=args.scenario, scenario_text=args.scenario_text,
+                         text_source="--scenario-text")
     if not args.speeds:
         s = experiment(base, args.out, progress=not args.quiet)
         print_summary(s)

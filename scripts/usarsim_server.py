@@ -19,7 +19,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from diagrams.cli import common, make_parser, user_errors
+from diagrams.cli import (common, make_parser, non_negative_float, port_number, team_size,
+                          user_errors)
+from diagrams.preflight import writable_file
+from fileio import UserError
 from diagrams.gamebots import GamebotsRunner, MakeGamebotsDiagram
 from diagrams.scenario import load_scenario
 from systems.gamebots.replay import RecordingLink, ReplayLink, load_log
@@ -28,11 +31,11 @@ from systems.gamebots.server import GamebotsListener
 
 def _parser() -> argparse.ArgumentParser:
     p = make_parser(__doc__, parents=[common(world="world3", seed=0)])
-    p.add_argument("--port", type=int, default=3000, help="TCP port on 127.0.0.1")
-    p.add_argument("--rate", type=float, default=1.0,
+    p.add_argument("--port", type=port_number, default=3000, help="TCP port on 127.0.0.1")
+    p.add_argument("--rate", type=non_negative_float, default=1.0,
                    help="target real-time rate (1 = wall clock, 0 = as fast as possible)")
-    p.add_argument("--pool", type=int, default=4, help="P3ATs available to INIT (1..9)")
-    p.add_argument("--max-sim-time", type=float, default=0.0,
+    p.add_argument("--pool", type=team_size, default=4, help="P3ATs available to INIT (1..9)")
+    p.add_argument("--max-sim-time", type=non_negative_float, default=0.0,
                    help="stop after this many simulated seconds (0 = until Ctrl-C)")
     p.add_argument("--meshcat", action="store_true", help="draw the robots in Meshcat")
     p.add_argument("--record", type=Path, help="write the received events (JSON lines) here")
@@ -43,6 +46,10 @@ def _parser() -> argparse.ArgumentParser:
 @user_errors
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    if args.replay is not None and not args.replay.is_file():
+        raise UserError("--replay", f"{args.replay}: no such session log")
+    if args.record is not None:
+        writable_file(args.record, "--record")
     scenario = load_scenario(scenario_text=f"{{random_seed: {int(args.seed)}}}")
     if args.replay is not None:
         link = ReplayLink(load_log(args.replay))
