@@ -64,6 +64,8 @@ def writable_file(path: str | os.PathLike, flag: str) -> Path:
     path = Path(path)
     if path.is_dir():
         raise UserError(flag, f"{path} is a folder; expected a file name")
+    if path.parent.exists() and not path.parent.is_dir():
+        raise UserError(flag, f"cannot write {path}: {path.parent} is a file, not a folder")
     writable_dir(path.parent, flag)
     return path
 

@@ -40,6 +40,8 @@ def resolve_world(world: str) -> Path | str:
     for candidate in (Path(world), REPO_DIR / world, WORLDS_DIR / f"{world}.yaml"):
         if candidate.suffix in (".yaml", ".yml") and candidate.is_file():
             return candidate
+        if candidate.is_dir() and candidate.suffix in (".yaml", ".yml"):
+            raise UserError(str(candidate), "is a folder; expected a world-spec file")
     in_dir = sorted(p.stem for p in WORLDS_DIR.glob("*.yaml"))
     raise UserError("Scenario.world", f"unknown world {world!r}; expected one of "
                      f"{', '.join(in_dir) or ', '.join(NAMED_WORLDS)} or the path of a world-spec "

@@ -203,7 +203,8 @@ def load_scenario(*, filename: Optional[str | os.PathLike] = None,
     if scenario_name is not None or filename is not None:
         path = Path(filename) if filename is not None else SCENARIOS_FILE
         if not path.is_file():
-            raise UserError(str(path), "no such scenario file")
+            raise UserError(str(path), "is a folder; expected a scenario file" if path.is_dir()
+                            else "no such scenario file")
         text = read_user_text(path)
         if scenario_name is not None:
             names = _top_level_keys(text, str(path))
