@@ -398,13 +398,13 @@ def main(argv=None) -> int:
     if not args.summarize_only:
         check_policy(args.policy, "maxq", "--policy")
     worlds = {"structured": args.worlds_structured, "unstructured": args.worlds_unstructured}
-    for kind, names in worlds.items():
-        check_worlds(names, robots=max(c.robots for c in CONFIGS if c.kind == kind),
-                     flag=f"--worlds-{kind}")
     # Unstructured first, one robot before the team: a run cut short has whole claim pairs
     # (semi vs autonomous, then team vs one robot) rather than unmatched rows.
     chosen = sorted((BY_NAME[n] for n in args.configs),
                     key=lambda c: (c.kind != "unstructured", c.robots))
+    for kind, names in worlds.items() if not args.summarize_only else ():
+        check_worlds(names, robots=max([c.robots for c in chosen if c.kind == kind] or [1]),
+                     flag=f"--worlds-{kind}")
     jobs = [(c.name, w, s, args.policy, args.max_sim_time, args.out)
             for c in chosen for w in worlds[c.kind] for s in args.seeds]
     settings = {"seeds": args.seeds, "max_sim_time_s": args.max_sim_time,

@@ -223,8 +223,7 @@ def test_main_runs_real_tiny_missions(ex, tmp_path, capsys, monkeypatch):
 def test_main_rejects_bad_arguments(ex, tmp_path):
     with pytest.raises(SystemExit):
         ex.main(["--out", str(tmp_path), "--seeds", "3-1"])
-    with pytest.raises(SystemExit):
-        ex.main(["--out", str(tmp_path), "--policy", str(tmp_path / "missing.npz")])
+    assert ex.main(["--out", str(tmp_path), "--policy", str(tmp_path / "missing.npz")]) == 2
     with pytest.raises(SystemExit):
         ex.main(["--out", str(tmp_path), "--configs", "2-auto"])
 
