@@ -24,9 +24,10 @@ import json
 import sys
 from pathlib import Path
 
-from diagrams.cli import REQUIRED, common, make_parser, positive_float
+from diagrams.cli import REQUIRED, common, make_parser, positive_float, user_errors
 from diagrams.mission_batch import run_jobs
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, mission_scenario, run_mission
+from diagrams.preflight import check_policy, writable_dir, writable_file
 from diagrams.results_report import write_report
 from fileio import write_text
 from systems.fault_config import FAULT_KINDS, parse_fault
@@ -145,6 +146,7 @@ def report_body(rows: list[dict], args) -> str:
     return "\n".join(lines)
 
 
+@user_errors
 def main(argv=None) -> int:
     p = make_parser(__doc__, parents=[common(world=["world3", "world4"], worlds=True,
                                              robots=[1, 3], teams=True, seed=0, out=REQUIRED,
@@ -162,7 +164,10 @@ def main(argv=None) -> int:
     p.add_argument("--report", type=Path,
                    help="also write the table as stamped Markdown (docs/results/NAME.md)")
     args = p.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
+    writable_dir(args.out, "--out")
+    if args.report is not None:
+        writable_file(args.report, "--report")
+    check_policy(args.policy, "maxq", "--policy")
     jobs = [(w, k, kind, fault_text(kind, args.fault_time, args.fault_duration)
              if kind != NONE else "", args.seed, args.max_sim_time, args.policy, args.out)
             for w in args.world for k in args.robots for kind in (NONE, *args.faults)]

@@ -47,6 +47,8 @@ import dataclasses
 import math
 from typing import Optional
 
+from fileio import UserError
+
 FAULT_KINDS = ("flip", "motor_dead", "motor_weak", "scanner_blind", "scanner_noisy",
                "victim_blind", "victim_noisy", "ins_drift", "comms_drop", "kill")
 FAULT_TRIGGERS = ("time", "scan", "primitive", "rubble")
@@ -114,7 +116,7 @@ class FaultConfig:
         """Raises ValueError naming ``where`` (e.g. ``Scenario.faults[0]``) and the field;
         ``robots``: the scenario's robot numbers, which ``robot`` must be one of."""
         def bad(msg):
-            raise ValueError(f"{where}: {msg}")
+            raise UserError(where, f"{msg}")
 
         if self.kind not in FAULT_KINDS:
             bad(f"kind {self.kind!r} is unknown; expected one of {', '.join(FAULT_KINDS)}")
@@ -153,7 +155,7 @@ def _number(key: str, text: str, kind: type, where: str):
         return kind(text)
     except ValueError:
         what = "an integer" if kind is int else "a number"
-        raise ValueError(f"{where}: {key}={text!r} is not {what}") from None
+        raise UserError(where, f"{key}={text!r} is not {what}") from None
 
 
 def parse_fault(text: str, robots=None, where: str = "--fault") -> FaultConfig:
@@ -165,13 +167,13 @@ def parse_fault(text: str, robots=None, where: str = "--fault") -> FaultConfig:
     for item in text.split():
         key, sep, raw = item.partition("=")
         if not sep or not raw:
-            raise ValueError(f"{where}: {item!r} is not key=value (e.g. robot=1 kind=flip at=30)")
+            raise UserError(where, f"{item!r} is not key=value (e.g. robot=1 kind=flip at=30)")
         if key not in _TEXT_KEYS:
-            raise ValueError(f"{where}: unknown key {key!r}; expected one of "
+            raise UserError(where, f"unknown key {key!r}; expected one of "
                              f"{', '.join(k for k in _TEXT_KEYS if k not in _ALIASES)}")
         name = _TEXT_KEYS[key]
         if name in fields:
-            raise ValueError(f"{where}: {key} is given twice")
+            raise UserError(where, f"{key} is given twice")
         if name in ("robot", "n"):
             fields[name] = _number(key, raw, int, where)
         elif name in ("at", "duration", "value"):
@@ -179,7 +181,7 @@ def parse_fault(text: str, robots=None, where: str = "--fault") -> FaultConfig:
         else:
             fields[name] = raw
     if "kind" not in fields:
-        raise ValueError(f"{where}: kind=... is missing; expected one of {', '.join(FAULT_KINDS)}")
+        raise UserError(where, f"kind=... is missing; expected one of {', '.join(FAULT_KINDS)}")
     if "at" in fields and "trigger" not in fields:
         fields["trigger"] = "time"
     fault = FaultConfig(**fields)
