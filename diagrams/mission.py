@@ -48,7 +48,7 @@ class MissionDiagram:
     """What :func:`MakeMissionDiagram` built."""
 
     diagram: Diagram
-    rescue: RescueDiagram
+    rescue: RescueDiagram  # or a diagrams.socket_rescue.SocketRescueDiagram
     frontier_map: FrontierMap
     monitor: MissionMonitor
     visualizer: MapVisualizer | None = None
@@ -83,7 +83,7 @@ class MissionDiagram:
 
 
 def MakeMissionDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
-                       learner=None) -> MissionDiagram:
+                       learner=None, rescue=None) -> MissionDiagram:
     """Builds the mission diagram of ``scenario`` (which is not modified; its ``senses`` is
     turned on in a copy). With ``scenario.meshcat`` (a localhost Meshcat is made when none is
     given) or a given ``meshcat``, the robots and the team map are drawn in it
@@ -94,12 +94,21 @@ def MakeMissionDiagram(*, scenario: Scenario, meshcat: Meshcat | None = None,
     scripted :class:`~systems.human_operator.HumanOperator` serves its Human Control requests,
     otherwise each robot's ``robotK.operator_command`` and ``robotK.operator_status`` inputs are
     exported (fix them to [0, 0] for no operator, or connect a person's
-    :class:`~systems.teleop.MeshcatTeleop`)."""
+    :class:`~systems.teleop.MeshcatTeleop`).
+
+    ``rescue``: a prebuilt diagram with the rescue diagram's robot ports instead of
+    :func:`diagrams.rescue.MakeRescueDiagram` (a
+    :class:`diagrams.socket_rescue.SocketRescueDiagram`, whose plant is in a Gamebots server's
+    process: no Meshcat then, and its own ``collision_labels()``)."""
     draw = scenario.meshcat or meshcat is not None
+    if rescue is not None and draw:
+        raise ValueError("MakeMissionDiagram: a prebuilt rescue diagram is not drawn (no "
+                         "Meshcat with rescue=)")
     scenario = dataclasses.replace(scenario, senses=True, meshcat=draw)
     if draw and meshcat is None:
         meshcat = LocalMeshcat()
-    rescue = MakeRescueDiagram(scenario=scenario, meshcat=meshcat)
+    if rescue is None:
+        rescue = MakeRescueDiagram(scenario=scenario, meshcat=meshcat)
     builder = DiagramBuilder()
     inner = builder.AddNamedSystem("rescue", rescue.diagram)
     commanded = set()
@@ -132,8 +141,10 @@ def _add_map_and_monitor(builder, inner, rescue, scenario, *, export_victim_tags
     fmap = builder.AddNamedSystem("frontier_map", FrontierMap(
         names, starts, cell_size=spec.cell_size, num_rows=spec.height,
         config=scenario.frontier_map))
+    labels = collision_labels(rescue) if rescue.scene_graph is not None else \
+        rescue.collision_labels()
     mon = builder.AddNamedSystem("mission_monitor", MissionMonitor(
-        spec, names, collision_labels(rescue), config=scenario.monitor))
+        spec, names, labels, config=scenario.monitor))
     builder.Connect(inner.GetOutputPort("contact_results"), mon.GetInputPort("contact_results"))
     builder.Connect(fmap.GetOutputPort("team_map"), mon.GetInputPort("team_map"))
     builder.Connect(fmap.GetOutputPort("victim_tags"), mon.GetInputPort("victim_tags"))

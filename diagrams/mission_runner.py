@@ -174,16 +174,34 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
         learner = mission_policy(options.method, options.policy,
                                  num_robots=len(scenario.robots), mode=mode)
     mission = MakeMissionDiagram(scenario=scenario, learner=learner)
+    simulator = mission_simulator(mission, scenario)
+    if options.html is not None:
+        mission.meshcat.StartRecording(set_visualizations_while_recording=False)
+    wall, finished = _advance(mission, simulator, limit, options.progress)
+    return finish_mission(mission, simulator, options, wall=wall, finished=finished)
+
+
+def mission_simulator(mission, scenario: Scenario):
+    """The Simulator of a mission diagram (:func:`diagrams.rescue.MakeSimulator`), with every
+    robot's operator inputs fixed to "no operator" when the scenario has no scripted one."""
     simulator = MakeSimulator(rescue=mission, scenario=scenario)
     context = simulator.get_mutable_context()
     if scenario.operator is None:
         for name in mission.robots:
             for signal in ("operator_command", "operator_status"):
                 mission.diagram.GetInputPort(f"{name}.{signal}").FixValue(context, [0.0, 0.0])
-    meshcat = mission.meshcat
-    if options.html is not None:
-        meshcat.StartRecording(set_visualizations_while_recording=False)
-    wall, finished = _advance(mission, simulator, limit, options.progress)
+    return simulator
+
+
+def finish_mission(mission, simulator, options: MissionOptions, *, wall: float,
+                   finished: bool) -> MissionResult:
+    """The end of a mission run: one more monitor poll, then the metrics, and the files of
+    ``options.out`` (and ``options.html``) written as :func:`run_mission` writes them. For a
+    caller that advanced ``mission``'s ``simulator`` itself (the Gamebots client,
+    :mod:`diagrams.socket_client`); ``wall``: the wall time it took (s), ``finished``: whether
+    ``mission_done`` came before the time limit."""
+    scenario, context = options.scenario, simulator.get_mutable_context()
+    mode, meshcat = scenario.control_mode, mission.meshcat
     # One more monitor poll so the metrics see the final map.
     simulator.AdvanceTo(context.get_time() + mission.monitor.config.period)
     metrics, series = _metrics(mission, context, options, wall=wall, finished=finished)
@@ -303,5 +321,5 @@ def plot_explored(series: dict, path: Path, *, title: str = "") -> Path:
 
 __all__ = ["COVERAGE_MARKS", "DEFAULT_FLAT_POLICY", "DEFAULT_POLICY", "DEFAULT_SCENARIO",
            "METHODS", "MissionOptions", "MissionResult", "default_mission_scenario",
-           "load_mission_learner", "mission_policy", "mission_scenario", "plot_explored",
-           "run_mission", "time_to_coverage"]
+           "finish_mission", "load_mission_learner", "mission_policy", "mission_scenario",
+           "mission_simulator", "plot_explored", "run_mission", "time_to_coverage"]

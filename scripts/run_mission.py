@@ -34,9 +34,10 @@ PRINTED = ("explored_fraction", "victims_found", "victims_total", "false_tags", 
 GIVEN = argparse.SUPPRESS  # a scenario shorthand: overrides the scenario only when given
 
 
-def parser() -> argparse.ArgumentParser:
-    """The command line: a scenario (file and name, YAML overrides) and its shorthand flags."""
-    p = make_parser(__doc__, parents=[common(world=GIVEN, robots=GIVEN, mode=GIVEN, seed=GIVEN,
+def parser(doc: str = __doc__) -> argparse.ArgumentParser:
+    """The command line: a scenario (file and name, YAML overrides) and its shorthand flags
+    (``doc``: the description, for a script that extends this command line)."""
+    p = make_parser(doc, parents=[common(world=GIVEN, robots=GIVEN, mode=GIVEN, seed=GIVEN,
                                              out=Path("out/mission"), quiet=True)])
     p.epilog = ("--world, --robots, --heading, --mode, --seed, --max-sim-time, --no-learn and "
                 "--meshcat are shorthand for fields of the scenario: given, they override it.")

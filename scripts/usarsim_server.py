@@ -4,6 +4,8 @@
     python scripts/usarsim_server.py --world world3 --port 3001 --rate 4 --meshcat
     python scripts/usarsim_server.py --world world3 --record out/session.jsonl
     python scripts/usarsim_server.py --world world3 --replay out/session.jsonl --rate 0
+    python scripts/usarsim_server.py --world world3 --lockstep 1 --rate 0 --pump-period 0.02 \
+        --sensor-period 0.04 --ins-period 0.02      # what scripts/usarsim_maxq_client.py needs
 
 Builds :func:`diagrams.gamebots.MakeGamebotsDiagram` (the world, a pool of ``--pool`` P3ATs
 parked off the world, their sensors, the :class:`systems.gamebots.system.GamebotsServer`),
@@ -12,18 +14,25 @@ real-time factor; 0 runs as fast as possible) until Ctrl-C or ``--max-sim-time``
 connects, reads the ``NFO`` greeting, sends ``INIT {ClassName USARBot.P3AT} {Start Start1}`` and
 ``DRIVE {Left l} {Right r}``; see ``docs/usarsim_protocol.md``. ``--record`` writes every
 received event with its simulated time; ``--replay`` runs such a log instead of the socket (and
-prints what the server sent), giving the same trajectories.
+prints what the server sent), giving the same trajectories. ``--lockstep N`` (our protocol
+extension, ``docs/usarsim_protocol.md``) waits for N clients to opt in with ``SYNC`` and then
+advances only as fast as they answer its ``SYNC`` at every pump: a reproducible session.
+``--pump-period`` and the ``--*-period`` flags set how often commands are read and sensor
+messages sent (simulated seconds; USARSim's ``ScanInterval`` of each sensor).
 """
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
 from diagrams.cli import common, make_parser
 from diagrams.gamebots import GamebotsRunner, MakeGamebotsDiagram
 from diagrams.scenario import load_scenario
+from systems.gamebots.lockstep import LockstepLink
 from systems.gamebots.replay import RecordingLink, ReplayLink, load_log
 from systems.gamebots.server import GamebotsListener
+from systems.gamebots.system import GamebotsConfig
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -37,7 +46,23 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--meshcat", action="store_true", help="draw the robots in Meshcat")
     p.add_argument("--record", type=Path, help="write the received events (JSON lines) here")
     p.add_argument("--replay", type=Path, help="replay a recorded log instead of listening")
+    p.add_argument("--lockstep", type=int, default=0, metavar="N",
+                   help="wait for N clients to opt in with SYNC, then step only as they answer "
+                        "(0 = off)")
+    defaults = GamebotsConfig()
+    for flag, field in (("--pump-period", "pump_period"), ("--ins-period", "ins_period"),
+                        ("--ground-truth-period", "ground_truth_period"),
+                        ("--sensor-period", "range_scanner_period"),
+                        ("--victim-period", "victim_sensor_period"),
+                        ("--status-period", "status_period")):
+        p.add_argument(flag, dest=field, type=float, default=getattr(defaults, field),
+                       help=f"simulated s (default {getattr(defaults, field):g})")
     return p
+
+
+def _config(args) -> GamebotsConfig:
+    return GamebotsConfig(**{f.name: getattr(args, f.name)
+                             for f in dataclasses.fields(GamebotsConfig)})
 
 
 def main(argv=None) -> int:
@@ -52,12 +77,15 @@ def main(argv=None) -> int:
             print(f"usarsim_server.py: error: cannot listen on 127.0.0.1:{args.port}: {e}",
                   file=sys.stderr)
             return 2
+        if args.lockstep > 0:
+            link = LockstepLink(link, first_clients=args.lockstep)
         if args.record is not None:
             args.record.parent.mkdir(parents=True, exist_ok=True)
             link = RecordingLink(link, args.record)
     try:
         gamebots = MakeGamebotsDiagram(world=args.world, link=link, pool_size=args.pool,
-                                       scenario=scenario, use_meshcat=args.meshcat)
+                                       scenario=scenario, config=_config(args),
+                                       use_meshcat=args.meshcat)
     except ValueError as e:
         link.close()
         print(f"usarsim_server.py: error: {e}", file=sys.stderr)

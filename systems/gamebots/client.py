@@ -37,14 +37,18 @@ class GamebotsClient:
     Args:
         address: (host, port) of the server.
         timeout: the connect timeout (in s).
+        keep_lines: keep every received line in :attr:`lines` (a long-running client that
+            only reads :meth:`receive`'s return value turns it off).
     """
 
-    def __init__(self, address, *, timeout: float = 5.0):
+    def __init__(self, address, *, timeout: float = 5.0, keep_lines: bool = True):
         self._sock = socket.create_connection(address, timeout=timeout)
         self._sock.setblocking(False)
         no_delay(self._sock)
         self._buffer = b""
-        self.lines: list[str] = []  # every complete line received, in order
+        self._keep = bool(keep_lines)
+        self.lines: list[str] = []  # every complete line received, in order (keep_lines)
+        self.closed = False  # the server closed the connection (seen by receive)
 
     def send(self, line: str) -> None:
         """Sends ``line`` followed by CRLF (or raw bytes as given)."""
@@ -76,12 +80,17 @@ class GamebotsClient:
                 chunk = self._sock.recv(65536)
             except (BlockingIOError, InterruptedError):
                 break
+            except OSError:
+                self.closed = True
+                break
             if not chunk:
+                self.closed = True  # the server closed the connection
                 break
             self._buffer += chunk
         *complete, self._buffer = self._buffer.split(b"\r\n")
         lines = [c.decode("utf-8") for c in complete]
-        self.lines.extend(lines)
+        if self._keep:
+            self.lines.extend(lines)
         return lines
 
     def messages(self, kind: str, type_: str | None = None) -> list[dict]:
@@ -92,6 +101,10 @@ class GamebotsClient:
             if k == kind and (type_ is None or values.get("Type") == type_):
                 out.append(values)
         return out
+
+    def fileno(self) -> int:
+        """The socket's descriptor (so that ``select`` takes a client)."""
+        return self._sock.fileno()
 
     def close(self) -> None:
         self._sock.close()

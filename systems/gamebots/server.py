@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import errno
 import ipaddress
+import select
 import socket
 
 from systems.gamebots.tcp import no_delay, unacknowledged
@@ -182,6 +183,13 @@ class GamebotsListener:
             del c.outbox[:n]
         if len(c.outbox) > self._max_out:
             self._pending.append(self._drop(client, "not reading: output bound exceeded"))
+
+    def wait_readable(self, timeout: float) -> None:
+        """Blocks until a connection or client input is waiting, or ``timeout`` seconds of
+        wall clock have passed (for a caller that waits on the clients, such as
+        :class:`systems.gamebots.lockstep.LockstepLink`)."""
+        socks = [self._sock] + [c.sock for c in self._clients.values()]
+        select.select(socks, [], [], max(0.0, timeout))
 
     def undelivered(self) -> int:
         """The bytes sent to the connected clients that are not in their sockets yet: queued
