@@ -99,11 +99,12 @@ class SocketMissionClient:
         if self._lockstep:
             for conn in self._conns.values():
                 conn.send(f"{SYNC} {{Time 0}}")
-        return self._read_step()
+        return self._read_step(replies=2)
 
-    def _read_step(self) -> dict:
+    def _read_step(self, replies: int = 0) -> dict:
         """Every robot's lines of the next server step: up to its ``SYNC`` (lockstep), or
-        whatever has arrived once some has (else). Sets the step's server time."""
+        whatever has arrived once some has (else), and at least ``replies`` GEO or ERR
+        answers on each connection. Sets the step's server time."""
         lines = {name: [] for name in self._names}
         waiting = set(self._names)
         deadline = time.monotonic() + self._timeout
@@ -116,7 +117,9 @@ class SocketMissionClient:
                 for line in self._conns[name].receive():
                     lines[name].append(line)
                     self._take_time(line, name, waiting)
-            if not self._lockstep and any(lines.values()):
+            answered = all(sum(line.startswith(("GEO", "ERR")) for line in got) >= replies
+                           for got in lines.values())  # lockstep: they precede the SYNC
+            if not self._lockstep and answered and any(lines.values()):
                 break
             closed = [name for name, conn in self._conns.items() if conn.closed]
             if closed:

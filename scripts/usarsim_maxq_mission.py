@@ -15,7 +15,8 @@ Runs the same mission twice and writes both ``metrics.json`` side by side in a t
 
 ``--report FILE.md`` writes the table (simulated numbers only: no wall time) as stamped Markdown
 (:mod:`diagrams.results_report`). ``--max-sim-time`` shortens both missions (the scenario's
-1500 s by default; both end when the executive's mission is done).
+1500 s by default; both end when the executive's mission is done). ``--summarize-only``
+rebuilds the table from the two ``metrics.json`` already under ``--out``, running nothing.
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -60,9 +60,10 @@ def start_server(world: str, *, seed: int, robots: int, extra=()) -> tuple:
 
 
 def stop_server(proc, timeout: float = 60.0) -> int:
-    """Stops a server process (Ctrl-C, then kill); returns its exit code."""
+    """Stops a server process (SIGTERM, its orderly stop; then kill); returns its exit
+    code."""
     if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
+        proc.terminate()
         try:
             proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
@@ -112,10 +113,12 @@ def _executive_totals(metrics: dict) -> dict:
 def _row_values(m: dict) -> list:
     t = _executive_totals(m)
     cover = m.get("time_to_coverage_s", {})
+    full = cover.get("1")
+    if full is None and m["explored_fraction"] >= 1.0 - 1e-9:
+        full = f"<= {m['sim_time_s']:.1f}"  # reached after the last 1 s sample of the series
     return [f"{100 * m['explored_fraction']:.1f}", f"{m['victims_found']}/{m['victims_total']}",
-            m["false_tags"], f"{m['sim_time_s']:.1f}", m["finished"], cover.get("0.9"),
-            cover.get("1"), t["decisions"], t["primitives"], t["scans"], m["incapacitations"],
-            m["collisions"]]
+            m["false_tags"], f"{m['sim_time_s']:.1f}", m["finished"], cover.get("0.9"), full,
+            t["decisions"], t["primitives"], t["scans"], m["incapacitations"], m["collisions"]]
 
 
 HEADER = ("mission", "explored %", "victims", "false tags", "mission time (s)", "finished",
@@ -128,19 +131,31 @@ def report_markdown(in_diagram: dict, socket: dict, *, world: str, seed: int,
     """The report body: the two missions' metrics in one table, and what differs and why."""
     table = markdown_table(HEADER, [["in-diagram", *_row_values(in_diagram)],
                                     ["over the socket", *_row_values(socket)]])
+    a, b = _executive_totals(in_diagram), _executive_totals(socket)
+    delta = socket["sim_time_s"] - in_diagram["sim_time_s"]
     return f"""{world}, {robots} robot(s), seed {seed}, the shipped MAXQ policy learning online.
 
 {table}
 
-The socket mission's server (`scripts/usarsim_server.py --lockstep {robots} --rate 0
-{' '.join(SERVER_RATES)}`) runs the plant and the sensors; the client process runs the
-executive, the FrontierMap, the move controllers, the scan assemblers and the categorizers on
-its INS, RangeScanner and VictSensor messages (GroundTruth only for the metrics) and answers
-with DRIVE. In lockstep the same command gives the same numbers. Why they may differ from the
-in-diagram mission:
+Over the socket minus in the diagram: {delta:+.1f} s of mission time,
+{b['decisions'] - a['decisions']:+d} decisions, {b['primitives'] - a['primitives']:+d} primitives,
+{b['scans'] - a['scans']:+d} scans.
+A time to 100 % of "<= t" was reached after the last sample of the 1 s time series, by the
+mission's end t.
+
+The socket mission's server runs the plant and the sensors:
+
+    python scripts/usarsim_server.py --world {world} --seed {seed} --lockstep {robots} --rate 0 \\
+        {' '.join(SERVER_RATES)}
+
+and the client process (`scripts/usarsim_maxq_client.py`) runs the executive, the FrontierMap,
+the move controllers, the scan assemblers and the categorizers on its INS, RangeScanner and
+VictSensor messages (GroundTruth only for the metrics) and answers with DRIVE. In lockstep the
+same command gives the same numbers. Why they differ from the in-diagram mission:
 
 - **collisions**: no contact reaches the wire (USARSim's Touch sensor is not served), so the
-  client counts none; the robots touch walls as they do in the diagram.
+  client counts none; the robots still touch walls in the server's plant (the in-diagram count
+  is the one to read).
 - **noise streams**: the server's INS restarts at the spawn pose (at its first pump after the
   INIT, 0.02 s) and its scanners and victim sensor render on the server's schedule (every
   0.04 s and 1 s while the robot is in the world, not only during sweeps), so their noise draws
@@ -163,6 +178,8 @@ def _parser():
     p.add_argument("--policy", type=Path, default=DEFAULT_POLICY, help="MAXQ policy file")
     p.add_argument("--report", type=Path, metavar="FILE.md",
                    help="also write the table as stamped Markdown")
+    p.add_argument("--summarize-only", action="store_true",
+                   help="rebuild the table from the missions under --out, running nothing")
     return p
 
 
@@ -171,13 +188,14 @@ def main(argv=None) -> int:
     out = Path(args.out)
     scenario = mission_scenario(world=args.world, robots=args.robots, seed=args.seed,
                                 max_sim_time=args.max_sim_time)
-    run_mission(MissionOptions(scenario=scenario, policy=args.policy, out=out / "in_diagram",
-                               progress=not args.quiet))
-    socket = socket_mission(out / "socket", world=args.world, seed=args.seed,
-                            robots=args.robots, max_sim_time=args.max_sim_time,
-                            policy=args.policy)
-    body = report_markdown(json.loads((out / "in_diagram" / "metrics.json").read_text()),
-                           socket, world=args.world, seed=args.seed, robots=args.robots)
+    if not args.summarize_only:
+        run_mission(MissionOptions(scenario=scenario, policy=args.policy,
+                                   out=out / "in_diagram", progress=not args.quiet))
+        socket_mission(out / "socket", world=args.world, seed=args.seed, robots=args.robots,
+                       max_sim_time=args.max_sim_time, policy=args.policy)
+    metrics = [json.loads((out / part / "metrics.json").read_text())
+               for part in ("in_diagram", "socket")]
+    body = report_markdown(*metrics, world=args.world, seed=args.seed, robots=args.robots)
     print(body)
     if args.report is not None:
         write_report(args.report, title="The MAXQ mission over the Gamebots socket beside the "

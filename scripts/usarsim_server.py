@@ -10,8 +10,8 @@
 Builds :func:`diagrams.gamebots.MakeGamebotsDiagram` (the world, a pool of ``--pool`` P3ATs
 parked off the world, their sensors, the :class:`systems.gamebots.system.GamebotsServer`),
 listens on 127.0.0.1 only and prints the address, then runs in real time (``--rate`` is the
-real-time factor; 0 runs as fast as possible) until Ctrl-C or ``--max-sim-time``. A client
-connects, reads the ``NFO`` greeting, sends ``INIT {ClassName USARBot.P3AT} {Start Start1}`` and
+real-time factor; 0 runs as fast as possible) until Ctrl-C, SIGTERM or ``--max-sim-time``. A
+client connects, reads the ``NFO`` greeting, sends ``INIT {ClassName USARBot.P3AT} {Start Start1}`` and
 ``DRIVE {Left l} {Right r}``; see ``docs/usarsim_protocol.md``. ``--record`` writes every
 received event with its simulated time; ``--replay`` runs such a log instead of the socket (and
 prints what the server sent), giving the same trajectories. ``--lockstep N`` (our protocol
@@ -23,6 +23,7 @@ messages sent (simulated seconds; USARSim's ``ScanInterval`` of each sensor).
 
 import argparse
 import dataclasses
+import signal
 import sys
 from pathlib import Path
 
@@ -65,6 +66,10 @@ def _config(args) -> GamebotsConfig:
                              for f in dataclasses.fields(GamebotsConfig)})
 
 
+def _stop(signum, frame):
+    raise KeyboardInterrupt  # SIGTERM stops the server as Ctrl-C does
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     scenario = load_scenario(scenario_text=f"{{random_seed: {int(args.seed)}}}")
@@ -100,6 +105,7 @@ def main(argv=None) -> int:
         print(f"Meshcat: {gamebots.meshcat.web_url()}", flush=True)
     limit = args.max_sim_time if args.max_sim_time > 0 else float("inf")
     stop = (lambda: link.done) if args.replay is not None and limit == float("inf") else None
+    signal.signal(signal.SIGTERM, _stop)
     try:
         while runner.context.get_time() < limit and not (stop is not None and stop()):
             runner.step()
