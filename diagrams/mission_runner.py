@@ -14,7 +14,11 @@ and writes the results into ``options.out``:
 * with ``html``, a self-contained Meshcat replay (``StartRecording`` / ``PublishRecording`` /
   ``StaticHtml``) that opens in a browser without a server.
 
-A run that hits the time limit still writes everything (``"finished": false``). A scenario
+These files are one output set (:mod:`fileio.output_set`, ``docs/decisions/output-sets.md``):
+a run killed at any moment leaves ``out`` holding the previous run's files or this run's, never
+some of each, and a file that cannot be written (a figure, an html path) is reported in
+``MissionResult.failures`` while the others are written. A run that hits the time limit still
+writes everything (``"finished": false``). A scenario
 comes from ``diagrams/scenarios.yaml`` (:func:`diagrams.scenario.load_scenario`) or from the
 command-line shorthand of :func:`mission_scenario`::
 
@@ -24,6 +28,7 @@ command-line shorthand of :func:`mission_scenario`::
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
@@ -39,13 +44,15 @@ from diagrams.scenario import RobotConfig, Scenario, load_scenario, with_control
 from maxq.domains.usar.experiments import load_policy, make_learner
 from systems.executive import SUMMARY_FIELDS
 from systems.executive.policy import FlatQPolicy, FrontierPolicy
-from fileio import atomic_path, write_text
+from fileio import atomic_path, output_set, write_text
 from worlds.spec import load_world_spec
 
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "policies" / "usar_maxq.npz"
 # The named scenario of a mission run with no other choice (World 3, one robot, autonomous,
 # 1500 simulated s): diagrams/scenarios.yaml.
 DEFAULT_SCENARIO = "Mission"
+# The files of a mission's output set in ``out`` (the html replay joins them when asked for).
+MISSION_FILES = ("metrics.json", "timeseries.csv", "explored.png")
 
 
 def default_mission_scenario() -> Scenario:
@@ -152,20 +159,49 @@ def mission_scenario(base: Scenario | None = None, *, world: str | None = None,
 
 @dataclasses.dataclass
 class MissionResult:
-    """What :func:`run_mission` measured and wrote, and the diagram and simulator it ran (to
-    inspect the final Context: ``simulator.get_context()``)."""
+    """What :func:`run_mission` measured and wrote (``paths``: label -> file; ``failures``: the
+    output files that could not be written, with why), the monitor's series, and the diagram
+    and simulator it ran (to inspect the final Context: ``simulator.get_context()``)."""
 
     metrics: dict
     finished: bool
     paths: dict
     mission: object = None
     simulator: object = None
+    series: dict | None = None
+    failures: dict = dataclasses.field(default_factory=dict)  # output file -> why unwritten
 
 
 def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
     """Runs the mission of ``options`` (see the module docstring). ``learner`` overrides the
-    policy file (its tables are copied; the caller's learner is not changed)."""
+    policy file (its tables are copied; the caller's learner is not changed). The output files
+    are one set (:func:`fileio.output_set`, entered before the simulation: an ``out`` that
+    cannot be written fails first); a file that cannot be written is in ``result.failures``
+    and the others are still written."""
     options.validate()
+    with _output_stage(options) as stage:
+        result = _simulate(options, learner)
+        if stage is not None:
+            labels = _write_outputs(stage, result, options)
+    if stage is not None:
+        result.paths = {label: stage.paths[key] for label, key in labels.items()
+                        if key in stage.paths}
+        result.failures = dict(stage.failures)
+    return result
+
+
+def _output_stage(options: MissionOptions):
+    """The output set of a mission: ``mission`` in ``out`` (with the html file, wherever it is),
+    or the html file alone; a null context when nothing is written."""
+    if options.out is not None:
+        return output_set(options.out, "mission", members=MISSION_FILES)
+    if options.html is not None:
+        return output_set(Path(options.html).parent, Path(options.html).name)
+    return contextlib.nullcontext()
+
+
+def _simulate(options: MissionOptions, learner) -> MissionResult:
+    """Builds and runs the mission; the result holds the metrics and the final context."""
     scenario = options.scenario
     if options.html is not None:
         scenario = dataclasses.replace(scenario, meshcat=True)
@@ -180,33 +216,41 @@ def run_mission(options: MissionOptions, *, learner=None) -> MissionResult:
         for name in mission.robots:
             for signal in ("operator_command", "operator_status"):
                 mission.diagram.GetInputPort(f"{name}.{signal}").FixValue(context, [0.0, 0.0])
-    meshcat = mission.meshcat
     if options.html is not None:
-        meshcat.StartRecording(set_visualizations_while_recording=False)
+        mission.meshcat.StartRecording(set_visualizations_while_recording=False)
     wall, finished = _advance(mission, simulator, limit, options.progress)
     # One more monitor poll so the metrics see the final map.
     simulator.AdvanceTo(context.get_time() + mission.monitor.config.period)
     metrics, series = _metrics(mission, context, options, wall=wall, finished=finished)
-    paths = {}
+    return MissionResult(metrics=metrics, finished=finished, paths={}, mission=mission,
+                         simulator=simulator, series=series)
+
+
+def _write_outputs(stage, result: MissionResult, options: MissionOptions) -> dict:
+    """Writes the mission's files into ``stage`` (metrics and series first: a figure or replay
+    that fails leaves them); returns label -> the set's key of each file."""
+    mission, context = result.mission, result.simulator.get_context()
+    mode, metrics = options.scenario.control_mode, result.metrics
+    labels = {}
     if options.out is not None:
-        out = Path(options.out)
         extra = {k: metrics[k] for k in ("real_time_factor", "finished", "executive", "policy",
                                          "seed", "time_to_coverage_s")}
-        m_path, s_path = mission.write_metrics(
-            context, out, wall_time_s=wall, control_mode=mode,
-            human_requests=_human_requests(mission, context), extra=extra)
-        paths = {"metrics": m_path, "timeseries": s_path,
-                 "figure": plot_explored(series, out / "explored.png",
-                                         title=f"{mission.spec.name}, {len(mission.robots)} "
-                                               f"robot(s), {mode}")}
+        with stage.member("metrics.json", "timeseries.csv"):
+            mission.write_metrics(context, stage.folder, wall_time_s=metrics["wall_time_s"],
+                                  control_mode=mode, extra=extra,
+                                  human_requests=_human_requests(mission, context))
+        with stage.member("explored.png"):
+            plot_explored(result.series, stage.path("explored.png"),
+                          title=f"{mission.spec.name}, {len(mission.robots)} robot(s), {mode}")
+        labels = {"metrics": "metrics.json", "timeseries": "timeseries.csv",
+                  "figure": "explored.png"}
     if options.html is not None:
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
-        html = Path(options.html)
-        html.parent.mkdir(parents=True, exist_ok=True)
-        paths["html"] = write_text(html, meshcat.StaticHtml())
-    return MissionResult(metrics=metrics, finished=finished, paths=paths, mission=mission,
-                         simulator=simulator)
+        with stage.member(options.html):
+            mission.meshcat.StopRecording()
+            mission.meshcat.PublishRecording()
+            write_text(stage.path(options.html), mission.meshcat.StaticHtml())
+        labels["html"] = stage.key(options.html)
+    return labels
 
 
 def _advance(mission, simulator, limit: float, progress: bool) -> tuple[float, bool]:

@@ -10,8 +10,11 @@ rotating scanners, terrain categorizer, victim sensor; the team's FrontierMap; t
 MaxqExecutive running the trained USAR hierarchy and learning online; the MissionMonitor), runs
 it until every robot's mission is over or ``--max-sim-time`` passes, prints a progress bar in
 simulated time and the metrics, and writes ``metrics.json``, ``timeseries.csv`` and
-``explored.png`` (Figure 18 style) into ``--out``. ``--meshcat`` serves the scene on
-localhost while it runs; ``--html FILE`` saves a self-contained replay.
+``explored.png`` (Figure 18 style) into ``--out``, as one set: a killed run leaves the previous
+run's files, never some of each (``fileio.output_set``), and a file that cannot be written (a
+figure, an ``--html`` path) is reported with exit status 1 while the others are still written.
+``--meshcat`` serves the scene on localhost while it runs; ``--html FILE`` saves a
+self-contained replay (a member of the set).
 
 The shipped policy ``policies/usar_maxq.npz`` is made by ``python scripts/train_maxq.py
 --maps 100 --trials 500 --robots 1 --seed 0 --out policies``.
@@ -100,7 +103,10 @@ def main(argv=None) -> int:
     print(json.dumps({k: m[k] for k in PRINTED}, indent=2))
     for name, path in result.paths.items():
         print(f"wrote {name}: {path}")
-    return 0
+    for path, why in result.failures.items():
+        print(f"run_mission.py: error: could not write {path} ({why}); the other files are "
+              "written", file=sys.stderr)
+    return 1 if result.failures else 0
 
 
 if __name__ == "__main__":
