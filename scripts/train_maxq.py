@@ -6,10 +6,14 @@ Usage:
     python scripts/train_maxq.py --method flat-q --maps 100 --trials 500 --seed 0 \
         --out policies/usar_flat_q.npz
 
-Writes the policy file (tables + how it was made; atomic, with a format version), a
-checkpoint next to it every ``--checkpoint-every`` trials (``--resume`` continues from it
-bit-identically), the learning curve ``<out>.curve.csv`` and its plot ``<out>.curve.png``
-(explored fraction and victims found against training trials), and prints steps per second.
+Writes the policy file (tables + how it was made, with a format version), the learning curve
+``<out>.curve.csv`` and its plot ``<out>.curve.png`` (explored fraction and victims found against
+training trials) as one output set (``fileio.output_set``: a killed run leaves the previous
+three files, never some of each), a checkpoint next to them every ``--checkpoint-every`` trials
+and after the last, and prints steps per second. ``--resume`` continues from the checkpoint
+bit-identically (the curve and the step count cover the whole run); it refuses a checkpoint made
+with other arguments (naming the flags that differ) and says so when there is none and it starts
+fresh.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from diagrams.cli import REQUIRED, common, make_parser, positive_int
+from fileio import output_set
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.domain import DomainConfig
 
@@ -49,7 +54,14 @@ def policy_path(out: Path, method: str) -> Path:
     return Path(out) / f"usar_{method.replace('-', '_')}.npz"
 
 
-def main(argv: list[str] | None = None) -> int:
+# The command-line flag of each training argument a checkpoint may disagree on.
+FLAGS = {"method": "--method", "maps": "--maps", "trials": "--trials", "robots": "--robots",
+         "seed": "--seed", "control_mode": "--mode",
+         "domain.stuck_probability": "--stuck-probability"}
+
+
+def parser():
+    """The command line (the shared options plus the training ones)."""
     p = make_parser(__doc__, parents=[common(
         robots=1, seed=0, mode="semi-autonomous", out=REQUIRED, quiet=True,
         helps={"--robots": "team size while training", "--seed": "seed of the training maps "
@@ -64,27 +76,67 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--checkpoint-every", type=positive_int, default=100,
                    help="trials between checkpoints")
     p.add_argument("--resume", action="store_true",
-                   help="continue from the checkpoint DIR/usar_METHOD.ckpt.npz")
-    args = p.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
+                   help="continue from the checkpoint DIR/usar_METHOD.ckpt.npz (made with the "
+                        "same arguments; with none, start fresh)")
+    return p
+
+
+def mismatch_message(e: E.CheckpointMismatch) -> str:
+    """The error of a checkpoint made with other arguments, naming the flags that differ."""
+    parts = [f"{FLAGS.get(k, k)} {a} (this run {b})" for k, (a, b) in e.differences.items()]
+    return (f"--resume: the checkpoint {e.path} was made with " + ", ".join(parts) +
+            "; rerun with its arguments, or without --resume to start fresh (the checkpoint "
+            "is then replaced)")
+
+
+def write_outputs(stage, policy: Path, result: E.TrainingResult, args) -> None:
+    """The policy file, the curve CSV and the curve plot into the output set ``stage``."""
+    with stage.member(policy.name):
+        E.save_policy(stage.path(policy.name), result, method=args.method, maps=args.maps,
+                      trials=args.trials, robots=args.robots, seed=args.seed,
+                      control_mode=args.mode)
+    curve = policy.with_suffix(".curve.csv").name
+    with stage.member(curve):
+        E.write_curve(stage.path(curve), result.curve)
+    plot = policy.with_suffix(".curve.png").name
+    with stage.member(plot):
+        plot_curve(stage.path(plot), result.curve, args.method)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
     policy = policy_path(args.out, args.method)
     ckpt = policy.with_suffix(".ckpt.npz")
-    result = E.train(args.method, maps=args.maps, trials=args.trials, robots=args.robots,
-                     seed=args.seed, control_mode=args.mode,
-                     domain_config=DomainConfig(stuck_probability=args.stuck_probability),
-                     checkpoint=ckpt, checkpoint_every=args.checkpoint_every,
-                     resume=args.resume, progress=not args.quiet, out=policy)
-    E.write_curve(policy.with_suffix(".curve.csv"), result.curve)
-    plot_curve(policy.with_suffix(".curve.png"), result.curve, args.method)
+    files = [policy.name, policy.with_suffix(".curve.csv").name,
+             policy.with_suffix(".curve.png").name]
+    try:
+        with output_set(args.out, policy.stem, members=files) as stage:
+            if args.resume and not ckpt.exists():
+                print(f"--resume: no checkpoint at {ckpt}; starting fresh", file=sys.stderr)
+            result = E.train(args.method, maps=args.maps, trials=args.trials,
+                             robots=args.robots, seed=args.seed, control_mode=args.mode,
+                             domain_config=DomainConfig(stuck_probability=args.stuck_probability),
+                             checkpoint=ckpt, checkpoint_every=args.checkpoint_every,
+                             resume=args.resume, progress=not args.quiet)
+            write_outputs(stage, policy, result, args)
+    except E.CheckpointMismatch as e:
+        print(f"train_maxq.py: error: {mismatch_message(e)}", file=sys.stderr)
+        return 2
+    except ValueError as e:  # an output folder that cannot be used, an unreadable checkpoint
+        print(f"train_maxq.py: error: {e}", file=sys.stderr)
+        return 2
     last = result.curve[-100:]
     print(f"{args.method}: {len(result.curve)} trials on {args.maps} maps, "
-          f"{result.steps} primitive steps in {result.wall_time_s:.1f} s "
-          f"({result.steps_per_s:.0f} steps/s this run)")
+          f"{result.steps} primitive steps ({result.steps_this_run} in "
+          f"{result.wall_time_s:.1f} s this run, {result.steps_per_s:.0f} steps/s)")
     print(f"last 100 training trials (exploring): explored fraction "
           f"{np.mean([c['explored_fraction'] for c in last]):.3f}, victims found "
           f"{sum(c['victims_found'] for c in last) / max(1, sum(c['victims_total'] for c in last)):.3f}")
-    print(f"wrote {policy}")
-    return 0
+    for path, why in stage.failures.items():
+        print(f"train_maxq.py: error: could not write {path} ({why})", file=sys.stderr)
+    for path in stage.paths.values():
+        print(f"wrote {path}")
+    return 1 if stage.failures else 0
 
 
 if __name__ == "__main__":

@@ -128,18 +128,54 @@ def test_policy_save_load_round_trip_and_wrong_file(tmp_path):
         E.load_policy(path, "flat-q")  # a MAXQ file is not a flat-Q policy
 
 
-def test_training_is_deterministic_and_resumes_bit_identically(tmp_path):
+def _interrupted_after(monkeypatch, episodes: int):
+    """Makes the MAXQ learner raise KeyboardInterrupt (a kill, in-process) at its episode
+    ``episodes + 1``."""
+    run = E.MaxqLearner.run_episode
+    count = {"n": 0}
+
+    def run_episode(self, mdp, stream):
+        count["n"] += 1
+        if count["n"] > episodes:
+            raise KeyboardInterrupt
+        return run(self, mdp, stream)
+    monkeypatch.setattr(E.MaxqLearner, "run_episode", run_episode)
+
+
+def test_training_is_deterministic_and_resumes_bit_identically(tmp_path, monkeypatch):
     full = E.train("maxq", maps=4, trials=6, seed=9, progress=False)
     again = E.train("maxq", maps=4, trials=6, seed=9, progress=False)
     assert full.curve == again.curve
     ckpt = tmp_path / "c.npz"
-    E.train("maxq", maps=4, trials=3, seed=9, progress=False, checkpoint=ckpt,
-            checkpoint_every=3)
+    with monkeypatch.context() as m:
+        _interrupted_after(m, 4)  # killed in trial 5: the checkpoint holds trials 1-3
+        with pytest.raises(KeyboardInterrupt):
+            E.train("maxq", maps=4, trials=6, seed=9, progress=False, checkpoint=ckpt,
+                    checkpoint_every=3)
     resumed = E.train("maxq", maps=4, trials=6, seed=9, progress=False, checkpoint=ckpt,
                       resume=True)
     assert resumed.curve == full.curve
+    assert [list(row) for row in resumed.curve] == [list(E.CURVE_COLUMNS)] * 6  # column order
+    assert resumed.steps == full.steps > resumed.steps_this_run > 0  # the whole run's steps
     for key, value in full.learner.tables().items():
         np.testing.assert_array_equal(resumed.learner.tables()[key], value)
+
+
+def test_resume_refuses_a_checkpoint_of_other_arguments_and_names_them(tmp_path):
+    ckpt = tmp_path / "c.npz"
+    E.train("maxq", maps=2, trials=2, seed=9, progress=False, checkpoint=ckpt)
+    for kwargs, named in (({"seed": 8}, "seed"), ({"maps": 3}, "maps"),
+                          ({"trials": 3}, "trials"), ({"control_mode": "semi-autonomous"},
+                                                      "control_mode"),
+                          ({"domain_config": DomainConfig(stuck_probability=0.5)},
+                           "domain.stuck_probability")):
+        args = {"maps": 2, "trials": 2, "seed": 9, **kwargs}
+        with pytest.raises(E.CheckpointMismatch, match=named) as err:
+            E.train("maxq", progress=False, checkpoint=ckpt, resume=True, **args)
+        assert list(err.value.differences) == [named]
+    done = E.train("maxq", maps=2, trials=2, seed=9, progress=False, checkpoint=ckpt,
+                   resume=True)  # the same arguments: a finished run, nothing left to train
+    assert len(done.curve) == 2 and done.steps_this_run == 0 and done.steps > 0
 
 
 def test_team_shares_the_map_claims_different_subscenes_and_explores_faster():

@@ -50,7 +50,7 @@ from maxq.domains.usar.team import UsarTeam
 from maxq.exploration import EpsilonGreedy
 from maxq.flat_q import FlatQLearner
 from maxq.maxq_q import MaxqLearner
-from maxq.persistence import load_learner, save_learner
+from maxq.persistence import load_arrays, load_learner, save_learner
 from maxq.random_stream import RandomStream
 from maxq.schedules import ExponentialDecay
 from worlds.random_scene import random_world_spec
@@ -134,14 +134,69 @@ def make_mdp(method: str, scenes, *, robots: int = 1, control_mode: str = "auton
 
 @dataclasses.dataclass
 class TrainingResult:
+    """A training run: the learner, the learning curve (one row per trial, :data:`CURVE_COLUMNS`,
+    the whole run's when resumed), the primitive steps of the whole run (``steps``) and of this
+    process (``steps_this_run``, over ``wall_time_s``)."""
+
     learner: object
     curve: list[dict]
     steps: int
     wall_time_s: float
+    steps_this_run: int | None = None
 
     @property
     def steps_per_s(self) -> float:
-        return self.steps / self.wall_time_s if self.wall_time_s > 0 else float("nan")
+        """Primitive steps per wall-clock second of this process."""
+        run = self.steps if self.steps_this_run is None else self.steps_this_run
+        return run / self.wall_time_s if self.wall_time_s > 0 else float("nan")
+
+
+# The learning curve's columns, in the order of the curve CSV.
+CURVE_COLUMNS = ("trial", "explored_fraction", "victims_found", "victims_total", "collisions",
+                 "return", "primitives")
+
+
+class CheckpointMismatch(ValueError):
+    """A checkpoint made with other training arguments than the run resuming from it.
+    ``differences``: argument -> (the checkpoint's value, this run's), arguments named as in
+    :func:`training_arguments` (``seed``, ``maps``, ``domain.stuck_probability``, ...)."""
+
+    def __init__(self, path: Path, differences: dict):
+        self.path, self.differences = Path(path), differences
+        listed = "; ".join(f"{k}: checkpoint {a!r}, this run {b!r}"
+                           for k, (a, b) in differences.items())
+        super().__init__(f"{path}: made with other arguments ({listed})")
+
+
+def training_arguments(method: str, *, maps: int, trials: int, robots: int, seed: int,
+                       control_mode: str, domain_config: DomainConfig | None,
+                       settings: LearningSettings) -> dict:
+    """Everything a training run's result depends on, flat and JSON-ready (what a checkpoint
+    records, and a resume must match): the method, maps, trials, robots, seed, control mode,
+    ``domain.*`` (the cell-level domain) and ``settings.*`` (the learners')."""
+    how = {"method": method, "maps": maps, "trials": trials, "robots": robots, "seed": seed,
+           "control_mode": control_mode}
+    for prefix, config in (("domain", domain_config or DomainConfig()), ("settings", settings)):
+        how.update({f"{prefix}.{k}": v for k, v in dataclasses.asdict(config).items()})
+    return json.loads(json.dumps(how))  # tuples as lists: as a checkpoint reads back
+
+
+def _resume_point(checkpoint: Path, learner, stream, how: dict) -> tuple[list[dict], int]:
+    """Loads ``checkpoint`` into ``learner`` and ``stream`` after checking it was made with the
+    arguments ``how``; returns the curve so far (its rows in :data:`CURVE_COLUMNS` order) and
+    the primitive steps so far. Raises :class:`CheckpointMismatch` otherwise."""
+    _, meta = load_arrays(checkpoint)
+    extra = meta.get("extra", {})
+    saved = extra.get("how")
+    if saved is None:
+        raise CheckpointMismatch(checkpoint, {"arguments": ("not recorded", "recorded")})
+    differences = {k: (saved.get(k), v) for k, v in how.items() if saved.get(k) != v}
+    differences.update({k: (v, None) for k, v in saved.items() if k not in how})
+    if differences:
+        raise CheckpointMismatch(checkpoint, differences)
+    load_learner(checkpoint, learner, stream=stream)
+    curve = [{k: row[k] for k in CURVE_COLUMNS} for row in extra.get("curve", [])]
+    return curve, int(extra.get("steps", 0))
 
 
 def train(method: str, *, maps: int = 100, trials: int = 500, robots: int = 1, seed: int = 0,
@@ -152,40 +207,44 @@ def train(method: str, *, maps: int = 100, trials: int = 500, robots: int = 1, s
     """Trains ``method`` for ``trials`` missions drawn from ``maps`` random maps.
 
     Each trial's explored fraction, victims found, return and primitives are recorded (the
-    learning curve). With ``checkpoint``, the learner and the random stream are saved every
-    ``checkpoint_every`` trials (atomically); ``resume`` continues from it bit-identically.
+    learning curve). With ``checkpoint``, the learner, the random stream, the curve, the step
+    count and the arguments (:func:`training_arguments`) are saved every ``checkpoint_every``
+    trials and after the last (atomically). ``resume`` continues from an existing checkpoint
+    bit-identically - curve and step count are the whole run's - and raises
+    :class:`CheckpointMismatch` when it was made with other arguments; with no checkpoint it
+    starts fresh. ``out``: also save the policy file there (:func:`save_policy`).
     """
+    how = training_arguments(method, maps=maps, trials=trials, robots=robots, seed=seed,
+                             control_mode=control_mode, domain_config=domain_config,
+                             settings=settings)
     scenes = training_scenes(maps, seed, robots)
     learner = make_learner(method, control_mode=control_mode, settings=settings)
     mdp = make_mdp(method, scenes, robots=robots, control_mode=control_mode,
                    domain_config=domain_config, learner=learner, settings=settings)
     stream = RandomStream(seed)
-    curve: list[dict] = []
-    start_trial = 0
+    curve, steps_before = [], 0
     if resume and checkpoint is not None and Path(checkpoint).exists():
-        meta = load_learner(checkpoint, learner, stream=stream)
-        curve = list(meta.get("extra", {}).get("curve", []))
-        start_trial = len(curve)
+        curve, steps_before = _resume_point(Path(checkpoint), learner, stream, how)
     steps = 0
     t0 = time.perf_counter()
-    bar = tqdm(range(start_trial, trials), desc=f"train {method}", unit="trial",
-               disable=not progress, initial=start_trial, total=trials)
+    bar = tqdm(range(len(curve), trials), desc=f"train {method}", unit="trial",
+               disable=not progress, initial=len(curve), total=trials)
     for trial in bar:
         res = learner.run_episode(mdp, stream)
         steps += res.steps + sum(rec.steps for rec in mdp.team.robots[1:])  # teammates' primitives are learned too
         m = mdp.team.metrics()
-        curve.append({"trial": trial + 1, "explored_fraction": m["explored_fraction"],
-                      "victims_found": m["victims_found"], "victims_total": m["victims_total"],
-                      "collisions": m["collisions"], "return": res.total_reward,
-                      "primitives": res.steps})
+        curve.append(dict(zip(CURVE_COLUMNS, (
+            trial + 1, m["explored_fraction"], m["victims_found"], m["victims_total"],
+            m["collisions"], res.total_reward, res.steps))))
         if progress and (trial + 1) % 25 == 0:
             recent = curve[-50:]
             bar.set_postfix(explored=f"{np.mean([c['explored_fraction'] for c in recent]):.3f}",
                             steps_s=f"{steps / (time.perf_counter() - t0):.0f}")
         if checkpoint is not None and ((trial + 1) % checkpoint_every == 0 or trial + 1 == trials):
-            save_learner(checkpoint, learner, stream=stream, extra={"curve": curve})
+            save_learner(checkpoint, learner, stream=stream,
+                         extra={"curve": curve, "steps": steps_before + steps, "how": how})
     wall = time.perf_counter() - t0
-    result = TrainingResult(learner, curve, steps, wall)
+    result = TrainingResult(learner, curve, steps_before + steps, wall, steps_this_run=steps)
     if out is not None:
         save_policy(out, result, method=method, maps=maps, trials=trials, robots=robots,
                     seed=seed, control_mode=control_mode)
@@ -207,8 +266,8 @@ def load_policy(path: Path, method: str, control_mode: str = "autonomous"):
 
 
 def write_curve(path: Path, curve: list[dict]) -> None:
-    """The learning curve as CSV (atomic)."""
-    _write_csv(path, curve)
+    """The learning curve as CSV (atomic), columns in :data:`CURVE_COLUMNS` order."""
+    _write_csv(path, [{k: row[k] for k in CURVE_COLUMNS} for row in curve])
 
 
 def _write_csv(path: Path, rows: list[dict]) -> None:
