@@ -231,13 +231,14 @@ def _ours(checkpoint: Path) -> bool:
 
 
 def kill_training(trainings, kills: int, seed: int) -> dict:
-    """Kills the seed-0 training ``kills`` times in a row (each run resuming from the last
-    checkpoint when there is one of its own), then lets one run finish."""
+    """Kills the seed-0 training ``kills`` times (each run resuming from the last checkpoint
+    when there is one of its own; a chain whose new set is complete starts again from the
+    previous set, so that kills keep landing in training), then lets one run finish."""
     rng, state = random.Random(seed), training_state(trainings)
     folder = trainings["root"] / f"chain{seed}"
     shutil.copytree(trainings["work"], folder)
     ckpt = folder / "usar_maxq.ckpt.npz"
-    counts = {"previous": 0, "new": 0, "mid-commit": 0, "finished": 0}
+    counts = {"previous": 0, "new": 0, "mid-commit": 0, "finished": 0, "chains": 1}
     done = 0
     for i in range(3 * kills):
         if done == kills:
@@ -246,7 +247,10 @@ def kill_training(trainings, kills: int, seed: int) -> dict:
                         trainings["t_stage"], set_paths(folder, "usar_maxq")["staging"])
         done += alive
         counts["finished"] += not alive
-        settle(folder, "usar_maxq", state, counts)
+        if settle(folder, "usar_maxq", state, counts) == "new" and done < kills:
+            shutil.rmtree(folder)
+            shutil.copytree(trainings["work"], folder)
+            counts["chains"] += 1
     assert done == kills, counts
     finish = subprocess.run(train_cmd(folder, 0, resume=_ours(ckpt)), env=ENV, cwd=REPO,
                             capture_output=True, text=True)
