@@ -38,8 +38,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from diagrams.cli import common, make_parser, positive_float, positive_int
+from diagrams.cli import common, make_parser, positive_float, positive_int, user_errors
 from diagrams.mission_runner import MISSION_FILES, MissionOptions, mission_scenario, run_mission
+from diagrams.preflight import writable_dir, writable_file
 from diagrams.results_report import markdown_table, write_report
 
 TIMING = ("wall_time_s", "real_time_factor")
@@ -162,8 +163,12 @@ def parser():
     return p
 
 
+@user_errors
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    writable_dir(args.out, "--out")
+    if args.report is not None:
+        writable_file(args.report, "--report")
     with tempfile.TemporaryDirectory(prefix="soak-tmp-") as tmp:
         saved = os.environ.get("TMPDIR"), tempfile.tempdir
         os.environ["TMPDIR"], tempfile.tempdir = tmp, tmp
