@@ -15,14 +15,11 @@ from maxq.schedules import PerNode, Schedule, as_per_node
 
 
 def greedy_index(values: list[float]) -> int:
-    """Index of the largest value, lowest index on ties (the ordered greedy choice)."""
-    best = 0
-    vbest = values[0]
-    for k in range(1, len(values)):
-        if values[k] > vbest:
-            vbest = values[k]
-            best = k
-    return best
+    """Index of the largest value, lowest index on ties (the ordered greedy choice).
+
+    ``max`` keeps the first of equal maxima (it replaces its candidate only on a strictly
+    greater value, NaNs included, as a scan with ``>`` does) and ``index`` finds that one."""
+    return values.index(max(values))
 
 
 class EpsilonGreedy:

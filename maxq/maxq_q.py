@@ -42,13 +42,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from maxq.execution import highest_terminated
-from maxq.exploration import Exploration, greedy_index
+from maxq.exploration import EpsilonGreedy, Exploration, greedy_index
 from maxq.hierarchy import Hierarchy, compile_predicate
 from maxq.mdp import MDP, MDPInfo
 from maxq.node_tables import NodeTables
 from maxq.random_stream import RandomStream
-from maxq.schedules import Constant, PerNode, Schedule, as_per_node, default_learning_rate
+from maxq.schedules import (Constant, PerNode, Schedule, as_per_node, default_learning_rate,
+                             is_per_visit)
 
 VARIANTS = ("maxq_q", "maxq_0")
 
@@ -65,6 +65,25 @@ class EpisodeResult:
 
 class HierarchyError(RuntimeError):
     """The hierarchy cannot act: a non-terminated composite node has no available child."""
+
+
+def _self_and_ancestors(kids: list) -> list[tuple[int, ...]]:
+    """Per node, itself and every node above it in the graph (whose values depend on its)."""
+    parents: list[list[int]] = [[] for _ in kids]
+    for i, children in enumerate(kids):
+        for j in children:
+            parents[j].append(i)
+    out = []
+    for i in range(len(kids)):
+        seen = {i}
+        todo = [i]
+        while todo:
+            for p in parents[todo.pop()]:
+                if p not in seen:
+                    seen.add(p)
+                    todo.append(p)
+        out.append(tuple(sorted(seen)))
+    return out
 
 
 class MaxqLearner(NodeTables):
@@ -120,14 +139,23 @@ class MaxqLearner(NodeTables):
         self._npr = [n.non_goal_pseudo_reward if pseudo else 0.0 for n in nodes]
         self._kids = [hierarchy.children_of(i) for i in range(self._n)]
         self._kids_prim = [all(self._prim[j] for j in self._kids[i]) for i in range(self._n)]
+        self._up = _self_and_ancestors(self._kids)
         # Size-1 abstractions always give row 0: skip the call (Taxi's moves; ~14 calls a step).
         self._single = [n.abstraction.size == 1 for n in nodes]
         self._kids_single = [self._kids_prim[i] and all(self._single[j] for j in self._kids[i])
                              for i in range(self._n)]
         self._explore_sched = [self.exploration.schedules.for_node(n.name) for n in nodes]
         self._rate_sched = [self.learning_rate.for_node(n.name) for n in nodes]
-        self._varies = [not (isinstance(self._explore_sched[i], Constant)
-                             and isinstance(self._rate_sched[i], Constant)) for i in range(self._n)]
+        # Whether cooling node i changes a rate it reads: its epsilon / temperature (composites
+        # only: primitives choose nothing) or its learning rate (unless per-visit, read from
+        # the visit counts). A node that varies neither only counts (its cached rates stay).
+        self._varies = [not ((self._prim[i] or isinstance(self._explore_sched[i], Constant))
+                             and (isinstance(self._rate_sched[i], Constant)
+                                  or is_per_visit(self._rate_sched[i])))
+                        for i in range(self._n)]
+        # Epsilon-greedy draws its uniform before the values are needed: _choose skips them
+        # when the draw explores (values are pure reads of the tables).
+        self._eps_greedy = type(exploration) is EpsilonGreedy
         self.reset_tables()
 
     def _cool(self, i: int) -> None:
@@ -166,6 +194,16 @@ class MaxqLearner(NodeTables):
         """
         if self._prim[i]:
             return self._V[i][self._abs[i](s)], self._act[i]
+        memo = self._memo if s is self._memo_s and select == "inner" else None
+        if memo is not None:
+            hit = memo.get(i)
+            if hit is None:
+                hit = memo[i] = self._evaluate(i, s, select)
+            return hit
+        return self._evaluate(i, s, select)
+
+    def _evaluate(self, i: int, s, select: str) -> tuple[float, int]:
+        """:meth:`evaluate` of a composite node, without the memo."""
         x = self._abs[i](s)
         rank = (self._Ci[i] if select == "inner" else self._C[i])[x]
         outer = self._C[i][x]
@@ -217,24 +255,36 @@ class MaxqLearner(NodeTables):
 
     # ---- learning ------------------------------------------------------------------------
     def _choose(self, i: int, s, explore: bool, stream: RandomStream) -> int:
-        x = self._abs[i](s)
-        row = self._Ci[i][x]
+        """The position (in i's children) of the child composite i invokes in s: by the
+        exploration policy if ``explore``, else the ordered greedy choice by C~ + V."""
         kids = self._kids[i]
         if self._kids_prim[i]:
+            if explore and self._eps_greedy:
+                eps = self._eps[i]
+                if eps > 0.0 and stream.uniform() < eps:
+                    return stream.integer(len(kids))
+                explore = False
+            row = self._Ci[i][self._abs[i](s)]
             V = self._V
-            ab = self._abs
             if self._kids_single[i]:
                 vals = [row[c] + V[j][0] for c, j in enumerate(kids)]
             else:
+                ab = self._abs
                 vals = [row[c] + V[j][ab[j](s)] for c, j in enumerate(kids)]
             if explore:
                 return self.exploration.select(vals, self._eps[i], stream)
-            return greedy_index(vals)
+            return vals.index(max(vals))
         avail = self._available(i, s)
+        if explore and self._eps_greedy:
+            eps = self._eps[i]
+            if eps > 0.0 and stream.uniform() < eps:
+                return avail[stream.integer(len(avail))]
+            explore = False
+        row = self._Ci[i][self._abs[i](s)]
         vals = [row[c] + self._child_value(kids[c], s) for c in avail]
         if explore:
             return avail[self.exploration.select(vals, self._eps[i], stream)]
-        return avail[greedy_index(vals)]
+        return avail[vals.index(max(vals))]
 
     def _update(self, i: int, c: int, seq: list, s2, terminal: bool) -> None:
         """Completion update of node i for its child at position c after it ran through
@@ -254,16 +304,20 @@ class MaxqLearner(NodeTables):
                     vals = [row_in[k] + V[j][0] for k, j in enumerate(kids)]
                 else:
                     vals = [row_in[k] + V[j][ab[j](s2)] for k, j in enumerate(kids)]
-                b = greedy_index(vals)
+                b = vals.index(max(vals))
                 vb = vals[b] - row_in[b]
             else:
                 avail = self._available(i, s2)
                 cv = [self._child_value(kids[k], s2) for k in avail]
-                pos = greedy_index([row_in[k] + v for k, v in zip(avail, cv)])
+                q = [row_in[k] + v for k, v in zip(avail, cv)]
+                pos = q.index(max(q))
                 b = avail[pos]
                 vb = cv[pos]
             t_in = row_in[b] + vb
             t_out = self._C[i][x2][b] + vb
+        if self._memo:  # i's values change: so do the memoised values of i and its ancestors
+            for a in self._up[i]:
+                self._memo.pop(a, None)
         if not self._own[i]:
             self._own_node(i)
         if self._lookup[i] is not None:
@@ -339,6 +393,10 @@ class MaxqLearner(NodeTables):
         level, root first) are edited in place; :meth:`run_episode` and event-driven executors
         (which advance one step per decision, e.g. a team's robots) share this one code path.
         """
+        memo = self._memo  # it holds values at the state before s2: start one for s2
+        if memo:
+            memo.clear()
+        self._memo_s = s2
         if learn:
             x = 0 if self._single[j] else self._abs[j](s)
             if not self._own[j]:
@@ -357,14 +415,19 @@ class MaxqLearner(NodeTables):
             else:
                 self._count[j] += 1
         term_fns = self._term
-        hi = highest_terminated(f_node, term_fns, s2, term)
-        pop_to = len(f_node) if hi is None else hi
+        depth = len(f_node)
+        pop_to = 0 if term else depth  # highest_terminated, inlined
+        if not term:
+            for pos in range(depth):
+                if term_fns[f_node[pos]](s2):
+                    pop_to = pos
+                    break
         seq = [s]
         completed = True
-        lvl = len(f_node) - 1
+        lvl = depth - 1
         while lvl >= 0:
             i = f_node[lvl]
-            i_term = lvl >= pop_to and (term or term_fns[i](s2))
+            i_term = lvl >= pop_to and (term or lvl == pop_to or term_fns[i](s2))
             if learn and completed:
                 self._update(i, f_child[lvl], seq, s2, term or i_term)
             f_seq[lvl].extend(seq)

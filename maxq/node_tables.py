@@ -27,6 +27,8 @@ import numpy as np
 
 from maxq.schedules import visit_rate_lookup
 
+_NO_STATE = object()  # the memo's state before any step: no state is this object
+
 
 class NodeTables:
     """Value, completion and visit-count tables per node (see the module docstring)."""
@@ -35,9 +37,11 @@ class NodeTables:
     _STRUCTURE = frozenset({"hierarchy", "exploration", "learning_rate", "_prim", "_avail", "_act",
                             "_abs", "_term", "_goal", "_npr", "_kids", "_kids_prim", "_single",
                             "_kids_single", "_explore_sched", "_rate_sched", "_varies",
-                            "_lookup"})
+                            "_lookup", "_up", "_eps_greedy"})
     # The per-node tables, and which of them this learner owns (may write without copying).
     _TABLES = frozenset({"_V", "_C", "_Ci", "_visits", "_own"})
+    # Values computed from the tables (rebuilt, never copied).
+    _MEMO = frozenset({"_memo", "_memo_s"})
 
     def __deepcopy__(self, memo):
         """A copy with its own tables and counts that shares the (immutable) compiled hierarchy.
@@ -48,7 +52,7 @@ class NodeTables:
         new = copy.copy(self)
         memo[id(self)] = new
         for key, value in self.__dict__.items():
-            if key in self._STRUCTURE or key in self._TABLES:
+            if key in self._STRUCTURE or key in self._TABLES or key in self._MEMO:
                 continue
             if key in ("_count", "_eps", "_alpha"):  # lists of numbers
                 setattr(new, key, value[:])
@@ -60,7 +64,15 @@ class NodeTables:
         new._visits = self._visits[:]
         new._own = [False] * self._n
         self._own = [False] * self._n
+        new._forget_values()
         return new
+
+    def _forget_values(self) -> None:
+        """Empties the memo of node values at the current state (``_memo`` node -> evaluate's
+        result, valid for the state object ``_memo_s`` while no table below the node changes;
+        :meth:`maxq.maxq_q.MaxqLearner.evaluate`). Called whenever tables are replaced."""
+        self._memo = {}
+        self._memo_s = _NO_STATE
 
     def _own_node(self, i: int) -> None:
         """Gives this learner its own copy of node i's tables (before writing them)."""
@@ -101,6 +113,7 @@ class NodeTables:
                     self._visits[i] = [[0] * k for _ in range(size)]
         self._own = [True] * self._n
         self._count = [0] * self._n
+        self._forget_values()
         self._refresh_all()
         self.total_steps = 0
         self.episodes = 0
@@ -147,5 +160,6 @@ class NodeTables:
             if self._visits[i] is not None:
                 self._visits[i] = arrays[f"visits/{n.name}"].astype(np.int64).tolist()
         self._own = [True] * self._n
+        self._forget_values()
         self._count = [int(c) for c in arrays["cooling_counts"]]
         self._refresh_all()
