@@ -67,6 +67,11 @@ class HierarchyError(RuntimeError):
     """The hierarchy cannot act: a non-terminated composite node has no available child."""
 
 
+# How _update writes a node's completions: every state of the child's run (MAXQ-Q), its start
+# state only (MAXQ-Q without all-states updating; MAXQ-0, one table), or with per-visit rates.
+_ALL_STATES, _START_STATE, _MAXQ_0, _PER_VISIT = range(4)
+
+
 def _self_and_ancestors(kids: list) -> list[tuple[int, ...]]:
     """Per node, itself and every node above it in the graph (whose values depend on its)."""
     parents: list[list[int]] = [[] for _ in kids]
@@ -156,6 +161,9 @@ class MaxqLearner(NodeTables):
         # Epsilon-greedy draws its uniform before the values are needed: _choose skips them
         # when the draw explores (values are pure reads of the tables).
         self._eps_greedy = type(exploration) is EpsilonGreedy
+        self._mode = [_PER_VISIT if is_per_visit(self._rate_sched[i]) else
+                      _MAXQ_0 if variant == "maxq_0" else
+                      _ALL_STATES if self.all_states else _START_STATE for i in range(self._n)]
         self.reset_tables()
 
     def _cool(self, i: int) -> None:
@@ -264,13 +272,15 @@ class MaxqLearner(NodeTables):
                 if eps > 0.0 and stream.uniform() < eps:
                     return stream.integer(len(kids))
                 explore = False
-            row = self._Ci[i][self._abs[i](s)]
-            V = self._V
-            if self._kids_single[i]:
-                vals = [row[c] + V[j][0] for c, j in enumerate(kids)]
-            else:
-                ab = self._abs
-                vals = [row[c] + V[j][ab[j](s)] for c, j in enumerate(kids)]
+            vals = self._memo.get(~i) if s is self._memo_s else None
+            if vals is None:
+                row = self._Ci[i][self._abs[i](s)]
+                V = self._V
+                if self._kids_single[i]:
+                    vals = [row[c] + V[j][0] for c, j in enumerate(kids)]
+                else:
+                    ab = self._abs
+                    vals = [row[c] + V[j][ab[j](s)] for c, j in enumerate(kids)]
             if explore:
                 return self.exploration.select(vals, self._eps[i], stream)
             return vals.index(max(vals))
@@ -289,6 +299,7 @@ class MaxqLearner(NodeTables):
     def _update(self, i: int, c: int, seq: list, s2, terminal: bool) -> None:
         """Completion update of node i for its child at position c after it ran through
         ``seq`` (oldest first) and ended in s2."""
+        vals = None
         if terminal:
             goal = self._goal[i]
             t_in = 0.0 if (goal is None or goal(s2)) else self._npr[i]
@@ -297,13 +308,15 @@ class MaxqLearner(NodeTables):
             x2 = self._abs[i](s2)
             row_in = self._Ci[i][x2]
             kids = self._kids[i]
-            if self._kids_prim[i]:
+            if self._kids_single[i]:
+                V = self._V
+                vals = [row_in[k] + V[j][0] for k, j in enumerate(kids)]
+                b = vals.index(max(vals))
+                vb = vals[b] - row_in[b]
+            elif self._kids_prim[i]:
                 V = self._V
                 ab = self._abs
-                if self._kids_single[i]:
-                    vals = [row_in[k] + V[j][0] for k, j in enumerate(kids)]
-                else:
-                    vals = [row_in[k] + V[j][ab[j](s2)] for k, j in enumerate(kids)]
+                vals = [row_in[k] + V[j][ab[j](s2)] for k, j in enumerate(kids)]
                 b = vals.index(max(vals))
                 vb = vals[b] - row_in[b]
             else:
@@ -315,40 +328,45 @@ class MaxqLearner(NodeTables):
                 vb = cv[pos]
             t_in = row_in[b] + vb
             t_out = self._C[i][x2][b] + vb
-        if self._memo:  # i's values change: so do the memoised values of i and its ancestors
+        memo = self._memo
+        if memo:  # i's values change: so do the memoised values of i and its ancestors
             for a in self._up[i]:
-                self._memo.pop(a, None)
+                memo.pop(a, None)
         if not self._own[i]:
             self._own_node(i)
-        if self._lookup[i] is not None:
-            self._update_visits(i, c, seq, t_in, t_out)
-            return
-        alpha = self._alpha[i]
-        gamma = self.gamma
+        mode = self._mode[i]
         ab = self._abs[i]
         C = self._C[i]
-        if self.variant == "maxq_0":
-            g = gamma ** len(seq)
-            r = C[ab(seq[0])]
-            r[c] += alpha * (g * t_out - r[c])
+        if mode == _ALL_STATES:
+            alpha = self._alpha[i]
+            gamma = self.gamma
+            Ci = self._Ci[i]
+            g = gamma
+            for st in reversed(seq):
+                x = ab(st)
+                r = Ci[x]
+                r[c] += alpha * (g * t_in - r[c])
+                r = C[x]
+                r[c] += alpha * (g * t_out - r[c])
+                g *= gamma
+                if vals is not None and x == x2:
+                    vals = None
+        elif mode == _PER_VISIT:
+            self._update_visits(i, c, seq, t_in, t_out)
             return
-        Ci = self._Ci[i]
-        if not self.all_states:
-            g = gamma ** len(seq)
+        else:
+            alpha = self._alpha[i]
+            g = self.gamma ** len(seq)
             x = ab(seq[0])
-            r = Ci[x]
-            r[c] += alpha * (g * t_in - r[c])
+            if mode == _START_STATE:
+                r = self._Ci[i][x]
+                r[c] += alpha * (g * t_in - r[c])
             r = C[x]
             r[c] += alpha * (g * t_out - r[c])
-            return
-        g = gamma
-        for k in range(len(seq) - 1, -1, -1):
-            x = ab(seq[k])
-            r = Ci[x]
-            r[c] += alpha * (g * t_in - r[c])
-            r = C[x]
-            r[c] += alpha * (g * t_out - r[c])
-            g *= gamma
+            if vals is not None and x == x2:
+                vals = None
+        if vals is not None and s2 is self._memo_s:
+            memo[~i] = vals  # i's greedy values in s2, for its next choice there (_choose)
 
     def _update_visits(self, i: int, c: int, seq: list, t_in: float, t_out: float) -> None:
         """:meth:`_update`'s completion updates with a per-visit learning rate: every update of

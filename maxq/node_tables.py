@@ -37,7 +37,7 @@ class NodeTables:
     _STRUCTURE = frozenset({"hierarchy", "exploration", "learning_rate", "_prim", "_avail", "_act",
                             "_abs", "_term", "_goal", "_npr", "_kids", "_kids_prim", "_single",
                             "_kids_single", "_explore_sched", "_rate_sched", "_varies",
-                            "_lookup", "_up", "_eps_greedy"})
+                            "_lookup", "_up", "_eps_greedy", "_mode"})
     # The per-node tables, and which of them this learner owns (may write without copying).
     _TABLES = frozenset({"_V", "_C", "_Ci", "_visits", "_own"})
     # Values computed from the tables (rebuilt, never copied).
