@@ -149,9 +149,34 @@ def distance_map(grid: OccupancyGrid, start: tuple[int, int], *, climb_cost: flo
     return DistanceMap(grid, start, dist, parent)
 
 
+def _padded_costs(grid: OccupancyGrid, climb_cost: float, blocked) -> tuple[list, list, int]:
+    """The grid with a one-cell border, flattened row-major for the searches: per cell the cost
+    of entering it (None: not traversable, blocked, or the border) and its four wall bits
+    (bit h: a wall on heading h; the border has none), and the padded row width."""
+    n, m = grid.shape
+    width = m + 2
+    lut = np.full(256, np.nan)
+    for cls, cost in _cell_costs(climb_cost).items():
+        lut[cls & 0xFF] = cost
+    cost = np.full((n + 2, width), np.nan)
+    cost[1:-1, 1:-1] = lut[grid.cls.astype(np.int64) & 0xFF]
+    for r, c in blocked:
+        i, j = r - grid.row0, c - grid.col0
+        if 0 <= i < n and 0 <= j < m:
+            cost[i + 1, j + 1] = np.nan
+    bits = np.zeros((n + 2, width), dtype=np.int64)
+    bits[1:-1, 1:-1] = grid.wall.astype(np.int64) @ np.array([1, 2, 4, 8], dtype=np.int64)
+    costs = [None if c != c else c for c in cost.ravel().tolist()]
+    return costs, bits.ravel().tolist(), width
+
+
 def _turn_aware(grid: OccupancyGrid, start, climb_cost, blocked, turn_cost: float,
                 axis0: int, hard_turns=frozenset(), hard_turn_cost: float = 0.0) -> DistanceMap:
-    """Dijkstra over (cell, axis) states; axis 0 = east-west, 1 = north-south."""
+    """Dijkstra over (cell, axis) states; axis 0 = east-west, 1 = north-south.
+
+    States are numbered ``2 * padded cell + axis`` (:func:`_padded_costs`), which orders them as
+    (row, col, axis) do: the heap pops states in the same order as a search over those tuples,
+    so ties resolve the same way."""
     n, m = grid.shape
     dist = np.full((n, m), np.inf)
     parent = np.full((n, m), -1, dtype=np.int8)
@@ -161,39 +186,44 @@ def _turn_aware(grid: OccupancyGrid, start, climb_cost, blocked, turn_cost: floa
     si, sj = start[0] - grid.row0, start[1] - grid.col0
     if not (0 <= si < n and 0 <= sj < m):
         return DistanceMap(grid, start, dist, parent, sp, spa, best_axis)
-    cost_of = _cell_costs(climb_cost)
-    cls = grid.cls.tolist()
-    wall = grid.wall.tolist()
-    blocked_idx = {(r - grid.row0, c - grid.col0) for r, c in blocked}
-    hard_idx = {(r - grid.row0, c - grid.col0) for r, c in hard_turns}
-    inf = float("inf")
-    d_l = [[[inf, inf] for _ in range(m)] for _ in range(n)]
-    d_l[si][sj][axis0] = 0.0
-    heap = [(0.0, si, sj, axis0)]
+    costs, walls, width = _padded_costs(grid, climb_cost, blocked)
+    hard = {(r - grid.row0 + 1) * width + c - grid.col0 + 1 for r, c in hard_turns}
+    offsets = tuple(dr * width + dc for dr, dc in _STEPS)
+    size = 2 * len(costs)
+    d_l = [float("inf")] * size
+    sp_l = [-1] * size
+    spa_l = [-1] * size
+    k0 = 2 * ((si + 1) * width + sj + 1) + axis0
+    d_l[k0] = 0.0
+    heap = [(0.0, k0)]
+    pop, push = heapq.heappop, heapq.heappush
     while heap:
-        d, i, j, ax = heapq.heappop(heap)
-        if d > d_l[i][j][ax]:
+        d, k = pop(heap)
+        if d > d_l[k]:
             continue
-        wij = wall[i][j]
-        turn = turn_cost + (hard_turn_cost if (i, j) in hard_idx else 0.0)
+        cell = k >> 1
+        ax = k & 1
+        wij = walls[cell]
+        turn = turn_cost + (hard_turn_cost if cell in hard else 0.0)
         for h in range(4):
-            if wij[h]:
+            if wij >> h & 1:
                 continue
-            dr, dc = _STEPS[h]
-            a, b = i + dr, j + dc
-            if not (0 <= a < n and 0 <= b < m):
-                continue
-            step = cost_of.get(cls[a][b])
-            if step is None or (a, b) in blocked_idx:
+            nb = cell + offsets[h]
+            step = costs[nb]
+            if step is None:
                 continue
             nax = h & 1
             nd = d + step + (turn if nax != ax else 0.0)
-            if nd < d_l[a][b][nax]:
-                d_l[a][b][nax] = nd
-                sp[a, b, nax] = h
-                spa[a, b, nax] = ax
-                heapq.heappush(heap, (nd, a, b, nax))
-    arr = np.array(d_l)  # n x m x 2
+            kk = 2 * nb + nax
+            if nd < d_l[kk]:
+                d_l[kk] = nd
+                sp_l[kk] = h
+                spa_l[kk] = ax
+                push(heap, (nd, kk))
+    inner = (slice(1, -1), slice(1, -1))
+    arr = np.array(d_l).reshape(n + 2, width, 2)[inner]  # n x m x 2
+    sp[:] = np.array(sp_l, dtype=np.int8).reshape(n + 2, width, 2)[inner]
+    spa[:] = np.array(spa_l, dtype=np.int8).reshape(n + 2, width, 2)[inner]
     best_axis[:] = np.argmin(arr, axis=2)
     dist[:] = np.min(arr, axis=2)
     parent[:] = np.take_along_axis(sp, best_axis[..., None].astype(np.int64), axis=2)[..., 0]

@@ -454,12 +454,14 @@ class UsarTeam:
     def explored_fraction(self) -> float:
         """Real cells whose class is known in the team map / all real cells."""
         m = self.map.merged
-        known = 0
-        for i, j in np.argwhere(m.cls != UNKNOWN):
-            r, c = int(i) + m.row0, int(j) + m.col0
-            if 0 <= r < self.spec.height and 0 <= c < self.spec.width and self._real[r, c]:
-                known += 1
-        return known / self.total_cells
+        n, w = m.cls.shape
+        # The part of the map's window inside the world, in map (i) and world (r) indices.
+        r0, r1 = max(0, m.row0), min(self._real.shape[0], m.row0 + n)
+        c0, c1 = max(0, m.col0), min(self._real.shape[1], m.col0 + w)
+        if r0 >= r1 or c0 >= c1:
+            return 0 / self.total_cells
+        known = m.cls[r0 - m.row0:r1 - m.row0, c0 - m.col0:c1 - m.col0] != UNKNOWN
+        return int(np.count_nonzero(known & self._real[r0:r1, c0:c1])) / self.total_cells
 
     def _record_coverage(self) -> None:
         clock = max(self.iface.clock(k) for k in range(self.num_robots))
