@@ -45,18 +45,18 @@ class DistanceMap:
         start: the world start cell.
         dist: float array (grid shape), inf where unreachable.
         parent: int8 array (grid shape), the heading id of the last move into each cell, -1 at
-            the start and for unreachable cells.
+            the start and for unreachable cells (None for a turn-aware map).
+        turns: a turn-aware map's search, read by :meth:`path_to`: the padded row width and,
+            per (cell, axis) state (``2 * padded cell + axis``, :func:`_entry_costs`), its cost,
+            the heading of the last move into it and the axis of the state it came from (-1
+            where unreached); None for other maps.
     """
 
     grid: OccupancyGrid
     start: tuple[int, int]
     dist: np.ndarray
-    parent: np.ndarray
-    # Turn-aware maps only: per (cell, axis) state, the heading of the last move into it and
-    # the axis of the state it came from (-1 where unreached); the axis of each cell's best state.
-    state_parent: np.ndarray | None = None
-    state_prev_axis: np.ndarray | None = None
-    best_axis: np.ndarray | None = None
+    parent: np.ndarray | None
+    turns: tuple[int, list, list, list] | None = None
 
     def distance(self, row: int, col: int) -> float:
         g = self.grid
@@ -72,14 +72,15 @@ class DistanceMap:
             return []
         out = []
         i, j = row - g.row0, col - g.col0
-        if self.state_parent is not None:
-            ax = int(self.best_axis[i, j])
-            while self.state_parent[i, j, ax] >= 0:
+        if self.turns is not None:
+            width, cost, heading, prev_axis = self.turns
+            k = 2 * ((i + 1) * width + j + 1)
+            k += 0 if cost[k] <= cost[k + 1] else 1  # the cell's best state (lower axis on ties)
+            while heading[k] >= 0:
                 out.append((i + g.row0, j + g.col0))
-                h = int(self.state_parent[i, j, ax])
-                ax = int(self.state_prev_axis[i, j, ax])
-                dr, dc = _STEPS[h]
+                dr, dc = _STEPS[heading[k]]
                 i, j = i - dr, j - dc
+                k = 2 * ((i + 1) * width + j + 1) + prev_axis[k]
             out.reverse()
             return out
         while self.parent[i, j] >= 0:
@@ -149,47 +150,48 @@ def distance_map(grid: OccupancyGrid, start: tuple[int, int], *, climb_cost: flo
     return DistanceMap(grid, start, dist, parent)
 
 
-def _padded_costs(grid: OccupancyGrid, climb_cost: float, blocked) -> tuple[list, list, int]:
-    """The grid with a one-cell border, flattened row-major for the searches: per cell the cost
-    of entering it (None: not traversable, blocked, or the border) and its four wall bits
-    (bit h: a wall on heading h; the border has none), and the padded row width."""
+def _entry_costs(grid: OccupancyGrid, climb_cost: float, blocked) -> tuple[list, int]:
+    """The grid with a one-cell border, flattened row-major for the turn-aware search: per cell
+    and heading h (index ``4 * cell + h``) the cost of the move from the cell on heading h, NaN
+    where a wall, the border, a blocked or an untraversable cell stops it (a NaN cost never
+    improves a distance, so the search needs no separate test); and the padded row width."""
     n, m = grid.shape
     width = m + 2
-    lut = np.full(256, np.nan)
+    lut = np.full(256, np.nan)  # by class; UNKNOWN (-1) reads the last entry
     for cls, cost in _cell_costs(climb_cost).items():
-        lut[cls & 0xFF] = cost
+        lut[cls] = cost
     cost = np.full((n + 2, width), np.nan)
-    cost[1:-1, 1:-1] = lut[grid.cls.astype(np.int64) & 0xFF]
+    cost[1:-1, 1:-1] = lut[grid.cls]
     for r, c in blocked:
         i, j = r - grid.row0, c - grid.col0
         if 0 <= i < n and 0 <= j < m:
             cost[i + 1, j + 1] = np.nan
-    bits = np.zeros((n + 2, width), dtype=np.int64)
-    bits[1:-1, 1:-1] = grid.wall.astype(np.int64) @ np.array([1, 2, 4, 8], dtype=np.int64)
-    costs = [None if c != c else c for c in cost.ravel().tolist()]
-    return costs, bits.ravel().tolist(), width
+    moves = np.full((n + 2, width, 4), np.nan)
+    inner = moves[1:-1, 1:-1]
+    for h, (dr, dc) in enumerate(_STEPS):
+        inner[..., h] = cost[1 + dr:n + 1 + dr, 1 + dc:m + 1 + dc]
+    inner[grid.wall] = np.nan
+    return moves.ravel().tolist(), width
 
 
 def _turn_aware(grid: OccupancyGrid, start, climb_cost, blocked, turn_cost: float,
                 axis0: int, hard_turns=frozenset(), hard_turn_cost: float = 0.0) -> DistanceMap:
     """Dijkstra over (cell, axis) states; axis 0 = east-west, 1 = north-south.
 
-    States are numbered ``2 * padded cell + axis`` (:func:`_padded_costs`), which orders them as
+    States are numbered ``2 * padded cell + axis`` (:func:`_entry_costs`), which orders them as
     (row, col, axis) do: the heap pops states in the same order as a search over those tuples,
     so ties resolve the same way."""
     n, m = grid.shape
-    dist = np.full((n, m), np.inf)
-    parent = np.full((n, m), -1, dtype=np.int8)
-    sp = np.full((n, m, 2), -1, dtype=np.int8)
-    spa = np.full((n, m, 2), -1, dtype=np.int8)
-    best_axis = np.zeros((n, m), dtype=np.int8)
     si, sj = start[0] - grid.row0, start[1] - grid.col0
     if not (0 <= si < n and 0 <= sj < m):
-        return DistanceMap(grid, start, dist, parent, sp, spa, best_axis)
-    costs, walls, width = _padded_costs(grid, climb_cost, blocked)
+        return DistanceMap(grid, start, np.full((n, m), np.inf), None, (m + 2, [], [], []))
+    moves, width = _entry_costs(grid, climb_cost, blocked)
     hard = {(r - grid.row0 + 1) * width + c - grid.col0 + 1 for r, c in hard_turns}
-    offsets = tuple(dr * width + dc for dr, dc in _STEPS)
-    size = 2 * len(costs)
+    # Per heading h: h, the state-number offset of the neighbour reached on the axis h & 1,
+    # and that axis.
+    headings = tuple((h, 2 * (dr * width + dc) + (h & 1), h & 1)
+                     for h, (dr, dc) in enumerate(_STEPS))
+    size = len(moves) // 2
     d_l = [float("inf")] * size
     sp_l = [-1] * size
     spa_l = [-1] * size
@@ -201,30 +203,16 @@ def _turn_aware(grid: OccupancyGrid, start, climb_cost, blocked, turn_cost: floa
         d, k = pop(heap)
         if d > d_l[k]:
             continue
-        cell = k >> 1
         ax = k & 1
-        wij = walls[cell]
-        turn = turn_cost + (hard_turn_cost if cell in hard else 0.0)
-        for h in range(4):
-            if wij >> h & 1:
-                continue
-            nb = cell + offsets[h]
-            step = costs[nb]
-            if step is None:
-                continue
-            nax = h & 1
-            nd = d + step + (turn if nax != ax else 0.0)
-            kk = 2 * nb + nax
+        k2 = k - ax  # 2 * cell
+        turn = turn_cost + (hard_turn_cost if k2 >> 1 in hard else 0.0)
+        for h, offset, nax in headings:
+            nd = d + moves[2 * k2 + h] + (turn if nax != ax else 0.0)
+            kk = k2 + offset
             if nd < d_l[kk]:
                 d_l[kk] = nd
                 sp_l[kk] = h
                 spa_l[kk] = ax
                 push(heap, (nd, kk))
-    inner = (slice(1, -1), slice(1, -1))
-    arr = np.array(d_l).reshape(n + 2, width, 2)[inner]  # n x m x 2
-    sp[:] = np.array(sp_l, dtype=np.int8).reshape(n + 2, width, 2)[inner]
-    spa[:] = np.array(spa_l, dtype=np.int8).reshape(n + 2, width, 2)[inner]
-    best_axis[:] = np.argmin(arr, axis=2)
-    dist[:] = np.min(arr, axis=2)
-    parent[:] = np.take_along_axis(sp, best_axis[..., None].astype(np.int64), axis=2)[..., 0]
-    return DistanceMap(grid, start, dist, parent, sp, spa, best_axis)
+    dist = np.array(d_l).reshape(n + 2, width, 2)[1:-1, 1:-1].min(axis=2)
+    return DistanceMap(grid, start, dist, None, (width, d_l, sp_l, spa_l))
