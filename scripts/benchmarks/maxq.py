@@ -77,5 +77,6 @@ def run(out_dir: pathlib.Path) -> dict:
         "gymnasium_env": gym[0][1],
         "learn_steps": LEARN_STEPS,
         "repeats_best_of": REPEATS,
-        "target_maxq_steps_per_s": 100_000,
+        "target_maxq_steps_per_s": 150_000,  # issue 22
+        "target_gymnasium_steps_per_s": 60_000,
     }
