@@ -183,6 +183,27 @@ def ground(template: str, bindings: Iterable, make: Callable[[str, object], MaxN
     return [make(f"{template}({b})", b) for b in bindings]
 
 
+def self_and_ancestors(kids: Sequence[Sequence[int]]) -> list[tuple[int, ...]]:
+    """Per node i, i and every node above it (from ``kids[i]``, the children's indices): the
+    nodes whose values depend on i's tables (the learner's value memo drops them when i's
+    tables change)."""
+    parents: list[list[int]] = [[] for _ in kids]
+    for i, children in enumerate(kids):
+        for j in children:
+            parents[j].append(i)
+    out = []
+    for i in range(len(kids)):
+        seen = {i}
+        todo = [i]
+        while todo:
+            for p in parents[todo.pop()]:
+                if p not in seen:
+                    seen.add(p)
+                    todo.append(p)
+        out.append(tuple(sorted(seen)))
+    return out
+
+
 class Hierarchy:
     """A validated MAXQ graph: nodes indexed ``0..n-1``, root first.
 

@@ -43,7 +43,7 @@ from collections.abc import Callable
 import numpy as np
 
 from maxq.exploration import EpsilonGreedy, Exploration, greedy_index
-from maxq.hierarchy import Hierarchy, compile_predicate
+from maxq.hierarchy import Hierarchy, compile_predicate, self_and_ancestors
 from maxq.mdp import MDP, MDPInfo
 from maxq.node_tables import NodeTables
 from maxq.random_stream import RandomStream
@@ -70,25 +70,6 @@ class HierarchyError(RuntimeError):
 # How _update writes a node's completions: every state of the child's run (MAXQ-Q), its start
 # state only (MAXQ-Q without all-states updating; MAXQ-0, one table), or with per-visit rates.
 _ALL_STATES, _START_STATE, _MAXQ_0, _PER_VISIT = range(4)
-
-
-def _self_and_ancestors(kids: list) -> list[tuple[int, ...]]:
-    """Per node, itself and every node above it in the graph (whose values depend on its)."""
-    parents: list[list[int]] = [[] for _ in kids]
-    for i, children in enumerate(kids):
-        for j in children:
-            parents[j].append(i)
-    out = []
-    for i in range(len(kids)):
-        seen = {i}
-        todo = [i]
-        while todo:
-            for p in parents[todo.pop()]:
-                if p not in seen:
-                    seen.add(p)
-                    todo.append(p)
-        out.append(tuple(sorted(seen)))
-    return out
 
 
 class MaxqLearner(NodeTables):
@@ -144,7 +125,7 @@ class MaxqLearner(NodeTables):
         self._npr = [n.non_goal_pseudo_reward if pseudo else 0.0 for n in nodes]
         self._kids = [hierarchy.children_of(i) for i in range(self._n)]
         self._kids_prim = [all(self._prim[j] for j in self._kids[i]) for i in range(self._n)]
-        self._up = _self_and_ancestors(self._kids)
+        self._up = self_and_ancestors(self._kids)
         # Size-1 abstractions always give row 0: skip the call (Taxi's moves; ~14 calls a step).
         self._single = [n.abstraction.size == 1 for n in nodes]
         self._kids_single = [self._kids_prim[i] and all(self._single[j] for j in self._kids[i])
@@ -367,37 +348,6 @@ class MaxqLearner(NodeTables):
                 vals = None
         if vals is not None and s2 is self._memo_s:
             memo[~i] = vals  # i's greedy values in s2, for its next choice there (_choose)
-
-    def _update_visits(self, i: int, c: int, seq: list, t_in: float, t_out: float) -> None:
-        """:meth:`_update`'s completion updates with a per-visit learning rate: every update of
-        entry (x, c) of node i uses the rate of that entry's count of earlier updates (C~ and C
-        share one count: they are updated by the same samples)."""
-        gamma = self.gamma
-        ab = self._abs[i]
-        if self.all_states and self.variant == "maxq_q":
-            updates = []
-            g = gamma
-            for k in range(len(seq) - 1, -1, -1):
-                updates.append((ab(seq[k]), g))
-                g *= gamma
-        else:
-            updates = [(ab(seq[0]), gamma ** len(seq))]
-        lookup = self._lookup[i]
-        n_lookup = len(lookup)
-        sched = self._rate_sched[i]
-        visits = self._visits[i]
-        C = self._C[i]
-        Ci = self._Ci[i]
-        for x, g in updates:
-            counts = visits[x]
-            n = counts[c]
-            counts[c] = n + 1
-            alpha = lookup[n] if n < n_lookup else sched(n)
-            if Ci is not C:
-                r = Ci[x]
-                r[c] += alpha * (g * t_in - r[c])
-            r = C[x]
-            r[c] += alpha * (g * t_out - r[c])
 
     def finish_step(self, f_node: list, f_child: list, f_seq: list, s, j: int, r: float, s2,
                     term: bool, learn: bool = True) -> None:

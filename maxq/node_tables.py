@@ -15,7 +15,8 @@ cheap copy-on-write copies.
   its schedules (``_eps``, ``_alpha``).
 
 Tables are nested Python lists while learning (fast element access) and numpy arrays outside
-(:meth:`NodeTables.tables`). The subclass sets ``hierarchy``, ``variant``, ``_n``,
+(:meth:`NodeTables.tables`); :meth:`NodeTables._update_visits` writes completions with per-visit
+rates, and ``_memo`` holds node values at the current state (:meth:`NodeTables._forget_values`). The subclass sets ``hierarchy``, ``variant``, ``_n``,
 ``_explore_sched`` and ``_rate_sched`` before calling :meth:`NodeTables.reset_tables`.
 """
 
@@ -163,3 +164,36 @@ class NodeTables:
         self._forget_values()
         self._count = [int(c) for c in arrays["cooling_counts"]]
         self._refresh_all()
+
+    def _update_visits(self, i: int, c: int, seq: list, t_in: float, t_out: float) -> None:
+        """:meth:`maxq.maxq_q.MaxqLearner._update`'s completion updates of node i for its child
+        at position c, over the child's visited states ``seq``, with the targets ``t_in`` (C~)
+        and ``t_out`` (C), for a per-visit learning rate: every update of
+        entry (x, c) of node i uses the rate of that entry's count of earlier updates (C~ and C
+        share one count: they are updated by the same samples)."""
+        gamma = self.gamma
+        ab = self._abs[i]
+        if self.all_states and self.variant == "maxq_q":
+            updates = []
+            g = gamma
+            for k in range(len(seq) - 1, -1, -1):
+                updates.append((ab(seq[k]), g))
+                g *= gamma
+        else:
+            updates = [(ab(seq[0]), gamma ** len(seq))]
+        lookup = self._lookup[i]
+        n_lookup = len(lookup)
+        sched = self._rate_sched[i]
+        visits = self._visits[i]
+        C = self._C[i]
+        Ci = self._Ci[i]
+        for x, g in updates:
+            counts = visits[x]
+            n = counts[c]
+            counts[c] = n + 1
+            alpha = lookup[n] if n < n_lookup else sched(n)
+            if Ci is not C:
+                r = Ci[x]
+                r[c] += alpha * (g * t_in - r[c])
+            r = C[x]
+            r[c] += alpha * (g * t_out - r[c])
