@@ -42,7 +42,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from maxq.exploration import EpsilonGreedy, Exploration, greedy_index
+from maxq.exploration import EpsilonGreedy, Exploration
 from maxq.hierarchy import Hierarchy, compile_predicate, self_and_ancestors
 from maxq.mdp import MDP, MDPInfo
 from maxq.node_tables import NodeTables
