@@ -14,9 +14,9 @@ import time
 
 from diagrams.driver import PrimitiveDriver
 from diagrams.rescue import MakeRescueDiagram, MakeSimulator
-from diagrams.scenario import load_scenario
-from diagrams.typed_yaml import load_typed
 from systems.primitives import ROTATION_YAW, Primitive, Status
+
+from ._compat import scenario_of
 
 F, S = Primitive.FORWARD, Primitive.SCAN
 L, R = Primitive.ROTATE_LEFT, Primitive.ROTATE_RIGHT
@@ -43,8 +43,7 @@ def expected_cells(spec, start: tuple[int, int], yaw: float, plan) -> list[tuple
 
 
 def run(out_dir: pathlib.Path, *, scenario_text: str = "{}") -> dict:
-    scenario = load_scenario(scenario_text="{world: world3}")
-    scenario = load_typed(scenario, data=scenario_text)
+    scenario = scenario_of("{world: world3}", scenario_text)
     rescue = MakeRescueDiagram(scenario=scenario)
     simulator = MakeSimulator(rescue=rescue, scenario=scenario)
     driver = PrimitiveDriver(simulator, rescue, "robot1")
@@ -71,10 +70,3 @@ def run(out_dir: pathlib.Path, *, scenario_text: str = "{}") -> dict:
         "physics_cpu_real_time_factor": round(sim_time / cpu, 2),
     }
 
-
-if __name__ == "__main__":
-    import sys
-
-    for k, v in run(pathlib.Path("."), scenario_text=sys.argv[1] if len(sys.argv) > 1
-                    else "{}").items():
-        print(f"{k}: {v}")

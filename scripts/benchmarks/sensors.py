@@ -17,9 +17,10 @@ import time
 import numpy as np
 
 from scripts import depth_profile
-from systems.kinematic_scan import KinematicScanRig
 from systems.terrain_categorizer import CategorizerConfig, TerrainThresholds, categorize_scan
 from systems.victim_sensor import AddVictimSensor
+
+from ._compat import KinematicScanRig
 
 
 def _add_victim_sensor(builder, plant, scene_graph, robot, renderer):
