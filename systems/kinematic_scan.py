@@ -25,6 +25,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
+from diagrams.static_geometry import AnchorStaticGeometry
 from models import PACKAGE_XML
 from models.p3at import CHASSIS_HEIGHT, POSE_SIZE
 from systems.depth_scan import DepthScan, ScanConfig, scan_step_yaws
@@ -56,7 +57,9 @@ class PoseError:
 class KinematicScanRig:
     """A world, one P3AT and its four scanners + ScanAssembler, scanned with the robot posed
     directly (no dynamics): the same RangeScanner and ScanAssembler code as a mission, for
-    tables, calibration and accuracy runs that need many scans.
+    tables, calibration and accuracy runs that need many scans. The world's static geometry is
+    anchored and its boxes render as merged meshes, as a mission's scanners see them
+    (:mod:`diagrams.static_geometry`).
 
     The chassis is a floating body; :meth:`scan` poses it at a cell centre at each of the 20 yaw
     steps, fixes ``scan_capture`` = k and the ``ins_pose`` input (ground truth plus a
@@ -79,6 +82,10 @@ class KinematicScanRig:
         parser = Parser(plant)
         parser.package_map().AddPackageXml(str(PACKAGE_XML))
         self.world = AddWorld(plant, world, seed=seed, parser=parser)
+        # As in a mission (diagrams.rescue): the static world anchored, its boxes rendered as
+        # merged meshes (4x faster scans than box by box; docs/decisions/speed.md).
+        AnchorStaticGeometry(plant, scene_graph,
+                             [self.world.structure, *self.world.objects.values()])
         (self.robot,) = parser.AddModels(url="package://usar/p3at.sdf")
         plant.Finalize()
         (renderer,) = AddSensorRenderers(plant=plant, scene_graph=scene_graph, robots=[self.robot])

@@ -93,7 +93,7 @@ def shares(raw_text: str) -> dict[str, float]:
     return {k: v / total for k, v in counts.most_common()}
 
 
-def profile_target(tree: Path, target: str, out_dir: Path, *, rate: int = 50) -> tuple[dict, dict]:
+def profile_target(tree: Path, target: str, out_dir: Path, *, rate: int = 20) -> tuple[dict, dict]:
     """Runs ``target`` (``SECTION:FUNCTION``) with ``tree``'s packages under py-spy; returns
     (its numbers, :func:`shares` of the samples). Writes ``OUT_DIR/profile_<name>.txt``."""
     raw = out_dir / f"profile_{tree.name}_{target.replace(':', '_')}.txt"
