@@ -12,8 +12,8 @@ code with this tree's packages, then with ``DIR``'s (``benchmarks/_compat.py`` b
 whose spelling changed), one after the other, and prints each figure beside the baseline's with
 the speed-up (rates: this / baseline; wall times: baseline / this).
 
-``--profile`` also runs the World 4 single-robot mission under py-spy (for each tree) and prints
-the share of its wall time per system (``benchmarks/_profile.py``; py-spy's raw samples are
+``--profile`` also runs the World 4 single-robot mission under py-spy (this tree; the baseline's
+too with ``--profile-baseline``) and prints the share of its wall time per system (``benchmarks/_profile.py``; py-spy's raw samples are
 kept in ``DIR``).
 
 ``--report FILE.md`` also writes the numbers as stamped Markdown (:mod:`diagrams.results_report`);
@@ -21,7 +21,7 @@ unlike the other reports it cannot repeat exactly: every number in it is a timin
 
 Usage:
     python scripts/benchmark.py --out DIR [--only physics,sensors,maxq,usar,mission]
-        [--baseline DIR] [--profile] [--report FILE.md]
+        [--baseline DIR] [--profile [--profile-baseline]] [--report FILE.md]
 """
 
 from __future__ import annotations
@@ -155,14 +155,14 @@ def _run_profiles(args, results) -> None:
     if not have_py_spy():
         raise SystemExit("--profile needs py-spy (pip install py-spy)")
     target = PROFILE_TARGET
-    trees = {"this": REPO, **({"baseline": args.baseline} if args.baseline else {})}
+    trees = {"this": REPO, **({"baseline": args.baseline} if args.profile_baseline else {})}
     profile = {}
     for label, tree in trees.items():
         numbers, table = profile_target(tree, target, args.out)
         profile[label] = table
         profile[f"{label}_numbers"] = numbers
     results["profiles"][target] = profile
-    print(f"== profile: {target} (system | this code" + (" | baseline)" if args.baseline
+    print(f"== profile: {target} (system | this code" + (" | baseline)" if "baseline" in trees
                                                          else ")"))
     _print_rows(profile_rows(profile["this"], profile.get("baseline")))
 
@@ -175,6 +175,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="a second checkout to measure beside this one, in the same run")
     parser.add_argument("--profile", action="store_true",
                         help="also profile the World 4 one-robot mission per system (py-spy)")
+    parser.add_argument("--profile-baseline", action="store_true",
+                        help="with --profile and --baseline: profile the baseline's mission too")
     parser.add_argument("--report", type=Path,
                         help="also write the numbers as stamped Markdown (docs/results/NAME.md)")
     args = parser.parse_args(argv)
