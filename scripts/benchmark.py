@@ -13,8 +13,8 @@ whose spelling changed), one after the other, and prints each figure beside the 
 the speed-up (rates: this / baseline; wall times: baseline / this).
 
 ``--profile`` also runs the World 4 single-robot mission under py-spy (this tree; the baseline's
-too with ``--profile-baseline``) and prints the share of its wall time per system (``benchmarks/_profile.py``; py-spy's raw samples are
-kept in ``DIR``).
+too with ``--profile-baseline``) and prints the share of its wall time per system
+(``benchmarks/_profile.py``; py-spy's raw samples are kept in ``DIR``).
 
 ``--report FILE.md`` also writes the numbers as stamped Markdown (:mod:`diagrams.results_report`);
 unlike the other reports it cannot repeat exactly: every number in it is a timing.
