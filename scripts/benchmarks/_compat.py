@@ -10,11 +10,12 @@ from __future__ import annotations
 
 from pydrake.common.yaml import yaml_load_typed
 
-try:
-    from diagrams.mission_runner import mission_scenario
-except ImportError:  # the code of f5d0d36: MissionOptions held the world and the team
-    mission_scenario = None
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions
+
+if "scenario" in MissionOptions.__dataclass_fields__:
+    from diagrams.mission_runner import mission_scenario
+else:  # the code of f5d0d36: MissionOptions held the world and the team
+    mission_scenario = None
 from diagrams.scenario import load_scenario
 
 try:
