@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from scripts.benchmarks import _profile
+from scripts.benchmarks._compat import mission_options
 from scripts.benchmarks._child import MARKER
 
 REPO = Path(__file__).resolve().parents[1]
@@ -90,3 +91,10 @@ def test_the_numbers_of_a_child_are_on_its_last_marked_line():
     assert _profile.child_numbers(out) == {"a": 1}
     with pytest.raises(RuntimeError, match="no benchmark numbers"):
         _profile.child_numbers("Traceback ...\n")
+
+
+def test_the_mission_figures_run_the_shipped_policy_writing_nothing():
+    options = mission_options(world="world4", robots=3, seed=0, max_sim_time=5.0)
+    assert [r.number for r in options.scenario.robots] == [1, 2, 3]
+    assert options.scenario.world == "world4" and options.scenario.simulation_duration == 5.0
+    assert options.out is None and not options.progress and options.policy.name == "usar_maxq.npz"
