@@ -72,9 +72,9 @@ def python_reference_s(repeats: int = 3) -> float:
 def speed_up(key: str, this, base) -> float | None:
     """How many times faster this code is on figure ``key``: this / baseline for rates (steps
     per s, real-time factors), baseline / this for wall times; None for other figures."""
-    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
-               for v in (this, base)):
-        return None
+    if "target" in key or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                  and v > 0 for v in (this, base)):
+        return None  # a target is no measurement
     if "real_time_factor" in key or key.endswith("per_s"):
         return round(this / base, 2)
     if key.endswith("wall_s") or key.endswith("wall_time_s"):

@@ -34,6 +34,7 @@ def test_speed_up_is_this_over_baseline_for_rates_and_the_inverse_for_wall_times
     assert b.speed_up("scan_render_wall_s", 0.1, 0.25) == 2.5
     assert b.speed_up("mission_sim_time_s", 600.0, 614.0) is None  # not a speed
     assert b.speed_up("mission_finished", True, True) is None
+    assert b.speed_up("target_real_time_factor", 25.0, 25.0) is None
     assert b.speed_up("mission_real_time_factor", 10.0, None) is None
 
 
