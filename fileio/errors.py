@@ -3,7 +3,7 @@
 Every check of user input raises :class:`UserError` (or a subclass: the world-spec, scenario and
 policy-file errors) naming *where* the mistake is and *what was expected*::
 
-    raise UserError(where(path, line, column), "cell_size must be in 0.3..3 m, got 1000")
+    raise UserError(where(path, line, column), "cell_size must be in 0.05..3 m, got 1000")
     raise UserError("--trials", "expected an integer >= 1, got 0")
 
 ``str(error)`` is ``"<where>: <message>"``; the scripts' entry points

@@ -131,7 +131,7 @@ CASES = [
     ("spec-inf-cell", W, ["--world", "{d}/inf.yaml"], "inf.yaml:2:12"),
     ("spec-nan-cell", W, ["--world", "{d}/nan.yaml"], "nan.yaml:2:12"),
     ("spec-km-cell", P, ["--world", "{d}/km.yaml"], "km.yaml:2:12"),
-    ("spec-tiny-cell", W, ["--world", "{d}/tiny.yaml"], "0.3..3"),
+    ("spec-tiny-cell", W, ["--world", "{d}/tiny.yaml"], "0.05..3"),
     ("spec-negative-wall", W, ["--world", "{d}/wall.yaml"], "wall.yaml:2:14"),
     ("spec-ragged", P, ["--world", "{d}/ragged.yaml"], "ragged.yaml:5:"),
     ("spec-ragged-run", W, ["--world", "{d}/ragged.yaml"], "ragged plan"),

@@ -41,7 +41,7 @@ WORLDS_DIR = Path(__file__).resolve().parent
 NAMED_WORLDS = ("world1", "world2", "world3", "world4")
 MAX_ROBOTS = 9
 MAX_SIDE = 64  # cells: the widest and tallest plan (a 64 x 64 mission builds in seconds)
-CELL_SIZE_RANGE = (0.3, 3.0)  # m: a cell holds one P3AT (0.5 m wide) and its scans see across it
+CELL_SIZE_RANGE = (0.05, 3.0)  # m: from fine test scenes (Table 5's wall, 0.1 m cells) to large halls
 WALL_HEIGHT_RANGE = (0.1, 5.0)  # m
 # A world name is used as an SDF model name and in file names.
 NAME_PATTERN = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
