@@ -11,6 +11,12 @@ Each option means the same in every script that takes it:
   ``semi-autonomous``.
 * ``--out DIR``: the output directory (created when missing).
 * ``--quiet``: no progress bars. ``--jobs N``: missions run at a time (processes).
+* The batch flags (``batch=True``, :mod:`diagrams.mission_batch`): ``--backend local|ray``
+  (processes here, or one Ray task per mission), ``--ray-address ADDR`` (a running Ray cluster;
+  without it ``--backend ray`` starts a local one of ``--jobs`` CPUs), ``--timeout S`` (wall
+  seconds a mission may take before it is recorded as failed), ``--shard K/N`` (run only part K
+  of N of the missions), ``--resume`` (reuse the missions the batch state file records as done;
+  run the failed and missing ones).
 
 Use::
 
@@ -26,6 +32,7 @@ import argparse
 import re
 from pathlib import Path
 
+from diagrams.batch_state import Shard
 from diagrams.rescue import resolve_world
 
 MODES = ("autonomous", "semi-autonomous")
@@ -108,13 +115,14 @@ def _add(p, flag: str, default, *, many: bool, helps: dict, **kwargs) -> None:
 
 def common(*, world=_OMIT, worlds: bool = False, seeds=_OMIT, seed=_OMIT, robots=_OMIT,
            teams: bool = False, mode=_OMIT, modes: bool = False, mode_choices=MODES,
-           out=_OMIT, quiet: bool = False, jobs=_OMIT,
+           out=_OMIT, quiet: bool = False, jobs=_OMIT, batch: bool = False,
            helps: dict | None = None) -> argparse.ArgumentParser:
     """A parent parser (``parents=[...]``) holding the shared options a script takes: each one
     whose default is given (:data:`REQUIRED` makes it required; None is a default too).
     ``worlds`` / ``teams`` / ``modes``: ``--world`` / ``--robots`` / ``--mode`` take one or more
-    values (a list) instead of one. ``quiet``: add ``--quiet``. ``helps``: flag -> the help
-    text of that option in this script (e.g. what ``--seed`` seeds)."""
+    values (a list) instead of one. ``quiet``: add ``--quiet``. ``batch``: add the batch flags
+    (the module docstring). ``helps``: flag -> the help text of that option in this script
+    (e.g. what ``--seed`` seeds)."""
     helps = helps or {}
     p = argparse.ArgumentParser(add_help=False)
     _add(p, "--world", world, many=worlds, helps=helps, type=world_name, metavar="WORLD",
@@ -134,7 +142,24 @@ def common(*, world=_OMIT, worlds: bool = False, seeds=_OMIT, seed=_OMIT, robots
         p.add_argument("--quiet", action="store_true", help="no progress bars")
     _add(p, "--jobs", jobs, many=False, helps=helps, type=positive_int, metavar="N",
          help="missions run at a time (processes)")
+    if batch:
+        _batch_flags(p)
     return p
+
+
+def _batch_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="where missions run: processes on this machine, or Ray tasks")
+    p.add_argument("--ray-address", metavar="ADDR",
+                   help="a running Ray cluster (e.g. 10.0.0.5:6379, or auto); without it "
+                        "--backend ray starts a local cluster of --jobs CPUs")
+    p.add_argument("--timeout", type=positive_float, metavar="S",
+                   help="wall seconds a mission may run before it is recorded as failed")
+    p.add_argument("--shard", type=Shard.parse, metavar="K/N",
+                   help="run only part K of N of the missions (mission i when i %% N == K-1)")
+    p.add_argument("--resume", action="store_true",
+                   help="skip the missions the batch state file in the output folder records "
+                        "as done; run the failed and missing ones")
 
 
 def plain(text: str) -> str:

@@ -22,6 +22,7 @@ PACKAGES = ("diagrams", "fileio", "maxq", "models", "scripts", "systems", "world
 # Modules that may be imported inside a function: optional dependencies only.
 OPTIONAL_IMPORTS = (
     "playwright",  # the browser tests' driver (the ``test`` extra), skipped when missing
+    "ray",  # the Ray batch backend (diagrams/batch_ray.py; the ``ray`` extra)
 )
 # TEMPORARY: files owned by a change in progress (the Taxi / learner rewrite of maxq/domains/
 # taxi.py, maxq/flat_q.py, maxq/maxq_q.py, maxq/schedules.py, maxq/mdp.py and
