@@ -9,11 +9,11 @@ JSON::
               "<fingerprint>": {"key": "...", "status": "failed", "kind": "timeout",
                                 "error": "...", "traceback": "...", "attempts": 2}}}
 
-A job's *fingerprint* (:func:`fingerprint`) is a hash of its function's name and its arguments
-(its output folder left out, so a moved folder still resumes; a shipped file counts by its
-bytes), so a resumed batch reuses a result only for the very same job: a changed time limit or
-policy runs it again. ``key`` is the label the script gave it (for people). A batch that does
-not resume starts a new state file. :meth:`BatchState.save` writes it atomically, at most every
+A job's *fingerprint* (:func:`fingerprint`) is a hash of its arguments (its output folder left
+out, so a moved folder still resumes; a shipped file counts by its bytes), so a resumed batch
+reuses a result only for the very same job: a changed time limit or policy runs it again.
+``key`` is the label the script gave it (for people). A batch that does not resume starts a new
+state file; one state file holds one batch (a script running two gives each its own name). :meth:`BatchState.save` writes it atomically, at most every
 :data:`SAVE_EVERY_S` seconds unless forced (the end of a batch forces it).
 
 :class:`Shard` ``K/N`` (``1 <= K <= N``) selects the jobs whose index ``i`` has
@@ -28,7 +28,7 @@ import hashlib
 import json
 import time
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Sequence
 
 from diagrams.shipped_file import ShippedFile
 from fileio import write_text
@@ -61,11 +61,12 @@ class Shard:
     def selects(self, index: int) -> bool:
         return index % self.count == self.index - 1
 
-    def state_file(self, folder: Path) -> Path:
-        """This shard's state file in ``folder``."""
+    def state_file(self, folder: Path, name: str = STATE_FILE) -> Path:
+        """This shard's state file ``name`` in ``folder``."""
         if self.count == 1:
-            return Path(folder) / STATE_FILE
-        return Path(folder) / STATE_FILE.replace(".json", f".shard{self.index}of{self.count}.json")
+            return Path(folder) / name
+        stem, dot, ext = name.rpartition(".")
+        return Path(folder) / f"{stem}.shard{self.index}of{self.count}{dot}{ext}"
 
 
 def _plain(value):
@@ -77,11 +78,10 @@ def _plain(value):
     return value
 
 
-def fingerprint(fn: Callable, args: Sequence, out_arg: int | None = None) -> str:
+def fingerprint(args: Sequence, out_arg: int | None = None) -> str:
     """The hash naming a job (see the module docstring)."""
     kept = [_plain(a) for j, a in enumerate(args) if j != out_arg]
-    text = f"{getattr(fn, '__qualname__', fn)!s}{kept!r}"
-    return hashlib.sha256(text.encode()).hexdigest()[:24]
+    return hashlib.sha256(repr(kept).encode()).hexdigest()[:24]
 
 
 class BatchState:

@@ -41,7 +41,7 @@ from typing import Callable, Sequence
 from tqdm import tqdm
 
 from diagrams import batch_local, batch_ray
-from diagrams.batch_state import BatchState, Shard, fingerprint
+from diagrams.batch_state import STATE_FILE, BatchState, Shard, fingerprint
 from fileio import write_bytes
 
 BACKENDS = ("local", "ray")
@@ -66,13 +66,13 @@ class BatchOptions:
             raise ValueError("resume needs a state file")
 
 
-def batch_options(args, folder: Path) -> BatchOptions:
+def batch_options(args, folder: Path, name: str = STATE_FILE) -> BatchOptions:
     """The :class:`BatchOptions` of a script's parsed batch flags (``diagrams.cli.common(...,
-    batch=True)``), its state file in ``folder``."""
-    shard = getattr(args, "shard", None) or Shard()
+    batch=True)``), its state file ``name`` in ``folder`` (one per batch)."""
+    shard = args.shard or Shard()
     return BatchOptions(backend=args.backend, ray_address=args.ray_address,
                         timeout=args.timeout, shard=shard, resume=args.resume,
-                        state=shard.state_file(folder))
+                        state=shard.state_file(folder, name))
 
 
 class BatchFailed(RuntimeError):
@@ -106,7 +106,7 @@ def run_jobs(fn: Callable, args: Sequence[tuple], *, jobs: int = 2, desc: str = 
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     strict, batch = batch is None, batch or BatchOptions()
     args = [tuple(a) for a in args]
-    prints = [fingerprint(fn, a, out_arg) for a in args]
+    prints = [fingerprint(a, out_arg) for a in args]
     keys = list(keys) if keys is not None else prints
     state = BatchState(batch.state, resume=batch.resume)
     results = [None] * len(args)

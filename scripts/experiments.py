@@ -50,13 +50,15 @@ necessary / unnecessary) go to ``DIR/experiments.csv``, ``DIR/experiments.md`` a
 written atomically, and rewritten as each mission finishes (``settings.missions_done`` of
 ``settings.missions``), so a run cut short keeps what it measured; ``--summarize-only`` rebuilds
 them from the missions' ``metrics.json`` without running anything, and ``--resume`` runs only
-the missions that have none yet. The table and the claims,
-with their numbers, are printed.
+the missions that ``DIR/batch_state.json`` does not record as done (the failed and the missing
+ones). The table and the claims, with their numbers, are printed.
 
 ``--report FILE.md`` also writes the table and the claims as stamped Markdown
 (:mod:`diagrams.results_report`; no wall-time figure in it).
 
-Missions run ``--jobs`` at a time in separate processes (2 on a 2-core machine). The default is
+Missions run ``--jobs`` at a time in separate processes (2 on a 2-core machine), or as Ray
+tasks (``--backend ray [--ray-address ADDR]``); ``--timeout`` and ``--shard K/N`` as in
+:mod:`diagrams.mission_batch` (a failed mission is left out of the tables). The default is
 eight seeds because the semi-autonomous claim rests on rare events
 (``docs/decisions/eight-seeds-for-section-6-1.md``); the 96 missions take hours on a 2-core
 machine. Earlier measurements: ``docs/results/recorded/experiments.md``.
@@ -72,10 +74,11 @@ import sys
 from pathlib import Path
 
 from diagrams.cli import REQUIRED, common, make_parser, positive_float, world_name
-from diagrams.mission_batch import run_jobs
+from diagrams.mission_batch import batch_options, run_jobs
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, mission_scenario, run_mission
 from diagrams.scenario import load_scenario
 from diagrams.results_report import write_report
+from diagrams.shipped_file import shipped
 from fileio import write_text
 from systems.mission_monitor import read_timeseries
 
@@ -372,7 +375,7 @@ def write_results(trials: list[dict], out: Path, *, settings: dict) -> dict:
 
 def main(argv=None) -> int:
     p = make_parser(__doc__, parents=[common(seeds=list(range(8)), out=REQUIRED, quiet=True,
-                                             jobs=2)])
+                                             jobs=2, batch=True)])
     p.add_argument("--max-sim-time", type=positive_float, default=1800.0, metavar="T",
                    help="time limit per mission (simulated seconds)")
     p.add_argument("--policy", type=Path, default=DEFAULT_POLICY,
@@ -386,8 +389,6 @@ def main(argv=None) -> int:
                    choices=[c.name for c in CONFIGS], help="the configurations to run")
     p.add_argument("--summarize-only", action="store_true",
                    help="run nothing: rebuild the tables from the missions already in --out")
-    p.add_argument("--resume", action="store_true",
-                   help="run only the missions without a metrics.json in --out")
     p.add_argument("--report", type=Path,
                    help="also write the table and claims as stamped Markdown "
                         "(docs/results/NAME.md)")
@@ -412,20 +413,17 @@ def main(argv=None) -> int:
             p.error(f"--summarize-only: no mission metrics.json under {args.out}")
     else:
         done = {}
-        if args.resume:  # missions already written are read, not run again
-            for i, j in enumerate(jobs):
-                row = load_trial(*j[:3], args.out)
-                if row is not None:
-                    done[i] = row
 
         def partial(i, row):  # the tables so far, so a run cut short keeps what it measured
             done[i] = row
             write_results([done[k] for k in sorted(done)], args.out,
                           settings={**settings, "missions_done": len(done)})
 
-        todo = [i for i in range(len(jobs)) if i not in done]
-        run_jobs(run_trial, [jobs[i] for i in todo], jobs=args.jobs, desc="experiments",
-                 progress=not args.quiet, on_result=lambda k, row: partial(todo[k], row))
+        policy = shipped(args.policy)  # the policy travels with each mission, as bytes
+        run_jobs(run_trial, [j[:3] + (policy,) + j[4:] for j in jobs], jobs=args.jobs,
+                 desc="experiments", progress=not args.quiet, on_result=partial,
+                 batch=batch_options(args, args.out), out_arg=5,
+                 keys=[f"{j[0]}/{Path(j[1]).stem}/s{j[2]}" for j in jobs])
         trials = [done[k] for k in sorted(done)]
     doc = write_results(trials, args.out, settings={**settings, "missions_done": len(trials)})
     if args.report:

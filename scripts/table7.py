@@ -25,7 +25,10 @@ every configuration and, where both ran, the three robots' time over the one aut
 robot's (issue 6: at most one half), with the mean and the largest ratio per world. A mission
 that never reached the coverage makes its ratio blank (and the summary counts it).
 
-Missions run ``--jobs`` at a time in separate processes (2 on a 2-core machine).
+Missions run ``--jobs`` at a time in separate processes (2 on a 2-core machine), or as Ray
+tasks (``--backend ray [--ray-address ADDR]``); ``--timeout``, ``--shard K/N`` and ``--resume``
+(rerun only the missions ``DIR/batch_state.json`` does not record as done) as in
+:mod:`diagrams.mission_batch`. A failed mission is left out of the tables.
 ``--summarize-only`` runs nothing and rebuilds the tables from the missions' ``metrics.json``
 already under ``--out``; ``--report FILE.md`` also writes the tables (without the real-time
 factor, a wall-time figure) as stamped Markdown, as ``docs/results/table7.md`` is. Earlier
@@ -41,10 +44,11 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from diagrams.cli import REQUIRED, common, make_parser, positive_float
-from diagrams.mission_batch import run_jobs
+from diagrams.mission_batch import batch_options, run_jobs
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, mission_scenario, run_mission
 from diagrams.results_report import write_report
 from diagrams.scenario import load_scenario
+from diagrams.shipped_file import shipped
 from fileio import atomic_path, write_text
 from systems.mission_monitor import read_timeseries
 
@@ -231,7 +235,7 @@ def plot(rows: list[dict], out: Path) -> Path:
 
 def main(argv=None) -> int:
     p = make_parser(__doc__, parents=[common(world=list(THESIS_TELEOP), worlds=True, seeds=[0],
-                                             out=REQUIRED, quiet=True, jobs=2)])
+                                             out=REQUIRED, quiet=True, jobs=2, batch=True)])
     p.add_argument("--configs", nargs="+", default=list(CONFIGS), choices=list(CONFIGS),
                    help="Table 7 configurations (robots-mode; scenarios Table7_* of "
                         "diagrams/scenarios.yaml)")
@@ -268,9 +272,13 @@ def main(argv=None) -> int:
         if not ordered:
             p.error(f"--summarize-only: no mission metrics.json under {args.out}")
     else:
-        ordered = run_jobs(run_one, [(w, c, args.policy, s, args.max_sim_time, folders[s])
+        policy = shipped(args.policy)  # the policy travels with each mission, as bytes
+        results = run_jobs(run_one, [(w, c, policy, s, args.max_sim_time, folders[s])
                                      for w, c, s in jobs], jobs=args.jobs, desc="table 7",
-                           progress=not args.quiet, on_result=partial)
+                           progress=not args.quiet, on_result=partial,
+                           batch=batch_options(args, args.out), out_arg=5,
+                           keys=[f"{w}/{c}/s{s}" for w, c, s in jobs])
+        ordered = [r for r in results if r is not None]  # failed or in another --shard: None
     tables(ordered)
     if args.report:
         write_report(args.report, title="Table 7: MAXQ-driven 3D missions beside the "

@@ -199,14 +199,15 @@ def test_main_runs_real_tiny_missions(ex, tmp_path, capsys, monkeypatch):
     printed = capsys.readouterr().out
     assert "| 1-semi-unstruct | 2 | 1 | semi-autonomous | exp_tiny |" in printed
     assert printed.count("NOT RUN:") == 1 + len(ex.TEAM_CLAIMS)
-    # --resume runs only the missions without a metrics.json: here none.
+    # --resume runs only the missions the batch state file does not record as done (the same
+    # missions: the same time limit): here none.
     def no_run(*args):
         raise AssertionError(f"--resume ran {args}")
 
     monkeypatch.setattr(ex, "run_trial", no_run)
     assert ex.main(["--out", str(out), "--worlds-structured", str(world), "--worlds-unstructured",
                     str(world), "--resume", "--jobs", "1", "--seeds", "0", "--configs",
-                    "1-auto-struct", "1-semi-unstruct"]) == 0
+                    "1-auto-struct", "1-semi-unstruct", "--max-sim-time", "20"]) == 0
     assert json.loads((out / "experiments.json").read_text())["table"] == data["table"]
     # --summarize-only rebuilds the same tables from the missions' metrics.json files.
     (out / "experiments.json").unlink()
