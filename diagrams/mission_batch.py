@@ -26,7 +26,8 @@ the results in the order of the tuples::
 * **Resume**: every result and failure goes to the state file (:mod:`diagrams.batch_state`,
   ``batch.state``); ``batch.resume`` reuses the results of the jobs done before (passed to
   ``on_result`` first, not run) and runs the failed and missing ones.
-* **Shard**: ``batch.shard`` K/N runs only its part of the jobs; the others' results are None.
+* **Shard**: ``batch.shard`` K/N runs only its part of the jobs (by index, or by ``groups``);
+  the others' results are None.
 * **Progress**: one bar over the batch (missions/s and ETA; resumed missions count as done),
   ``failed=N`` beside it.
 """
@@ -99,9 +100,11 @@ def _write_files(folder: Path, files: dict[str, bytes]) -> None:
 def run_jobs(fn: Callable, args: Sequence[tuple], *, jobs: int = 2, desc: str = "missions",
              progress: bool = True, on_result: Callable | None = None,
              batch: BatchOptions | None = None, keys: Sequence[str] | None = None,
-             out_arg: int | None = None) -> list:
+             out_arg: int | None = None, groups: Sequence[int] | None = None) -> list:
     """``[fn(*a) for a in args]`` as a batch (see the module docstring); ``keys``: a label per
-    job for the state file and the failure lines (default: the job's fingerprint)."""
+    job for the state file and the failure lines (default: the job's fingerprint); ``groups``:
+    the number a shard selects each job by (default its index; jobs of one group land in one
+    shard, e.g. every method on one map)."""
     if int(jobs) != jobs or jobs < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     strict, batch = batch is None, batch or BatchOptions()
@@ -110,7 +113,8 @@ def run_jobs(fn: Callable, args: Sequence[tuple], *, jobs: int = 2, desc: str = 
     keys = list(keys) if keys is not None else prints
     state = BatchState(batch.state, resume=batch.resume)
     results = [None] * len(args)
-    chosen = [i for i in range(len(args)) if batch.shard.selects(i)]
+    groups = range(len(args)) if groups is None else groups
+    chosen = [i for i, g in zip(range(len(args)), groups) if batch.shard.selects(g)]
     todo = []
     for i in chosen:
         done = state.done(prints[i])

@@ -16,6 +16,13 @@ against team primitive steps). ``--frontier-tag-llr`` sets the frontier baseline
 a tag (default the hierarchy's high certainty, 3; see :mod:`maxq.domains.usar.baselines`).
 ``--report FILE.md`` also writes the summary's means and paired differences (no wall time) as
 stamped Markdown (:mod:`diagrams.results_report`), as ``docs/results/usar_evaluation.md`` is.
+
+Each mission (a method, control mode and team size on one map) is one job of
+:func:`diagrams.mission_batch.run_jobs`: ``--jobs`` at a time here (default 1, in this process),
+or as Ray tasks (``--backend ray [--ray-address ADDR]``), with the policy files shipped as bytes;
+the results are the same either way. ``--timeout``, ``--resume`` (``DIR/batch_state.json``) and
+``--shard K/N`` as there; a shard holds whole maps (every method of a map), so the paired
+differences, which pair missions by map, stay whole. A failed mission is left out of the means.
 """
 
 from __future__ import annotations
@@ -26,11 +33,12 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
-from tqdm import tqdm
 
 from diagrams.cli import REQUIRED, common, make_parser, positive_int
+from diagrams.mission_batch import batch_options, run_jobs
 from diagrams.rescue import resolve_world
 from diagrams.results_report import markdown_table, write_report
+from diagrams.shipped_file import shipped
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.baselines import GreedyFrontier
 from maxq.domains.usar.domain import DomainConfig
@@ -99,7 +107,8 @@ def parser():
     p = make_parser(__doc__, parents=[common(
         world=None, worlds=True, seed=0, robots=[1], teams=True,
         helps={"--seed": "seed of the held-out maps and of the missions"},
-        mode=["semi-autonomous", "autonomous"], modes=True, out=REQUIRED, quiet=True)])
+        mode=["semi-autonomous", "autonomous"], modes=True, out=REQUIRED, quiet=True, jobs=1,
+        batch=True)])
     p.add_argument("--policy", type=Path, help="MAXQ policy file (for maxq, maxq-frozen)")
     p.add_argument("--flat-policy", type=Path, help="flat-Q policy file (for flat-q)")
     p.add_argument("--maps", type=positive_int, default=100,
@@ -139,11 +148,26 @@ def main(argv: list[str] | None = None) -> int:
                "worlds": args.world or "held-out random maps",
                "stuck_probability": args.stuck_probability,
                "frontier_tag_llr": args.frontier_tag_llr, "results": {}, "paired": {}}
+    cells = [(mode, robots, m) for mode in args.mode for robots in args.robots for m in methods
+             if not (m == "flat-q" and robots > 1)]
+    for mode in args.mode:  # what each mode's policies are (the missions load their own)
+        _policy_notes(args, mode, methods, summary)
+    files = {"maxq": shipped(args.policy), "flat-q": shipped(args.flat_policy)}
+    domain = (DomainConfig(stuck_probability=args.stuck_probability),
+              GreedyFrontier(tag_llr=args.frontier_tag_llr))
+    jobs = [(m, mode, robots, spec, args.seed * 7919 + k, *domain,
+             files["flat-q" if m == "flat-q" else "maxq"] if m != "frontier" else None)
+            for k, spec in enumerate(scenes) for mode, robots, m in cells]
+    results = run_jobs(run_cell, jobs, jobs=args.jobs, desc="evaluate", progress=not args.quiet,
+                       batch=batch_options(args, args.out),
+                       keys=[f"{j[0]}/{j[1]}/{j[2]}/map{k // len(cells)}"
+                             for k, j in enumerate(jobs)],
+                       groups=[k // len(cells) for k in range(len(jobs))])
+    by_cell = {c: [results[k * len(cells) + n] for k in range(len(scenes))]
+               for n, c in enumerate(cells)}
     rows, logs = [], {}
-    dc = DomainConfig(stuck_probability=args.stuck_probability)
-    frontier = GreedyFrontier(tag_llr=args.frontier_tag_llr)
     for mode in args.mode:
-        _evaluate_mode(args, mode, methods, scenes, (dc, frontier), summary, rows, logs)
+        _summarize_mode(args, mode, methods, scenes, by_cell, summary, rows, logs)
     E._write_csv(args.out / "missions.csv", rows)
     E.write_json(args.out / "summary.json", summary)
     if args.report:
@@ -156,48 +180,62 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _evaluate_mode(args, mode: str, methods, scenes, domain, summary: dict, rows: list,
-                   logs: dict) -> None:
-    """Every method and team size in control ``mode`` on ``scenes`` (``domain``: the
-    DomainConfig and the GreedyFrontier of every mode): appends the missions to ``rows`` and
-    their coverage logs to ``logs``, the summaries to ``summary``."""
-    dc, frontier = domain
-    learners, batches = {}, {}
-    for m in methods:
-        if m.startswith("maxq"):
-            learners[m], meta = E.load_policy(args.policy, "maxq", mode)
-            summary["maxq_policy"] = meta.get("extra", {}).get("how")
-        elif m == "flat-q":
-            learners[m], meta = E.load_policy(args.flat_policy, "flat-q", mode)
-            summary["flat_q_policy"] = meta.get("extra", {}).get("how")
+def run_cell(method: str, mode: str, robots: int, spec, seed: int, dc: DomainConfig,
+             frontier: GreedyFrontier, policy) -> dict:
+    """One cell-level mission (a job of :func:`main`'s batch): ``method`` in control ``mode``
+    with ``robots`` on ``spec``, the learner loaded from the ``policy`` file (a
+    :class:`~diagrams.shipped_file.ShippedFile`; None for frontier). Returns ``{"metrics",
+    "coverage"}`` (of :func:`maxq.domains.usar.experiments.run_mission`)."""
+    learner = tables = None
+    if method != "frontier":
+        learner, _ = E.load_policy(Path(policy), "flat-q" if method == "flat-q" else "maxq",
+                                   mode)
+        tables = learner.tables() if method.startswith("maxq") else None
+    metrics, cov = E.run_mission(method, spec, robots=robots, seed=seed, control_mode=mode,
+                                 domain_config=dc, learner=learner, trained_tables=tables,
+                                 frontier=frontier)
+    return {"metrics": metrics, "coverage": cov}
+
+
+def _policy_notes(args, mode: str, methods, summary: dict) -> None:
+    """How the policies of ``methods`` were made (their files' metadata), into ``summary``."""
+    if any(m.startswith("maxq") for m in methods):
+        summary["maxq_policy"] = E.load_policy(args.policy, "maxq", mode)[1].get(
+            "extra", {}).get("how")
+    if "flat-q" in methods:
+        summary["flat_q_policy"] = E.load_policy(args.flat_policy, "flat-q", mode)[1].get(
+            "extra", {}).get("how")
+
+
+def _summarize_mode(args, mode: str, methods, scenes, by_cell: dict, summary: dict,
+                    rows: list, logs: dict) -> None:
+    """Every method and team size in control ``mode``: appends the missions of ``by_cell``
+    ((mode, robots, method) -> a result per scene, None where it failed or lies in another
+    shard) to ``rows`` and their coverage logs to ``logs``, the summaries to ``summary``."""
     for robots in args.robots:
+        batches = {}
         for m in methods:
-            if m == "flat-q" and robots > 1:
+            if (mode, robots, m) not in by_cell:
                 continue
-            L = learners.get(m)
-            tables = L.tables() if L is not None and m.startswith("maxq") else None
             key = f"{m}/{mode}/{robots}"
-            batch = []
-            bar = tqdm(scenes, desc=key, unit="map", leave=False, disable=args.quiet)
-            for k, spec in enumerate(bar):
-                metrics, cov = E.run_mission(m, spec, robots=robots, seed=args.seed * 7919 + k,
-                                             control_mode=mode, domain_config=dc,
-                                             learner=L, trained_tables=tables,
-                                             frontier=frontier)
+            batch = batches[m] = {}
+            for k, (spec, res) in enumerate(zip(scenes, by_cell[(mode, robots, m)])):
+                if res is None:
+                    continue
                 rows.append({"method": m, "robots": robots, "map": k, "world": spec.name,
-                             **metrics})
-                batch.append(metrics)
-                logs.setdefault(key, []).append(cov)
-            s = E.summarize(batch)
-            summary["results"][key] = s
-            batches[key] = batch
+                             **res["metrics"]})
+                batch[k] = res["metrics"]
+                logs.setdefault(key, []).append(res["coverage"])
+            if not batch:
+                continue
+            s = summary["results"][key] = E.summarize(list(batch.values()))
             print(f"{key:32s} explored {s['explored_fraction']:.3f} victims "
                   f"{s['victims_identified']:.3f} collisions {s['collisions']:.2f} "
                   f"t90 {s['time_to_90_s']:.0f} s ({s['missions_reaching_90']}/{s['missions']}) "
                   f"sim {s['sim_time_s']:.0f} s human {s['human_requests']:.2f}")
-        a = batches.get(f"maxq/{mode}/{robots}")
-        b = batches.get(f"frontier/{mode}/{robots}")
-        if a and b:
+        both = sorted(set(batches.get("maxq", {})) & set(batches.get("frontier", {})))
+        if both:
+            a, b = [batches["maxq"][k] for k in both], [batches["frontier"][k] for k in both]
             pair = {k: E.paired_difference(a, b, k) for k in ("time_to_90_s",
                                                               "explored_fraction")}
             summary["paired"][f"maxq-frontier/{mode}/{robots}"] = pair
