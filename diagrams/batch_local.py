@@ -59,7 +59,7 @@ def forked(fn: Callable, tasks: Sequence[tuple[int, tuple]], *, jobs: int,
             while queue and len(running) < jobs:
                 i, args, attempt = queue.popleft()
                 recv, send = ctx.Pipe(duplex=False)
-                proc = ctx.Process(target=_child, args=(send, fn, args, options), daemon=True)
+                proc = ctx.Process(target=_child, args=(send, fn, args, options))
                 proc.start()
                 send.close()
                 running[recv] = (i, args, attempt, proc, time.monotonic())
