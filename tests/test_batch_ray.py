@@ -1,7 +1,8 @@
 """Batches on this machine and on Ray (diagrams/mission_batch.py and its backends): a failed,
 timed-out or crashed mission is recorded with its error and the batch goes on; --resume reruns
 only the failed and missing missions; --shard K/N partitions a batch; a mission's files come back
-to the driver; the policy travels as bytes. Then a local Ray cluster (2 CPUs, no dashboard,
+to the driver; the policy travels as bytes; evaluate.py's shards hold whole maps. Then a local
+Ray cluster (2 CPUs, no dashboard,
 started here) runs four short World 1 missions of scripts/table7.py whose metrics, time series
 and tables equal those of --backend local, and a Ray task whose worker dies is retried, then
 recorded as failed.
@@ -10,7 +11,7 @@ The two Ray tests are marked slow (``-m slow``): the file's CPU time was about 1
 of it theirs (the cluster's start, its workers' imports, four 4-simulated-second missions run
 twice), and they took over a minute of wall time on a shared 2-core machine. The local-backend
 tests before them check the same logic (failures, crashes, timeouts, resume, shards, files
-returned to the driver) in about 3 s."""
+returned to the driver, evaluate.py's shards by map and resume) in about 5 s of CPU."""
 
 import csv
 import json
@@ -26,7 +27,8 @@ from diagrams import batch_local, cli
 from diagrams.batch_state import BatchState, Shard, fingerprint
 from diagrams.mission_batch import BatchFailed, BatchOptions, run_jobs
 from diagrams.shipped_file import ShippedFile
-from scripts import table7
+from scripts import evaluate, table7
+from scripts.batch_throughput import untimed_files
 
 UNTIMED = ("wall_time_s", "real_time_factor")
 
@@ -156,6 +158,38 @@ def test_a_shipped_file_travels_as_bytes_and_keeps_its_name(tmp_path):
     assert fingerprint([f, 1]) != fingerprint([other, 1])
     assert fingerprint([f, 1, tmp_path], out_arg=2) == fingerprint([f, 1, tmp_path / "moved"],
                                                                    out_arg=2)
+
+
+def _missions(folder: Path) -> list[dict]:
+    return sorted(untimed_files(folder)["missions.csv"], key=lambda r: (r["map"], r["method"]))
+
+
+def test_evaluate_shards_hold_whole_maps_and_resume_runs_nothing_done(tmp_path, monkeypatch):
+    argv = ["--maps", "3", "--seed", "0", "--methods", "frontier", "maxq", "--mode",
+            "autonomous", "--policy", "policies/usar_maxq.npz", "--quiet"]
+    repo = Path(__file__).resolve().parents[1]
+    monkeypatch.chdir(repo)
+    assert evaluate.main(argv + ["--out", str(tmp_path / "all")]) == 0
+    parts = []
+    for k in (1, 2):
+        assert evaluate.main(argv + ["--out", str(tmp_path / "parts"), "--shard", f"{k}/2"]) == 0
+        parts.append(_missions(tmp_path / "parts"))
+        summary = json.loads((tmp_path / "parts" / "summary.json").read_text())
+        # Every map of the shard has both methods: the pairs are whole.
+        assert summary["paired"]["maxq-frontier/autonomous/1"]["time_to_90_s"]["missions"] <= \
+            len(parts[-1]) // 2
+    assert [r["map"] for r in parts[0]] == ["0", "0", "2", "2"]
+    assert [r["map"] for r in parts[1]] == ["1", "1"]
+    assert sorted(parts[0] + parts[1], key=lambda r: (r["map"], r["method"])) == \
+        _missions(tmp_path / "all")
+
+    def no_run(*args):
+        raise AssertionError(f"--resume ran {args[:3]}")
+
+    monkeypatch.setattr(evaluate, "run_cell", no_run)
+    before = untimed_files(tmp_path / "all")
+    assert evaluate.main(argv + ["--out", str(tmp_path / "all"), "--resume"]) == 0
+    assert untimed_files(tmp_path / "all") == before
 
 
 # ---- a local Ray cluster -------------------------------------------------------------------
