@@ -2,10 +2,9 @@
 timed-out or crashed mission is recorded with its error and the batch goes on; --resume reruns
 only the failed and missing missions; --shard K/N partitions a batch; a mission's files come back
 to the driver; the policy travels as bytes; evaluate.py's shards hold whole maps. Then a local
-Ray cluster (2 CPUs, no dashboard,
-started here) runs four short World 1 missions of scripts/table7.py whose metrics, time series
-and tables equal those of --backend local, and a Ray task whose worker dies is retried, then
-recorded as failed.
+Ray cluster (2 CPUs, no dashboard, started here) runs four short World 1 missions of
+scripts/table7.py whose metrics, time series and tables equal those of --backend local, and a
+Ray task whose worker dies is retried, then recorded as failed.
 
 The two Ray tests are marked slow (``-m slow``): the file's CPU time was about 15 s, about 12 s
 of it theirs (the cluster's start, its workers' imports, four 4-simulated-second missions run
