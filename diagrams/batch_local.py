@@ -39,11 +39,10 @@ def in_process(fn: Callable, tasks: Sequence[tuple[int, tuple]], *, catch: bool 
                **options) -> Iterator[tuple[int, dict]]:
     """Each task ``(index, args)`` in turn in this process (``options``: of ``run_task``)."""
     for i, args in tasks:
-        if not catch:
-            args = list(args)
+        if catch:
+            yield i, run_task(fn, args, **options)
+        else:
             yield i, {"ok": True, "result": fn(*args), "files": {}}
-            continue
-        yield i, run_task(fn, args, **options)
 
 
 def forked(fn: Callable, tasks: Sequence[tuple[int, tuple]], *, jobs: int,

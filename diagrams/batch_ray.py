@@ -37,11 +37,19 @@ EXCLUDES = [".git", "out", "**/__pycache__", "*.egg-info", ".pytest_cache"]
 _POLL_S = 0.5
 
 
+def _ray():
+    """The ``ray`` module, or an error saying how to install it."""
+    try:
+        import ray
+    except ImportError as e:
+        raise RuntimeError("--backend ray needs Ray: pip install -e '.[ray]'") from e
+    return ray
+
+
 def connect(address: str | None, *, num_cpus: int) -> bool:
     """Connects this process to Ray (see the module docstring); True when it started the
     cluster (or connected) now, False when it was connected already."""
-    import ray
-
+    ray = _ray()
     if ray.is_initialized():
         return False
     common = dict(log_to_driver=False, logging_level="WARNING")
@@ -80,8 +88,7 @@ def outcomes(fn: Callable, tasks: Sequence[tuple[int, tuple]], *, address: str |
              **options) -> Iterator[tuple[int, dict]]:
     """Each task ``(index, args)`` as a Ray task (see the module docstring); ``jobs``: the CPUs
     of a cluster started here; ``options``: of ``run_task`` besides ``timeout``."""
-    import ray
-
+    ray = _ray()
     started = connect(address, num_cpus=jobs)
     try:
         remote = ray.remote(num_cpus=1, max_retries=CRASH_RETRIES)(ray_task)

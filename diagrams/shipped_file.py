@@ -4,8 +4,8 @@ does not have the driver's disk.
 :class:`ShippedFile` holds the path it was read from (``name``) and the file's bytes. It is an
 ``os.PathLike``: where a job opens it (``Path(f)``, ``np.load(f)``, ``load_policy(f)``), the
 bytes are written once per machine to a content-addressed cache file
-(``<tempdir>/usar-maxq-shipped/<sha256>/<file name>``, atomically) and that path is used; ``str(f)``
-is the original ``name``, so what a mission records as its policy (``metrics.json``'s
+(``<tempdir>/usar-maxq-shipped/<sha256>/<file name>``, atomically; rewritten if its bytes are not
+``data``) and that path is used; ``str(f)`` is the original ``name``, so what a mission records as its policy (``metrics.json``'s
 ``"policy"``) is the same on every backend and machine. Use::
 
     policy = ShippedFile.read(args.policy)          # on the driver
@@ -46,7 +46,7 @@ class ShippedFile(os.PathLike):
     def local_path(self) -> Path:
         """The cache file holding :attr:`data` on this machine (written on first use)."""
         path = Path(tempfile.gettempdir()) / CACHE_FOLDER / self.sha256 / Path(self.name).name
-        if not (path.is_file() and path.stat().st_size == len(self.data)):
+        if not (path.is_file() and path.read_bytes() == self.data):  # missing, or not ours
             path.parent.mkdir(parents=True, exist_ok=True)
             write_bytes(path, self.data)
         return path
