@@ -286,7 +286,10 @@ def main(argv=None) -> int:
                      argv=argv)
     wrote = []
     for s, folder in folders.items():
-        plot([r for r in ordered if r["seed"] == s], folder)
+        mine = [r for r in ordered if r["seed"] == s]
+        if not mine:  # every mission of the seed failed, or lies in another --shard
+            continue
+        plot(mine, folder)
         print((folder / "table7.md").read_text())
         wrote += [str(folder / n) for n in ("table7.csv", "table7.md", "table7_explored.png")]
     if many:

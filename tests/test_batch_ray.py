@@ -191,6 +191,32 @@ def test_evaluate_shards_hold_whole_maps_and_resume_runs_nothing_done(tmp_path, 
     assert untimed_files(tmp_path / "all") == before
 
 
+def _fake_mission(world, config, policy, seed, max_sim_time, out):
+    """A table7 mission without physics: its files and row from made-up metrics."""
+    folder = out / f"{world}_{config}"
+    folder.mkdir(parents=True)
+    (folder / "timeseries.csv").write_text("time_s,explored_fraction\n0,0\n9,1\n")
+    assert Path(policy).read_bytes() == Path(str(policy)).read_bytes()  # shipped: same bytes
+    return table7.table_row(world, config, seed, {
+        "explored_fraction": 1.0, "sim_time_s": 100.0 + seed, "finished": True,
+        "time_to_coverage_s": {"1": 90.0}, "victims_found": 0, "victims_total": 0,
+        "false_tags": 0, "collisions": 0, "incapacitations": 0, "human_requests": 0,
+        "real_time_factor": 5.0})
+
+
+def test_a_table7_shard_writes_only_its_missions(tmp_path, monkeypatch):
+    monkeypatch.setattr(table7, "run_one", _fake_mission)
+    out = tmp_path / "t7"
+    assert table7.main(["--world", "world1", "--configs", "1-auto", "--seeds", "0-3",
+                        "--jobs", "1", "--quiet", "--out", str(out), "--shard", "2/2"]) == 0
+    assert [p.name for p in sorted(out.iterdir()) if (p / "table7.csv").exists()] == ["s1", "s3"]
+    assert (out / "s3" / "world1_1-auto" / "timeseries.csv").exists()
+    assert not (out / "s0" / "world1_1-auto").exists()
+    assert (out / "batch_state.shard2of2.json").exists()
+    with open(out / "table7_seeds.csv", newline="") as f:
+        assert [r["seed"] for r in csv.DictReader(f)] == ["1", "3"]
+
+
 # ---- a local Ray cluster -------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
