@@ -70,6 +70,15 @@ def test_local_processes_record_errors_timeouts_and_crashes_and_go_on(tmp_path, 
     assert "killed" in failed["x6"]["error"] and "killed" not in failed["x5"]["error"]
 
 
+def test_in_this_process_the_alarm_stops_a_mission_and_the_batch_goes_on(tmp_path):
+    state = tmp_path / "state.json"
+    assert run_jobs(_job, [(5, tmp_path), (2, tmp_path)], jobs=1, progress=False, out_arg=1,
+                    batch=BatchOptions(timeout=0.5, state=state)) == [None,
+                                                                      {"x": 4, "pair": [2, 2]}]
+    (record,) = BatchState(state, resume=True).failed()
+    assert record["kind"] == "timeout" and "time.sleep" in record["traceback"]
+
+
 def test_without_batch_options_a_failure_is_raised_after_the_batch(tmp_path):
     with pytest.raises(BatchFailed, match="x3|ValueError: three"):
         run_jobs(_job, [(x, tmp_path) for x in (1, 3, 2)], jobs=2, progress=False)
