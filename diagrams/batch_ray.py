@@ -54,7 +54,9 @@ def connect(address: str | None, *, num_cpus: int) -> bool:
         return False
     common = dict(log_to_driver=False, logging_level="WARNING")
     if address is None:
-        ray.init(num_cpus=num_cpus, include_dashboard=False, **common)
+        # "local": a new cluster even when `ray start` runs one on this machine (which a bare
+        # ray.init() would join).
+        ray.init(address="local", num_cpus=num_cpus, include_dashboard=False, **common)
     else:
         ray.init(address=address, runtime_env={"working_dir": str(REPO), "excludes": EXCLUDES},
                  **common)

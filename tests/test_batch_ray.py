@@ -233,7 +233,7 @@ def ray_cluster():
     ray = pytest.importorskip("ray")
     # Ray's pickler ships this test module's functions by value (workers cannot import it).
     ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False,
              logging_level="WARNING")
     yield ray
     ray.shutdown()
