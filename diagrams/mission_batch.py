@@ -46,6 +46,8 @@ from diagrams.batch_state import STATE_FILE, BatchState, Shard, fingerprint
 from fileio import write_bytes
 
 BACKENDS = ("local", "ray")
+# Missions done / total, elapsed < ETA, missions per second (never inverted to s/mission).
+BAR_FORMAT = "{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}, {rate_noinv_fmt}{postfix}]"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,7 +127,7 @@ def run_jobs(fn: Callable, args: Sequence[tuple], *, jobs: int = 2, desc: str = 
         if on_result is not None:
             on_result(i, results[i])
     bar = tqdm(total=len(chosen), initial=len(chosen) - len(todo), unit="mission", desc=desc,
-               disable=not progress, dynamic_ncols=True)
+               disable=not progress, dynamic_ncols=True, bar_format=BAR_FORMAT)
     failures = []
     try:
         for i, outcome in _outcomes(fn, [(i, args[i]) for i in todo], jobs=jobs, batch=batch,

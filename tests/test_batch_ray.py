@@ -79,6 +79,16 @@ def test_in_this_process_the_alarm_stops_a_mission_and_the_batch_goes_on(tmp_pat
     assert record["kind"] == "timeout" and "time.sleep" in record["traceback"]
 
 
+def test_one_progress_bar_shows_missions_per_second_the_eta_and_the_failures(tmp_path, capsys):
+    run_jobs(_job, [(x, tmp_path) for x in (1, 3, 2)], jobs=1, out_arg=1, desc="batch",
+             batch=BatchOptions(state=tmp_path / "state.json"))
+    err = capsys.readouterr().err
+    last = err.replace("\r", "\n").strip().splitlines()
+    bar = [line for line in last if line.startswith("batch:")][-1]
+    assert "3/3 [" in bar and "<00:00" in bar and "mission/s" in bar and "failed=1" in bar
+    assert "1 of 3 missions failed" in err and "ValueError: three" in err
+
+
 def test_without_batch_options_a_failure_is_raised_after_the_batch(tmp_path):
     with pytest.raises(BatchFailed, match="x3|ValueError: three"):
         run_jobs(_job, [(x, tmp_path) for x in (1, 3, 2)], jobs=2, progress=False)
