@@ -15,8 +15,10 @@ the results in the order of the tuples::
 * **Files**: with ``out_arg`` (the index of the job's output-folder argument) a job writes into
   a scratch folder on its worker and its files come back as bytes; the driver writes them into
   the real folder (atomically) before ``on_result``. So no disk is shared with the workers, and
-  a mission is on disk whole or not at all. The policy travels with the job as a
-  :class:`~diagrams.shipped_file.ShippedFile` (bytes, not a source-tree path).
+  a mission is on disk whole or not at all. (Without ``out_arg`` a job writes where its
+  arguments say, on its worker: on a cluster, that needs a disk the workers share.) The policy
+  travels with the job as a :class:`~diagrams.shipped_file.ShippedFile` (bytes, not a
+  source-tree path).
 * **Same results everywhere**: each mission depends only on its arguments, so the results (and
   files, wall times aside) are the same on either backend and at any number of workers.
 * **Failures**: a mission that raises, runs past ``batch.timeout`` wall seconds or whose worker
