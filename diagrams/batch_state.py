@@ -5,14 +5,16 @@ The state file (``DIR/batch_state.json``; ``DIR/batch_state.shardKofN.json`` for
 JSON::
 
     {"format_version": 1,
-     "jobs": {"<fingerprint>": {"key": "world1/1-auto/s0", "status": "done", "result": {...}},
+     "jobs": {"<fingerprint>": {"key": "world1/1-auto/s0", "status": "done", "result": {...},
+                                "cpu_s": 51.2},
               "<fingerprint>": {"key": "...", "status": "failed", "kind": "timeout",
                                 "error": "...", "traceback": "...", "attempts": 2}}}
 
 A job's *fingerprint* (:func:`fingerprint`) is a hash of its arguments (its output folder left
 out, so a moved folder still resumes; a shipped file counts by its bytes), so a resumed batch
 reuses a result only for the very same job: a changed time limit or policy runs it again.
-``key`` is the label the script gave it (for people). A batch that does not resume starts a new
+``key`` is the label the script gave it (for people); ``cpu_s`` the CPU seconds the mission
+took on its worker (the same measure on every backend; ``scripts/batch_throughput.py`` sums it). A batch that does not resume starts a new
 state file; one state file holds one batch (a script running two gives each its own name). :meth:`BatchState.save` writes it atomically, at most every
 :data:`SAVE_EVERY_S` seconds unless forced (the end of a batch forces it).
 
@@ -104,8 +106,8 @@ class BatchState:
         job = self.jobs.get(print_)
         return job if job is not None and job["status"] == "done" else None
 
-    def record_done(self, print_: str, key: str, result) -> None:
-        self.jobs[print_] = {"key": key, "status": "done", "result": result}
+    def record_done(self, print_: str, key: str, result, cpu_s: float | None = None) -> None:
+        self.jobs[print_] = {"key": key, "status": "done", "result": result, "cpu_s": cpu_s}
         self.save()
 
     def record_failed(self, print_: str, key: str, outcome: dict) -> dict:

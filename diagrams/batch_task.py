@@ -4,7 +4,8 @@ job's call, its time limit, and the files it wrote, returned as bytes.
 :func:`run_task` calls ``fn(*args)`` and returns an *outcome*, a plain dict (picklable, the
 same on every backend):
 
-* ``{"ok": True, "result": ..., "files": {relative path: bytes}}`` when the call returned;
+* ``{"ok": True, "result": ..., "files": {relative path: bytes}, "cpu_s": ...}`` when the call
+  returned (``cpu_s``: the worker's CPU seconds for the call, every thread);
 * ``{"ok": False, "kind": "error" | "timeout", "error": "Type: message", "traceback": ...}``
   when it raised or ran past ``timeout`` wall seconds (a ``SIGALRM`` in the worker's main
   thread raises :class:`MissionTimeout` inside the mission; the backends kill a worker that does
@@ -28,6 +29,7 @@ import shutil
 import signal
 import tempfile
 import threading
+import time
 import traceback
 from pathlib import Path
 from typing import Callable, Sequence
@@ -78,13 +80,15 @@ def run_task(fn: Callable, args: Sequence, *, out_arg: int | None = None,
     if out_arg is not None:
         scratch = Path(tempfile.mkdtemp(prefix="usar-batch-"))
         args[out_arg] = scratch
+    start = time.process_time()
     try:
         with deadline(timeout):
             result = fn(*args)
         if as_json:
             result = json.loads(json.dumps(result))
         return {"ok": True, "result": result,
-                "files": collect_files(scratch) if scratch is not None else {}}
+                "files": collect_files(scratch) if scratch is not None else {},
+                "cpu_s": round(time.process_time() - start, 3)}
     except MissionTimeout as e:
         return failure("timeout", str(e), traceback.format_exc())
     except Exception as e:  # the job's own error: recorded, the batch goes on

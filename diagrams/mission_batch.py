@@ -139,7 +139,7 @@ def run_jobs(fn: Callable, args: Sequence[tuple], *, jobs: int = 2, desc: str = 
                 if out_arg is not None:
                     _write_files(args[i][out_arg], outcome["files"])
                 results[i] = outcome["result"]
-                state.record_done(prints[i], keys[i], results[i])
+                state.record_done(prints[i], keys[i], results[i], outcome.get("cpu_s"))
                 if on_result is not None:
                     on_result(i, results[i])
             else:

@@ -9,9 +9,11 @@ Runs one batch command (``--batch``: ``table7`` is ``scripts/table7.py --world w
 both shipped policies, 160 cell-level missions) once per backend of ``--runs`` (``local`` with
 ``--jobs`` processes, ``ray`` on a local cluster of ``--jobs`` CPUs started by the command, and
 ``ray@ADDR`` on a running cluster), each as a child process into ``DIR/<run>/``. Per run it
-measures the wall time and the CPU time of the child's process tree (what the kernel accounts to
-reaped descendants: Ray's daemons may be missed) and gives missions per core-hour (missions over
-wall hours times ``--jobs`` cores) and per CPU-hour. Every run's mission files and tables, wall-time
+measures the wall time, the CPU time of the child's process tree (``tree_cpu_s``: what the kernel
+accounts to reaped descendants, which leaves out Ray's workers) and the CPU seconds the missions
+took on their workers (``mission_cpu_s``, summed from the batch state file: the same measure on
+every backend), and gives missions per core-hour (missions over wall hours times ``--jobs``
+cores) and per mission CPU-hour. Every run's mission files and tables, wall-time
 figures removed (:func:`untimed_files`), must equal the first run's: ``"same_as_first"``.
 
 Writes ``DIR/throughput.json`` and, with ``--report FILE.md``, the table as Markdown. Every
@@ -82,7 +84,7 @@ def backend_flags(run: str, jobs: int) -> list[str]:
 
 def measure(command: list[str], out: Path) -> dict:
     """Runs ``command`` (a script and its arguments) with ``--out out --quiet`` as a child
-    process: its wall and process-tree CPU seconds."""
+    process: its wall, process-tree CPU and missions' CPU seconds (see the module docstring)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run([sys.executable, *command, "--out", str(out), "--quiet"], cwd=REPO,
@@ -90,7 +92,10 @@ def measure(command: list[str], out: Path) -> dict:
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return {"wall_s": round(wall, 1), "cpu_s": round(cpu, 1)}
+    states = [json.loads(p.read_text()) for p in Path(out).glob("batch_state*.json")]
+    mission_cpu = sum(j.get("cpu_s") or 0.0 for s in states for j in s["jobs"].values())
+    return {"wall_s": round(wall, 1), "tree_cpu_s": round(cpu, 1),
+            "mission_cpu_s": round(mission_cpu, 1)}
 
 
 def main(argv=None) -> int:
@@ -111,7 +116,7 @@ def main(argv=None) -> int:
         first = files if first is None else first
         row["same_as_first"] = files == first
         row["missions_per_core_hour"] = round(missions / (row["wall_s"] / 3600 * args.jobs), 1)
-        row["missions_per_cpu_hour"] = round(missions / (row["cpu_s"] / 3600), 1)
+        row["missions_per_mission_cpu_hour"] = round(missions / (row["mission_cpu_s"] / 3600), 1)
         rows.append(row)
         print(json.dumps(row))
     write_text(args.out / "throughput.json", json.dumps({"batch": args.batch, "command": command,

@@ -62,6 +62,8 @@ def test_local_processes_record_errors_timeouts_and_crashes_and_go_on(tmp_path, 
     assert sorted(p.name for p in (out / "sub").iterdir()) == ["f0.txt", "f1.txt", "f2.txt",
                                                                 "f7.txt"]
     state = json.loads((tmp_path / "state.json").read_text())
+    done = [j for j in state["jobs"].values() if j["status"] == "done"]
+    assert len(done) == 4 and all(0 <= j["cpu_s"] < 5 for j in done)  # the worker's CPU time
     failed = {j["key"]: j for j in state["jobs"].values() if j["status"] == "failed"}
     assert {k: (j["kind"], j["attempts"]) for k, j in failed.items()} == {
         "x3": ("error", 1), "x4": ("crashed", 1), "x5": ("timeout", 1), "x6": ("timeout", 1)}
