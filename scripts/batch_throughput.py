@@ -32,9 +32,10 @@ import sys
 import time
 from pathlib import Path
 
-from diagrams.cli import REQUIRED, common, make_parser
+from diagrams.cli import REQUIRED, common, make_parser, user_errors
+from diagrams.preflight import writable_dir, writable_file
 from diagrams.results_report import markdown_table, write_report
-from fileio import write_text
+from fileio import UserError, write_text
 
 REPO = Path(__file__).resolve().parents[1]
 UNTIMED = ("wall_time_s", "real_time_factor")
@@ -98,6 +99,7 @@ def measure(command: list[str], out: Path) -> dict:
             "mission_cpu_s": round(mission_cpu, 1)}
 
 
+@user_errors
 def main(argv=None) -> int:
     p = make_parser(__doc__, parents=[common(out=REQUIRED, jobs=2)])
     p.add_argument("--batch", choices=list(BATCHES), default="table7", help="the batch to time")
@@ -105,6 +107,12 @@ def main(argv=None) -> int:
                    help="backends to time: local, ray (a local cluster) or ray@ADDRESS")
     p.add_argument("--report", type=Path, help="also write the table as Markdown")
     args = p.parse_args(argv)
+    bad = [r for r in args.runs if r not in ("local", "ray") and not r.startswith("ray@")]
+    if bad:
+        raise UserError("--runs", f"{bad[0]!r}: expected local, ray or ray@ADDRESS")
+    writable_dir(args.out, "--out")
+    if args.report is not None:
+        writable_file(args.report, "--report")
     command, missions = BATCHES[args.batch]
     rows, first = [], None
     for run in args.runs:
