@@ -89,11 +89,16 @@ class MaxqLearner(NodeTables):
         variant: ``"maxq_q"`` (Table 4) or ``"maxq_0"`` (Table 2).
         all_states_updating: update C for every state of the child's sequence (default: True
             for MAXQ-Q, False for MAXQ-0 as in Table 2).
+        clock: None (default: gamma per primitive step), or ``state -> time`` for SMDP
+            discounting (Dietterich 2000: gamma^N with N the child's duration): a child
+            that ran from s to s' is discounted by gamma ** (clock(s') - clock(s)), so gamma
+            is per unit of that time (the USAR task: per second of the robot's clock).
     """
 
     def __init__(self, hierarchy: Hierarchy, info: MDPInfo, *, exploration: Exploration,
                  learning_rate: "Schedule | PerNode | float | None" = None, variant: str = "maxq_q",
-                 all_states_updating: bool | None = None):
+                 all_states_updating: bool | None = None,
+                 clock: Callable[[object], float] | None = None):
         if variant not in VARIANTS:
             raise ValueError(f"MaxqLearner: unknown variant {variant!r}; valid: {list(VARIANTS)}")
         if hierarchy.n_actions != info.n_actions:
@@ -104,6 +109,7 @@ class MaxqLearner(NodeTables):
         self.variant = variant
         self.all_states = (variant == "maxq_q") if all_states_updating is None else bool(all_states_updating)
         self.gamma = float(info.gamma)
+        self._clock = clock
         self.exploration = exploration
         self.learning_rate = as_per_node(default_learning_rate(info.deterministic)
                                          if learning_rate is None else learning_rate)
@@ -320,24 +326,21 @@ class MaxqLearner(NodeTables):
         C = self._C[i]
         if mode == _ALL_STATES:
             alpha = self._alpha[i]
-            gamma = self.gamma
             Ci = self._Ci[i]
-            g = gamma
-            for st in reversed(seq):
+            for st, g in zip(reversed(seq), self._discounts(seq, s2)):
                 x = ab(st)
                 r = Ci[x]
                 r[c] += alpha * (g * t_in - r[c])
                 r = C[x]
                 r[c] += alpha * (g * t_out - r[c])
-                g *= gamma
                 if vals is not None and x == x2:
                     vals = None
         elif mode == _PER_VISIT:
-            self._update_visits(i, c, seq, t_in, t_out)
+            self._update_visits(i, c, seq, s2, t_in, t_out)
             return
         else:
             alpha = self._alpha[i]
-            g = self.gamma ** len(seq)
+            g = self._span_discount(seq, s2)
             x = ab(seq[0])
             if mode == _START_STATE:
                 r = self._Ci[i][x]

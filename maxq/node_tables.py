@@ -38,7 +38,7 @@ class NodeTables:
     _STRUCTURE = frozenset({"hierarchy", "exploration", "learning_rate", "_prim", "_avail", "_act",
                             "_abs", "_term", "_goal", "_npr", "_kids", "_kids_prim", "_single",
                             "_kids_single", "_explore_sched", "_rate_sched", "_varies",
-                            "_lookup", "_up", "_eps_greedy", "_mode"})
+                            "_lookup", "_up", "_eps_greedy", "_mode", "_clock"})
     # The per-node tables, and which of them this learner owns (may write without copying).
     _TABLES = frozenset({"_V", "_C", "_Ci", "_visits", "_own"})
     # Values computed from the tables (rebuilt, never copied).
@@ -165,22 +165,39 @@ class NodeTables:
         self._count = [int(c) for c in arrays["cooling_counts"]]
         self._refresh_all()
 
-    def _update_visits(self, i: int, c: int, seq: list, t_in: float, t_out: float) -> None:
+    def _discounts(self, seq: list, s2) -> list[float]:
+        """gamma^N from each state of ``seq`` (most recent first) to ``s2``: N counts the
+        primitives in between, or, with a ``clock`` (SMDP discounting), the seconds
+        ``clock(s2) - clock(s)``."""
+        gamma = self.gamma
+        clock = self._clock
+        if clock is not None:
+            t2 = clock(s2)
+            return [gamma ** (t2 - clock(st)) for st in reversed(seq)]
+        out = []
+        g = gamma
+        for _ in seq:
+            out.append(g)
+            g *= gamma
+        return out
+
+    def _span_discount(self, seq: list, s2) -> float:
+        """gamma^N from the oldest state of ``seq`` to ``s2`` (N as in :meth:`_discounts`)."""
+        if self._clock is None:
+            return self.gamma ** len(seq)
+        return self.gamma ** (self._clock(s2) - self._clock(seq[0]))
+
+    def _update_visits(self, i: int, c: int, seq: list, s2, t_in: float, t_out: float) -> None:
         """:meth:`maxq.maxq_q.MaxqLearner._update`'s completion updates of node i for its child
-        at position c, over the child's visited states ``seq``, with the targets ``t_in`` (C~)
-        and ``t_out`` (C), for a per-visit learning rate: every update of
+        at position c, over the child's visited states ``seq`` (ending in ``s2``), with the
+        targets ``t_in`` (C~) and ``t_out`` (C), for a per-visit learning rate: every update of
         entry (x, c) of node i uses the rate of that entry's count of earlier updates (C~ and C
         share one count: they are updated by the same samples)."""
-        gamma = self.gamma
         ab = self._abs[i]
         if self.all_states and self.variant == "maxq_q":
-            updates = []
-            g = gamma
-            for k in range(len(seq) - 1, -1, -1):
-                updates.append((ab(seq[k]), g))
-                g *= gamma
+            updates = [(ab(st), g) for st, g in zip(reversed(seq), self._discounts(seq, s2))]
         else:
-            updates = [(ab(seq[0]), gamma ** len(seq))]
+            updates = [(ab(seq[0]), self._span_discount(seq, s2))]
         lookup = self._lookup[i]
         n_lookup = len(lookup)
         sched = self._rate_sched[i]

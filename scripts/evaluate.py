@@ -19,6 +19,9 @@ stamped Markdown (:mod:`diagrams.results_report`), as ``docs/results/usar_evalua
 Every input (the policies, the worlds, the curves, the team sizes) is checked and the outputs
 proved writable before the first mission; a combination that runs no mission is an error.
 ``summary.json`` is always valid JSON (a mean over no finite value is ``null``).
+The maxq methods run with the configuration their policy file records (``train_maxq.py
+--config``: its rewards for the online updates, its discounting; :mod:`maxq.domains.usar.presets`;
+files without one: ``reference``), named in the report.
 """
 
 from __future__ import annotations
@@ -85,9 +88,12 @@ def summary_markdown(summary: dict) -> str:
                     + [f"{s['missions_reaching_90']}/{s['missions']}"])
     header = ["method", "control mode", "robots"] + [n for n, _, _ in REPORT_COLUMNS] + [
         "missions reaching 90 %"]
+    config = (summary.get("maxq_policy") or {}).get("config")
     lines = [f"{summary['scenes']} scenes ({summary['worlds']}), stuck probability "
              f"{summary['stuck_probability']:g}, frontier tag llr "
-             f"{summary['frontier_tag_llr']:g}; means per mission.", "",
+             f"{summary['frontier_tag_llr']:g}"
+             + (f", MAXQ configuration `{config}`" if config else "") + "; means per mission.",
+             "",
              markdown_table(header, rows)]
     if summary["paired"]:
         lines += ["", "Paired, maxq minus frontier mission by mission (mean +- standard error, "
@@ -196,11 +202,12 @@ def _evaluate_mode(args, mode: str, methods, scenes, domain, summary: dict, rows
     DomainConfig and the GreedyFrontier of every mode): appends the missions to ``rows`` and
     their coverage logs to ``logs``, the summaries to ``summary``."""
     dc, frontier = domain
-    learners, batches = {}, {}
+    learners, batches, configs = {}, {}, {}
     for m in methods:
         if m.startswith("maxq"):
             learners[m], meta = E.load_policy(args.policy, "maxq", mode)
             summary["maxq_policy"] = meta.get("extra", {}).get("how")
+            configs[m] = E.policy_config(meta)
         elif m == "flat-q":
             learners[m], meta = E.load_policy(args.flat_policy, "flat-q", mode)
             summary["flat_q_policy"] = meta.get("extra", {}).get("how")
@@ -217,7 +224,8 @@ def _evaluate_mode(args, mode: str, methods, scenes, domain, summary: dict, rows
                 metrics, cov = E.run_mission(m, spec, robots=robots, seed=args.seed * 7919 + k,
                                              control_mode=mode, domain_config=dc,
                                              learner=L, trained_tables=tables,
-                                             frontier=frontier)
+                                             frontier=frontier,
+                                             config=configs.get(m, "reference"))
                 rows.append({"method": m, "robots": robots, "map": k, "world": spec.name,
                              **metrics})
                 batch.append(metrics)

@@ -5,6 +5,11 @@ Usage:
         --out policies
     python scripts/train_maxq.py --method flat-q --maps 100 --trials 500 --seed 0 \
         --out policies/usar_flat_q.npz
+    python scripts/train_maxq.py --config time-aware --maps 100 --trials 500 --out out/ta
+
+``--config`` names the preset of rewards and learning settings (``reference``, the thesis's, by
+default; ``time-aware`` and the steps towards it: :mod:`maxq.domains.usar.presets`); the
+policy file records it and the command line, and ``evaluate.py`` reads it from there.
 
 Writes the policy file (tables + how it was made, with a format version), the learning curve
 ``<out>.curve.csv`` and its plot ``<out>.curve.png`` (explored fraction and victims found against
@@ -30,6 +35,7 @@ from diagrams.preflight import writable_dir, writable_file
 from fileio import OutputFolderError, UserError, output_set
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.domain import DomainConfig
+from maxq.domains.usar.presets import PRESETS, REFERENCE
 
 
 def plot_curve(path: Path, curve: list[dict], label: str) -> None:
@@ -58,7 +64,7 @@ def policy_path(out: Path, method: str) -> Path:
 
 # The command-line flag of each training argument a checkpoint may disagree on.
 FLAGS = {"method": "--method", "maps": "--maps", "trials": "--trials", "robots": "--robots",
-         "seed": "--seed", "control_mode": "--mode",
+         "seed": "--seed", "control_mode": "--mode", "config": "--config",
          "domain.stuck_probability": "--stuck-probability"}
 
 
@@ -70,6 +76,8 @@ def parser():
                "and of the learner's exploration", "--out": "output directory of the policy "
                "file DIR/usar_METHOD.npz (flat-q: usar_flat_q.npz), its checkpoint and curve"})])
     p.add_argument("--method", default="maxq", choices=E.TRAINABLE, help="what to train")
+    p.add_argument("--config", default=REFERENCE, choices=sorted(PRESETS),
+                   help="preset of rewards and learning settings (maxq; flat-q: reference)")
     p.add_argument("--maps", type=positive_int, default=100,
                    help="number of random training maps")
     p.add_argument("--trials", type=positive_int, default=500, help="training missions")
@@ -92,12 +100,15 @@ def mismatch_message(e: E.CheckpointMismatch) -> str:
             "is then replaced)")
 
 
-def write_outputs(stage, policy: Path, result: E.TrainingResult, args) -> None:
-    """The policy file, the curve CSV and the curve plot into the output set ``stage``."""
+def write_outputs(stage, policy: Path, result: E.TrainingResult, args, argv) -> None:
+    """The policy file (recording the command line ``argv``), the curve CSV and the curve plot
+    into the output set ``stage``."""
+    command = " ".join(["python scripts/train_maxq.py"] + list(
+        sys.argv[1:] if argv is None else argv))
     with stage.member(policy.name):
         E.save_policy(stage.path(policy.name), result, method=args.method, maps=args.maps,
                       trials=args.trials, robots=args.robots, seed=args.seed,
-                      control_mode=args.mode)
+                      control_mode=args.mode, config=args.config, command=command)
     curve = policy.with_suffix(".curve.csv").name
     with stage.member(curve):
         E.write_curve(stage.path(curve), result.curve)
@@ -108,7 +119,10 @@ def write_outputs(stage, policy: Path, result: E.TrainingResult, args) -> None:
 
 @user_errors
 def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+    p = parser()
+    args = p.parse_args(argv)
+    if args.method == "flat-q" and args.config != REFERENCE:
+        p.error(f"--config {args.config} is a maxq configuration; flat-q trains the reference")
     writable_dir(args.out, "--out")
     policy = policy_path(args.out, args.method)
     ckpt = policy.with_suffix(".ckpt.npz")
@@ -124,8 +138,8 @@ def main(argv: list[str] | None = None) -> int:
                              robots=args.robots, seed=args.seed, control_mode=args.mode,
                              domain_config=DomainConfig(stuck_probability=args.stuck_probability),
                              checkpoint=ckpt, checkpoint_every=args.checkpoint_every,
-                             resume=args.resume, progress=not args.quiet)
-            write_outputs(stage, policy, result, args)
+                             resume=args.resume, progress=not args.quiet, config=args.config)
+            write_outputs(stage, policy, result, args, argv)
     except E.CheckpointMismatch as e:
         raise UserError("--resume", mismatch_message(e)) from e
     except OutputFolderError as e:  # another run holds the folder

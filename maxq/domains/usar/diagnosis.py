@@ -211,9 +211,10 @@ def time_breakdown(team: Tm.UsarTeam, robot: int = 0) -> dict:
 def diagnose(policy: Path, maps: int = 100, seed: int = 0, mode: str = "semi-autonomous",
              methods=("maxq", "frontier")) -> dict:
     scenes = E.held_out_scenes(maps, seed)
-    learner, _ = E.load_policy(policy, "maxq", mode)
+    learner, meta = E.load_policy(policy, "maxq", mode)
     tables = learner.tables()
-    result = {"maps": maps, "seed": seed, "mode": mode, "methods": {}}
+    config = E.policy_config(meta)
+    result = {"maps": maps, "seed": seed, "mode": mode, "config": config, "methods": {}}
     with recording():
         for m in methods:
             causes: Counter = Counter()
@@ -221,7 +222,8 @@ def diagnose(policy: Path, maps: int = 100, seed: int = 0, mode: str = "semi-aut
             for k, spec in enumerate(scenes):
                 team = E.mission_team(m, spec, seed=seed * 7919 + k, control_mode=mode,
                                       learner=learner if m.startswith("maxq") else None,
-                                      trained_tables=tables if m.startswith("maxq") else None)
+                                      trained_tables=tables if m.startswith("maxq") else None,
+                                      config=config)
                 missed = [v for v in spec.victims
                           if not any(max(abs(v[0] - r), abs(v[1] - c)) <= 1
                                      for _, r, c in team.iface.tags)]

@@ -45,6 +45,7 @@ from maxq.domains.usar.baselines import FlatUsarMDP, GreedyFrontier, run_policy_
 from maxq.domains.usar.domain import DomainConfig
 from maxq.domains.usar.executor import StackExecutor
 from maxq.domains.usar.hierarchy import build_hierarchy
+from maxq.domains.usar.presets import REFERENCE, LearningSettings, preset, robot_clock
 from maxq.domains.usar.robot_mdp import UsarRobotMDP
 from maxq.domains.usar.task_config import TaskConfig
 from maxq.domains.usar.team import UsarTeam
@@ -66,25 +67,6 @@ METRIC_KEYS = ("explored_fraction", "victims_found", "victims_total", "false_tag
                "primitives")
 
 
-@dataclasses.dataclass(frozen=True)
-class LearningSettings:
-    """Learning settings of both learners (epsilon-greedy, constant learning rate).
-
-    Attributes:
-        epsilon / epsilon_rate / epsilon_min: epsilon = max(min, epsilon * rate**k), k the
-            node's cooling count (MAXQ) or the episode count (flat Q).
-        learning_rate: alpha.
-        gamma: discount per primitive.
-    """
-
-    epsilon: float = 0.3
-    epsilon_rate: float = 0.999
-    epsilon_min: float = 0.05
-    flat_epsilon_rate: float = 0.995
-    learning_rate: float = 0.3
-    gamma: float = 0.95
-
-
 def training_scenes(maps: int, seed: int = 0, robots: int = 1) -> list[WorldSpec]:
     """The random training maps (seeds ``seed .. seed + maps - 1``, ``robots`` starts each)."""
     if maps < 1:
@@ -99,14 +81,20 @@ def held_out_scenes(maps: int, seed: int = 0, robots: int = 1) -> list[WorldSpec
 
 
 def make_learner(method: str, *, control_mode: str = "autonomous",
-                 settings: LearningSettings = LearningSettings(), info=None):
-    """A fresh learner for ``method`` (``maxq`` or ``flat-q``)."""
+                 settings: LearningSettings | None = None, info=None, config: str = REFERENCE):
+    """A fresh learner for ``method`` (``maxq`` or ``flat-q``) with ``settings`` (default: those
+    of the preset ``config``, :mod:`maxq.domains.usar.presets`; ``smdp`` settings discount by
+    the robot's clock, MAXQ only)."""
+    settings = settings or preset(config).settings
     if method == "maxq":
         hierarchy = build_hierarchy(control_mode)
         mdp_info = info or UsarRobotMDP([random_world_spec(0)], gamma=settings.gamma).info
         return MaxqLearner(hierarchy, mdp_info, exploration=EpsilonGreedy(
             ExponentialDecay(settings.epsilon, settings.epsilon_rate, settings.epsilon_min)),
-            learning_rate=settings.learning_rate)
+            learning_rate=settings.learning_rate,
+            clock=robot_clock if settings.smdp else None)
+    if method == "flat-q" and (settings.smdp or config != REFERENCE):
+        raise ValueError(f"configuration {config!r} is for maxq; flat-q trains the reference")
     if method == "flat-q":
         cfg = TaskConfig(control_mode=control_mode)
         mdp_info = info or FlatUsarMDP([random_world_spec(0)], config=cfg,
@@ -119,8 +107,10 @@ def make_learner(method: str, *, control_mode: str = "autonomous",
 
 def make_mdp(method: str, scenes, *, robots: int = 1, control_mode: str = "autonomous",
              domain_config: DomainConfig | None = None, learner=None,
-             settings: LearningSettings = LearningSettings()):
-    cfg = TaskConfig(control_mode=control_mode)
+             settings: LearningSettings | None = None, config: str = REFERENCE):
+    """The training MDP of ``method`` on ``scenes`` with the rewards of preset ``config``."""
+    settings = settings or preset(config).settings
+    cfg = preset(config).task_config(control_mode)
     if method == "maxq":
         teammates = ((lambda seed: StackExecutor(learner, seed=seed, learn=True))
                      if robots > 1 else None)
@@ -171,12 +161,13 @@ class CheckpointMismatch(ValueError):
 
 def training_arguments(method: str, *, maps: int, trials: int, robots: int, seed: int,
                        control_mode: str, domain_config: DomainConfig | None,
-                       settings: LearningSettings) -> dict:
+                       settings: LearningSettings, config: str = REFERENCE) -> dict:
     """Everything a training run's result depends on, flat and JSON-ready (what a checkpoint
     records, and a resume must match): the method, maps, trials, robots, seed, control mode,
-    ``domain.*`` (the cell-level domain) and ``settings.*`` (the learners')."""
+    the preset ``config``, ``domain.*`` (the cell-level domain) and ``settings.*`` (the
+    learners')."""
     how = {"method": method, "maps": maps, "trials": trials, "robots": robots, "seed": seed,
-           "control_mode": control_mode}
+           "control_mode": control_mode, "config": config}
     for prefix, config in (("domain", domain_config or DomainConfig()), ("settings", settings)):
         how.update({f"{prefix}.{k}": v for k, v in dataclasses.asdict(config).items()})
     return json.loads(json.dumps(how))  # tuples as lists: as a checkpoint reads back
@@ -202,9 +193,9 @@ def _resume_point(checkpoint: Path, learner, stream, how: dict) -> tuple[list[di
 
 def train(method: str, *, maps: int = 100, trials: int = 500, robots: int = 1, seed: int = 0,
           control_mode: str = "autonomous", domain_config: DomainConfig | None = None,
-          settings: LearningSettings = LearningSettings(), checkpoint: Path | None = None,
+          settings: LearningSettings | None = None, checkpoint: Path | None = None,
           checkpoint_every: int = 100, resume: bool = False, progress: bool = True,
-          out: Path | None = None) -> TrainingResult:
+          out: Path | None = None, config: str = REFERENCE) -> TrainingResult:
     """Trains ``method`` for ``trials`` missions drawn from ``maps`` random maps.
 
     Each trial's explored fraction, victims found, return and primitives are recorded (the
@@ -213,15 +204,19 @@ def train(method: str, *, maps: int = 100, trials: int = 500, robots: int = 1, s
     trials and after the last (atomically). ``resume`` continues from an existing checkpoint
     bit-identically - curve and step count are the whole run's - and raises
     :class:`CheckpointMismatch` when it was made with other arguments; with no checkpoint it
-    starts fresh. ``out``: also save the policy file there (:func:`save_policy`).
+    starts fresh. ``out``: also save the policy file there (:func:`save_policy`). ``config``:
+    the preset (:mod:`maxq.domains.usar.presets`) of the rewards and, unless ``settings``
+    is given, of the learning settings.
     """
+    settings = settings or preset(config).settings
     how = training_arguments(method, maps=maps, trials=trials, robots=robots, seed=seed,
                              control_mode=control_mode, domain_config=domain_config,
-                             settings=settings)
+                             settings=settings, config=config)
     scenes = training_scenes(maps, seed, robots)
-    learner = make_learner(method, control_mode=control_mode, settings=settings)
+    learner = make_learner(method, control_mode=control_mode, settings=settings, config=config)
     mdp = make_mdp(method, scenes, robots=robots, control_mode=control_mode,
-                   domain_config=domain_config, learner=learner, settings=settings)
+                   domain_config=domain_config, learner=learner, settings=settings,
+                   config=config)
     stream = RandomStream(seed)
     curve, steps_before = [], 0
     if resume and checkpoint is not None and Path(checkpoint).exists():
@@ -248,7 +243,7 @@ def train(method: str, *, maps: int = 100, trials: int = 500, robots: int = 1, s
     result = TrainingResult(learner, curve, steps_before + steps, wall, steps_this_run=steps)
     if out is not None:
         save_policy(out, result, method=method, maps=maps, trials=trials, robots=robots,
-                    seed=seed, control_mode=control_mode)
+                    seed=seed, control_mode=control_mode, config=config)
     return result
 
 
@@ -259,9 +254,16 @@ def save_policy(path: Path, result: TrainingResult, **how) -> Path:
     return save_learner(path, result.learner, extra=extra)
 
 
+def policy_config(meta: dict) -> str:
+    """The preset a policy file's metadata records (files from before presets: reference)."""
+    return meta.get("extra", {}).get("how", {}).get("config", REFERENCE)
+
+
 def load_policy(path: Path, method: str, control_mode: str = "autonomous"):
-    """A learner with the tables of a policy file written by :func:`save_policy`."""
-    learner = make_learner(method, control_mode=control_mode)
+    """A learner with the tables of a policy file written by :func:`save_policy`, built with the
+    learning settings of the preset the file records (:func:`policy_config`)."""
+    config = policy_config(load_arrays(path)[1])
+    learner = make_learner(method, control_mode=control_mode, config=config)
     meta = load_learner(path, learner)
     return learner, meta
 
@@ -284,12 +286,13 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
 def run_mission(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0,
                 control_mode: str = "autonomous", domain_config: DomainConfig | None = None,
                 learner=None, trained_tables=None,
-                frontier: GreedyFrontier | None = None) -> tuple[dict, list]:
+                frontier: GreedyFrontier | None = None,
+                config: str = REFERENCE) -> tuple[dict, list]:
     """One mission of ``method`` on ``spec``; returns (metrics, coverage log)."""
     start = time.perf_counter()
     team = mission_team(method, spec, robots=robots, seed=seed, control_mode=control_mode,
                         domain_config=domain_config, learner=learner,
-                        trained_tables=trained_tables, frontier=frontier)
+                        trained_tables=trained_tables, frontier=frontier, config=config)
     m = team.metrics(wall_time_s=time.perf_counter() - start)
     return m, team.log.coverage
 
@@ -297,15 +300,18 @@ def run_mission(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0,
 def mission_team(method: str, spec: WorldSpec, *, robots: int = 1, seed: int = 0,
                  control_mode: str = "autonomous", domain_config: DomainConfig | None = None,
                  learner=None, trained_tables=None,
-                 frontier: GreedyFrontier | None = None) -> UsarTeam:
+                 frontier: GreedyFrontier | None = None, config: str = REFERENCE) -> UsarTeam:
     """Runs one mission of ``method`` on ``spec`` (as :func:`run_mission`) and returns the team
     at its end (map, interface, log), for diagnosis. ``frontier``: the settings of the
-    ``frontier`` method's robots (each robot gets a copy; default ``GreedyFrontier()``)."""
+    ``frontier`` method's robots (each robot gets a copy; default ``GreedyFrontier()``).
+    ``config``: the preset whose rewards the maxq methods' missions pay (online learning;
+    the policy's own, :func:`policy_config`)."""
     cfg = TaskConfig(control_mode=control_mode)
     if method in ("maxq", "maxq-frozen"):
         if trained_tables is not None:
             learner.set_tables(trained_tables)
-        mdp = UsarRobotMDP([spec], num_robots=robots, config=cfg, domain_config=domain_config,
+        mdp = UsarRobotMDP([spec], num_robots=robots, config=preset(config).task_config(
+                               control_mode), domain_config=domain_config,
                            gamma=learner.gamma,
                            teammates=(lambda seed: StackExecutor(
                                learner, seed=seed, learn=(method == "maxq"), explore=False))

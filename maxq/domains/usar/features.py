@@ -87,6 +87,8 @@ class RobotState:
         candidate_llr: the victim : decoy log-likelihood ratio of the candidate (0 without).
         ahead: the code (FREE_NEW / FREE_SEEN / RISKY / BLOCKED) of the cell in front of the
             robot, where FORWARD goes.
+        clock_s: the robot's clock at this decision (in seconds of mission time): what an SMDP
+            learner discounts by (``MaxqLearner(clock=...)``, the ``time-aware`` preset).
     """
 
     robot: int
@@ -113,6 +115,7 @@ class RobotState:
     nav_target: tuple = (None, None, None, None)
     candidate_llr: float = 0.0
     ahead: int = BLOCKED
+    clock_s: float = 0.0
 
     __hash__ = object.__hash__
     __eq__ = object.__eq__
@@ -386,7 +389,7 @@ def _ntu_feature(cones) -> int:
 
 def robot_state(survey: Survey, *, robot: int, step: int, disabled: bool, fallen: bool,
                 served: bool, moved: bool, sensor_range: float,
-                candidate_scans: dict) -> RobotState:
+                candidate_scans: dict, clock_s: float = 0.0) -> RobotState:
     """The features of ``robot`` from its settled ``survey`` and its own flags (pure)."""
     v = survey.view
     grid, r, c, heading, others = v.grid, v.row, v.col, v.heading, v.others
@@ -412,4 +415,4 @@ def robot_state(survey: Survey, *, robot: int, step: int, disabled: bool, fallen
         frontier_cells=len(survey.frontier), moved=moved,
         nav_target=tuple(ct[0] if ct is not None and nav[h] >= 0 else None
                          for h, ct in enumerate(cone_target)),
-        candidate_llr=cand_llr, ahead=cell_code(grid, r, c, heading, others))
+        candidate_llr=cand_llr, ahead=cell_code(grid, r, c, heading, others), clock_s=clock_s)

@@ -28,7 +28,11 @@ BUMP_MARKS = ("cell", "edge")
 
 @dataclasses.dataclass(frozen=True)
 class Rewards:
-    """Transition rewards (Table 2 values; Table 6 signs with the magnitudes chosen here)."""
+    """Transition rewards (Table 2 values; Table 6 signs with the magnitudes chosen here).
+
+    ``per_second`` / ``per_new_cell`` are not the thesis's: they price every action by its
+    seconds and pay for the cells it reveals (:meth:`priced`; 0 by default, set by the
+    ``time-aware`` preset of :mod:`maxq.domains.usar.presets`)."""
 
     mission_complete: float = 100.0
     subscene_explored: float = 50.0
@@ -52,6 +56,15 @@ class Rewards:
     human_necessary: float = 10.0
     human_unnecessary: float = -10.0
     step: float = -1.0
+    per_second: float = 0.0
+    per_new_cell: float = 0.0
+
+    def priced(self, seconds: float, new_cells: int) -> float:
+        """The time-aware terms of one action (0 in the reference table): ``per_second`` times
+        the seconds it took on the robot's clock (its primitive's ``Durations``, a claim's radio
+        message, the operator's drive) plus ``per_new_cell`` times the cells it made known in
+        the team map."""
+        return self.per_second * seconds + self.per_new_cell * new_cells
 
 
 @dataclasses.dataclass(frozen=True)

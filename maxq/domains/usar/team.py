@@ -210,7 +210,7 @@ class UsarTeam:
             survey, robot=robot, step=rec.steps, disabled=iface.is_disabled(robot),
             fallen=bool(getattr(iface, "fallen", [False] * self.num_robots)[robot]),
             served=rec.served, moved=rec.moved, sensor_range=self._sensor_range,
-            candidate_scans=self.candidate_scans)
+            candidate_scans=self.candidate_scans, clock_s=float(iface.clock(robot)))
         self.states[robot] = state
         return state
 
@@ -231,8 +231,10 @@ class UsarTeam:
         known_before = self.map.known_cells()
         pose_before = self.iface.pose(robot)[:2]
         rec.moved = False
+        clock_before = float(self.iface.clock(robot))
         gained, nav_dir = self._act(robot, s, action, pose_before)
-        reward += gained
+        reward += gained + rw.priced(float(self.iface.clock(robot)) - clock_before,
+                                     self.map.known_cells() - known_before)
         rec.steps += 1
         self._track_progress(robot, s, nav_dir, known_before, pose_before)
         new = self.refresh_state(robot)
