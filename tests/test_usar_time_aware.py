@@ -3,6 +3,7 @@ discounting by each step's seconds, the per-second and per-cell rewards, the pre
 by name (train_maxq.py --config, recorded in the policy file), and the reference unchanged."""
 
 import collections
+import json
 import math
 
 import pytest
@@ -18,7 +19,7 @@ from maxq.maxq_q import MaxqLearner
 from maxq.mdp import MDPInfo
 from maxq.persistence import load_arrays
 from maxq.random_stream import RandomStream
-from scripts import train_maxq
+from scripts import compare_presets, train_maxq
 from worlds.random_scene import random_world_spec
 
 Timed = collections.namedtuple("Timed", "pos t")
@@ -144,3 +145,24 @@ def test_flat_q_refuses_a_time_aware_configuration(tmp_path, capsys):
                          str(tmp_path)])
     assert e.value.code == 2
     assert "maxq configuration" in capsys.readouterr().err
+
+
+def test_compare_presets_reports_the_paired_difference_per_configuration(tmp_path, capsys):
+    policy = tmp_path / "p"
+    assert train_maxq.main(["--config", "smdp", "--maps", "2", "--trials", "2", "--quiet",
+                            "--out", str(policy)]) == 0
+    report = tmp_path / "r.md"
+    assert compare_presets.main(["--policies", str(policy / "usar_maxq.npz"), "--maps", "2",
+                                 "--mode", "autonomous", "--out", str(tmp_path / "c"),
+                                 "--report", str(report)]) == 0
+    res = json.loads((tmp_path / "c" / "summary.json").read_text())
+    (entry,) = res["policies"].values()
+    m = entry["modes"]["autonomous"]
+    assert entry["config"] == "smdp" and entry["curve"]["trials"] == 2
+    learner, _ = E.load_policy(policy / "usar_maxq.npz", "maxq", "autonomous")
+    rows = [E.run_mission("maxq", spec, seed=k, control_mode="autonomous", learner=learner,
+                          trained_tables=learner.tables(), config="smdp")[0]
+            for k, spec in enumerate(E.held_out_scenes(2, 0))]  # evaluate.py's missions
+    assert m["summary"]["explored_fraction"] == pytest.approx(
+        sum(r["explored_fraction"] for r in rows) / 2)
+    assert "| smdp | autonomous |" in report.read_text()
