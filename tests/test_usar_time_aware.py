@@ -160,8 +160,9 @@ def test_compare_presets_reports_the_paired_difference_per_configuration(tmp_pat
     m = entry["modes"]["autonomous"]
     assert entry["config"] == "smdp" and entry["curve"]["trials"] == 2
     learner, _ = E.load_policy(policy / "usar_maxq.npz", "maxq", "autonomous")
+    trained = learner.tables()  # every mission starts from the trained tables
     rows = [E.run_mission("maxq", spec, seed=k, control_mode="autonomous", learner=learner,
-                          trained_tables=learner.tables(), config="smdp")[0]
+                          trained_tables=trained, config="smdp")[0]
             for k, spec in enumerate(E.held_out_scenes(2, 0))]  # evaluate.py's missions
     assert m["summary"]["explored_fraction"] == pytest.approx(
         sum(r["explored_fraction"] for r in rows) / 2)
