@@ -14,8 +14,11 @@ runs wherever the reference one does.
 * ``time-priced``: ``smdp`` plus a cost of every action by its seconds (``Rewards.per_second``),
   so a move followed by an automatic SCAN costs what its 5.6 s cost, a move past known cells
   its 2.45 s.
-* ``time-aware``: ``time-priced`` plus a reward per cell a action makes known in the team map
+* ``time-aware``: ``time-priced`` plus a reward per cell an action makes known in the team map
   (``Rewards.per_new_cell``): the value of a sweep is what it reveals.
+* ``time-only``: ``time-aware`` without Table 6's move shaping (+15 / +5 / +1 / -1 per move,
+  avoid, climb) and the -1 per action: only seconds, new cells and the task's outcomes
+  (collisions, tags, exits, the operator) are paid.
 
 Use: ``preset("time-aware")`` (a :class:`Preset`; ``ValueError`` naming the presets for an
 unknown name), ``scripts/train_maxq.py --config time-aware``, ``scripts/evaluate.py`` (reads the
@@ -83,6 +86,10 @@ PRESETS = {p.name: p for p in (
            rewards=Rewards(per_second=-0.5), settings=_SMDP),
     Preset("time-aware", "time-priced, +2 per newly known cell",
            rewards=Rewards(per_second=-0.5, per_new_cell=2.0), settings=_SMDP),
+    Preset("time-only", "time-aware without Table 6's move shaping and -1 per action",
+           rewards=Rewards(per_second=-0.5, per_new_cell=2.0, move_unvisited_desired=0.0,
+                           move_unvisited_other=0.0, move_open_desired=0.0, revisit=0.0,
+                           avoid_obstacle=0.0, climb=0.0, step=0.0), settings=_SMDP),
 )}
 
 
