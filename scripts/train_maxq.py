@@ -101,10 +101,11 @@ def mismatch_message(e: E.CheckpointMismatch) -> str:
 
 
 def write_outputs(stage, policy: Path, result: E.TrainingResult, args, argv) -> None:
-    """The policy file (recording the command line ``argv``), the curve CSV and the curve plot
+    """The policy file (recording the command line ``argv`` that makes it: without
+    ``--resume``, whose result is the uninterrupted run's), the curve CSV and the curve plot
     into the output set ``stage``."""
-    command = " ".join(["python scripts/train_maxq.py"] + list(
-        sys.argv[1:] if argv is None else argv))
+    command = " ".join(["python scripts/train_maxq.py"] + [
+        a for a in (sys.argv[1:] if argv is None else argv) if a != "--resume"])
     with stage.member(policy.name):
         E.save_policy(stage.path(policy.name), result, method=args.method, maps=args.maps,
                       trials=args.trials, robots=args.robots, seed=args.seed,

@@ -201,6 +201,8 @@ def policy_content(data: bytes, folder: Path) -> tuple:
     arrays, meta = load_arrays(path)
     path.unlink()
     extra = {k: v for k, v in meta.get("extra", {}).items() if k not in TIMING}
+    if "how" in extra:  # the recorded command names the run's own --out folder
+        extra["how"] = {k: v for k, v in extra["how"].items() if k != "command"}
     return ({k: v.tobytes() for k, v in sorted(arrays.items())},
             {**meta, "extra": extra})
 
