@@ -26,6 +26,10 @@ or as Ray tasks (``--backend ray [--ray-address ADDR]``), with the policy files 
 the results are the same either way. ``--timeout``, ``--resume`` (``DIR/batch_state.json``) and
 ``--shard K/N`` as there; a shard holds whole maps (every method of a map), so the paired
 differences, which pair missions by map, stay whole. A failed mission is left out of the means.
+
+The maxq methods run with the configuration their policy file records (``train_maxq.py
+--config``: its rewards for the online updates, its discounting; :mod:`maxq.domains.usar.presets`;
+files without one: ``reference``), named in the report.
 """
 
 from __future__ import annotations
@@ -93,9 +97,12 @@ def summary_markdown(summary: dict) -> str:
                     + [f"{s['missions_reaching_90']}/{s['missions']}"])
     header = ["method", "control mode", "robots"] + [n for n, _, _ in REPORT_COLUMNS] + [
         "missions reaching 90 %"]
+    config = (summary.get("maxq_policy") or {}).get("config")
     lines = [f"{summary['scenes']} scenes ({summary['worlds']}), stuck probability "
              f"{summary['stuck_probability']:g}, frontier tag llr "
-             f"{summary['frontier_tag_llr']:g}; means per mission.", "",
+             f"{summary['frontier_tag_llr']:g}"
+             + (f", MAXQ configuration `{config}`" if config else "") + "; means per mission.",
+             "",
              markdown_table(header, rows)]
     if summary["paired"]:
         lines += ["", "Paired, maxq minus frontier mission by mission (mean +- standard error, "
@@ -220,13 +227,16 @@ def run_cell(method: str, mode: str, robots: int, spec, seed: int, dc: DomainCon
     :class:`~diagrams.shipped_file.ShippedFile`; None for frontier). Returns ``{"metrics",
     "coverage"}`` (of :func:`maxq.domains.usar.experiments.run_mission`)."""
     learner = tables = None
+    config = E.REFERENCE
     if method != "frontier":
-        learner, _ = E.load_policy(Path(policy), "flat-q" if method == "flat-q" else "maxq",
-                                   mode)
+        learner, meta = E.load_policy(Path(policy), "flat-q" if method == "flat-q" else "maxq",
+                                      mode)
         tables = learner.tables() if method.startswith("maxq") else None
+        if method.startswith("maxq"):
+            config = E.policy_config(meta)  # its rewards and discounting (train_maxq --config)
     metrics, cov = E.run_mission(method, spec, robots=robots, seed=seed, control_mode=mode,
                                  domain_config=dc, learner=learner, trained_tables=tables,
-                                 frontier=frontier)
+                                 frontier=frontier, config=config)
     return {"metrics": metrics, "coverage": cov}
 
 
