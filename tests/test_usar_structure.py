@@ -111,7 +111,8 @@ def test_refresh_state_stores_what_it_returns_and_matches_settle_then_features()
     survey = claims.settle(twin, 0)
     t = features.robot_state(
         survey, robot=0, step=0, disabled=False, fallen=False, served=False, moved=False,
-        sensor_range=twin.domain_config.detection_range, candidate_scans={})
+        sensor_range=twin.domain_config.detection_range, candidate_scans={},
+        clock_s=float(twin.iface.clock(0)))
     assert _fields(s) == _fields(t)
 
 
