@@ -20,6 +20,7 @@ from models import PACKAGE_XML
 from systems.primitives import Primitive, command
 from systems.range_scanner import AddSensorRenderers
 from worlds.headings import heading_yaw
+from worlds.scenes import scene_seed, scene_spec_path
 from worlds.sdf import AddWorld, WorldModels
 from worlds.spec import NAMED_WORLDS, WORLDS_DIR, WorldSpec, load_world_spec
 
@@ -32,17 +33,22 @@ ROBOT_VICTIM_FRAMES = ("scanner_front", "scanner_left", "scanner_back", "scanner
 
 
 def resolve_world(world: str) -> Path | str:
-    """A named world (world1..world4), a spec in ``worlds/`` by stem (``fig13_corridor``), or a
-    spec file path (absolute, relative to the working directory or to the repository)."""
+    """A named world (world1..world4), a spec in ``worlds/`` by stem (``fig13_corridor``), a
+    spec file path (absolute, relative to the working directory or to the repository), or a
+    held-out random scene ``scene:<seed>`` (its spec file, generated into the cache:
+    :func:`worlds.scenes.scene_spec_path`)."""
     if world in NAMED_WORLDS:
         return world
+    seed = scene_seed(world)
+    if seed is not None:
+        return scene_spec_path(seed)
     for candidate in (Path(world), REPO_DIR / world, WORLDS_DIR / f"{world}.yaml"):
         if candidate.suffix in (".yaml", ".yml") and candidate.exists():
             return candidate
     in_dir = sorted(p.stem for p in WORLDS_DIR.glob("*.yaml"))
     raise ValueError(f"Scenario.world: unknown world {world!r}; expected one of "
-                     f"{', '.join(in_dir) or ', '.join(NAMED_WORLDS)} or the path of a world-spec "
-                     ".yaml file")
+                     f"{', '.join(in_dir) or ', '.join(NAMED_WORLDS)}, scene:<seed> or the "
+                     "path of a world-spec .yaml file")
 
 
 @dataclasses.dataclass

@@ -45,13 +45,10 @@ from diagrams.mission_batch import run_jobs
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, mission_scenario, run_mission
 from diagrams.results_report import write_report
 from diagrams.scenario import load_scenario
+from diagrams.scene_eval import THESIS_TELEOP
 from fileio import atomic_path, write_text
 from systems.mission_monitor import read_timeseries
 
-# Thesis Table 7: teleoperated time (s) and explored fraction per world (each fraction is one of
-# mission_runner.COVERAGE_MARKS, whose times every mission reports).
-THESIS_TELEOP = {"world1": (432.0, 1.0), "world2": (526.0, 1.0), "world3": (920.0, 0.938),
-                 "world4": (1226.0, 0.925)}
 CONFIGS = {"1-auto": (1, "autonomous"), "1-semi": (1, "semi-autonomous"),
            "3-auto": (3, "autonomous")}
 # Each configuration's named scenario in diagrams/scenarios.yaml.
