@@ -49,7 +49,8 @@ METRICS = ("explored_fraction", "victims_identified", "victims_found", "victims_
            "time_to_thesis_coverage_s", "sim_time_s")
 # What a 3D collision hit (the monitor's label of the other body): see collision_kind.
 COLLISION_KINDS = ("walls", "robot", "victim", "decoy", "furniture", "large_rubble", "other")
-EXTRA_COLUMNS = tuple(f"collisions_{k}_3d" for k in COLLISION_KINDS) + (
+COLLISION_METRICS = tuple(f"collisions_{k}" for k in COLLISION_KINDS)  # 3D only
+EXTRA_COLUMNS = tuple(f"{k}_3d" for k in COLLISION_METRICS) + (
     "finished_3d", "stuck_at_end_3d", "wall_time_s_3d", "wall_time_s_cell")
 LIST_COLUMNS = ("coverage_3d", "coverage_cell", "unexplored_3d", "unexplored_cell",
                 "outcomes_3d")
@@ -191,6 +192,6 @@ def pair_row(head: dict, three_d: dict, cell: dict) -> dict:
     return {k: head[k] if k in head else both.get(k) for k in order}
 
 
-__all__ = ["COLLISION_KINDS", "EXTRA_COLUMNS", "ID_COLUMNS", "LIST_COLUMNS", "METHODS",
+__all__ = ["COLLISION_KINDS", "COLLISION_METRICS", "EXTRA_COLUMNS", "ID_COLUMNS", "LIST_COLUMNS", "METHODS",
            "METRICS", "SCENARIOS", "THESIS_TELEOP", "collision_kind", "mission_id", "pair_row",
            "run_cell", "run_3d", "run_pair", "thesis_coverage", "unexplored_cells"]
