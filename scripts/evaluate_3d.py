@@ -307,7 +307,8 @@ def plot_scatter(out: Path, rows: list[dict]) -> Path:
         ax.plot([0, top or 1], [0, top or 1], color="grey", lw=0.8)
         ax.set_xlabel(f"cell level: {name}")
         ax.set_ylabel(f"3D: {name}")
-        ax.legend(fontsize=8)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
     fig.tight_layout()
     return _save(fig, out / "scatter_3d_cell.png")
 
