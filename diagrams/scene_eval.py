@@ -15,8 +15,9 @@ cell-level task on the same spec with the same seed; returns one metrics row.
 3. returns a row (:func:`pair_row`): the mission's identity (:data:`ID_COLUMNS`), every metric of
    :data:`METRICS` for each domain (``<metric>_3d``, ``<metric>_cell``), the 3D extras
    (:data:`EXTRA_COLUMNS`: collisions by what was hit, whether it finished, wall time) and, for
-   the JSON only (:data:`LIST_COLUMNS`), both coverage curves, the cells each left unexplored and
-   the 3D primitives' outcomes (the transfer diagnosis).
+   the JSON only (:data:`LIST_COLUMNS`), both coverage curves, the cells each left unexplored,
+   what each final map got wrong (:func:`map_errors`) and the 3D primitives' outcomes (the
+   transfer diagnosis).
 
 A metric a mission never reached (time to 90 %) is None. Reads the policy files and the world
 spec; writes only under ``out``.
@@ -37,7 +38,7 @@ from maxq.domains.usar.baselines import GreedyFrontier
 from maxq.domains.usar.team_map import UNKNOWN
 from worlds.scenes import scene_seed
 from worlds.sdf import parse_object_name
-from worlds.spec import load_world_spec
+from worlds.spec import EAST, NORTH, Terrain, load_world_spec
 
 METHODS = ("maxq", "frontier", "flat-q")
 # The named scenario (diagrams/scenarios.yaml) of each control mode: Table 7's settings.
@@ -53,7 +54,7 @@ COLLISION_METRICS = tuple(f"collisions_{k}" for k in COLLISION_KINDS)  # 3D only
 EXTRA_COLUMNS = tuple(f"{k}_3d" for k in COLLISION_METRICS) + (
     "finished_3d", "stuck_at_end_3d", "wall_time_s_3d", "wall_time_s_cell")
 LIST_COLUMNS = ("coverage_3d", "coverage_cell", "unexplored_3d", "unexplored_cell",
-                "outcomes_3d")
+                "map_errors_3d", "map_errors_cell", "outcomes_3d")
 COVERAGE_POINTS = 120  # samples kept of each coverage curve
 # Thesis Table 7: teleoperated time (s) and explored fraction per world (each fraction one of
 # diagrams.mission_runner.COVERAGE_MARKS, whose times every 3D mission reports).
@@ -85,6 +86,19 @@ def unexplored_cells(grid, spec) -> list[list]:
     """[row, col, kind] of every real cell of ``spec`` whose class ``grid`` (an
     :class:`~maxq.domains.usar.team_map.OccupancyGrid`) does not know."""
     return [[r, c, spec.kind(r, c)] for r, c in spec.cells() if grid.class_at(r, c) == UNKNOWN]
+
+
+def map_errors(grid, spec) -> dict:
+    """What ``grid`` (the final team map) got wrong against the plan of ``spec``: ``misread``
+    ([row, col, true kind, map class name] of every known cell whose class differs from the
+    ground truth; a victim cell still unresolved counts) and ``phantom_walls`` ([row, col,
+    heading] of every wall in the map on an open edge of the plan, each edge once)."""
+    misread = [[r, c, spec.kind(r, c), Terrain(grid.class_at(r, c)).name.lower()]
+               for r, c in spec.cells()
+               if grid.class_at(r, c) != UNKNOWN and grid.class_at(r, c) != spec.terrain(r, c)]
+    phantom = [[r, c, h] for r, c in spec.cells() for h in (EAST, NORTH)
+               if grid.wall_at(r, c, h) and not spec.wall_between(r, c, h)]
+    return {"misread": misread, "phantom_walls": phantom}
 
 
 def thin(points, n: int = COVERAGE_POINTS) -> list[list[float]]:
@@ -136,6 +150,7 @@ def run_3d(method: str, mode: str, robots: int, world: str, seed: int, max_sim_t
            "wall_time_s_3d": m["wall_time_s"],
            "coverage_3d": thin(zip(series["time_s"], series["explored_fraction"])),
            "unexplored_3d": unexplored_cells(grid.merged, mission.spec),
+           "map_errors_3d": map_errors(grid.merged, mission.spec),
            "outcomes_3d": dict(sorted(outcomes.items()))}
     return row
 
@@ -163,7 +178,8 @@ def run_cell(method: str, mode: str, robots: int, world: str, seed: int,
                 None if cover is None else _finite(team.time_to_coverage(cover[1])),
             "wall_time_s_cell": m["wall_time_s"],
             "coverage_cell": thin((t, f) for _, t, f in team.log.coverage),
-            "unexplored_cell": unexplored_cells(team.map.merged, spec)}
+            "unexplored_cell": unexplored_cells(team.map.merged, spec),
+            "map_errors_cell": map_errors(team.map.merged, spec)}
 
 
 def run_pair(method: str, mode: str, robots: int, world: str, seed: int, max_sim_time: float,
@@ -193,5 +209,6 @@ def pair_row(head: dict, three_d: dict, cell: dict) -> dict:
 
 
 __all__ = ["COLLISION_KINDS", "COLLISION_METRICS", "EXTRA_COLUMNS", "ID_COLUMNS", "LIST_COLUMNS", "METHODS",
-           "METRICS", "SCENARIOS", "THESIS_TELEOP", "collision_kind", "mission_id", "pair_row",
+           "METRICS", "SCENARIOS", "THESIS_TELEOP", "collision_kind", "map_errors", "mission_id",
+           "pair_row",
            "run_cell", "run_3d", "run_pair", "thesis_coverage", "unexplored_cells"]

@@ -104,8 +104,9 @@ def transfer(rows, metrics) -> dict:
 
 def explored_misses(rows, points: float = 0.03) -> list[dict]:
     """Per row whose 3D explored fraction is more than ``points`` below its cell-level one:
-    its identity, both fractions, and the kinds (``open``, ``small_rubble``, ...) of the cells
-    unknown in 3D but known at the cell level, counted."""
+    its identity, both fractions, the kinds (``open``, ``small_rubble``, ...) of the cells
+    unknown in 3D but known at the cell level, counted, and what the 3D map misread (``"open as
+    non_climbable"``: count) and how many walls it saw on open edges."""
     out = []
     for r in rows:
         gap = r["explored_fraction_3d"] - r["explored_fraction_cell"]
@@ -113,11 +114,15 @@ def explored_misses(rows, points: float = 0.03) -> list[dict]:
             continue
         known_cell = {(c[0], c[1]) for c in r.get("unexplored_cell") or []}
         only_3d = [c for c in r.get("unexplored_3d") or [] if (c[0], c[1]) not in known_cell]
+        errors = r.get("map_errors_3d") or {}
         out.append({"mission_id": r["mission_id"], "gap": gap,
                     "explored_3d": r["explored_fraction_3d"],
                     "explored_cell": r["explored_fraction_cell"],
                     "finished_3d": r.get("finished_3d"),
-                    "unexplored_only_3d": dict(Counter(c[2] for c in only_3d).most_common())})
+                    "unexplored_only_3d": dict(Counter(c[2] for c in only_3d).most_common()),
+                    "misread_3d": dict(Counter(f"{c[2]} as {c[3]}" for c in
+                                               errors.get("misread", [])).most_common()),
+                    "phantom_walls_3d": len(errors.get("phantom_walls", []))})
     return out
 
 

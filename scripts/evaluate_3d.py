@@ -178,20 +178,27 @@ def maxq_explored_lines(summary: dict) -> list[str]:
         lines.append(f"- {key}: 3D - cell explored {_pm(g, '.3f', True)}: {verdict} 3 points; "
                      f"{len(misses)}/{summary['summary'][key]['missions']} missions more than "
                      f"3 points below the cell level")
-        cells = {}
-        for m in misses:
-            for kind, n in m["unexplored_only_3d"].items():
-                cells[kind] = cells.get(kind, 0) + n
         if misses:
-            kinds = ", ".join(f"{k} {v}" for k, v in sorted(cells.items(), key=lambda x: -x[1]))
             early = sum(1 for m in misses if m["finished_3d"])
-            lines.append(f"  - cells unknown in 3D only (kinds, over those missions): {kinds}; "
-                         f"{early} of them ended (every robot done) before the time limit")
+            lines.append(f"  - cells unknown in 3D only (kinds, over those missions): "
+                         f"{_counts(misses, 'unexplored_only_3d')}; {early} of them ended "
+                         "(every robot done) before the time limit")
+            lines.append(f"  - their 3D maps misread {_counts(misses, 'misread_3d')}, and saw "
+                         f"{sum(m['phantom_walls_3d'] for m in misses)} walls on open edges")
             rates = summary["outcomes"][key]
             top = sorted(rates.items(), key=lambda kv: -kv[1])[:8]
             lines.append("  - 3D primitive outcomes per mission (all missions of the group): "
                          + ", ".join(f"{k} {v:.1f}" for k, v in top))
     return lines
+
+
+def _counts(misses: list[dict], field: str) -> str:
+    """The counts of ``field`` (a dict) summed over ``misses``, largest first."""
+    total: dict[str, int] = {}
+    for m in misses:
+        for k, n in m[field].items():
+            total[k] = total.get(k, 0) + n
+    return ", ".join(f"{k} {v}" for k, v in sorted(total.items(), key=lambda x: -x[1])) or "none"
 
 
 def collision_table(summary: dict) -> str:

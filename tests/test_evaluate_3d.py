@@ -58,6 +58,8 @@ def test_transfer_gap_and_explored_misses():
     rows[0]["unexplored_3d"] = [[0, 1, "open"], [2, 2, "small_rubble"], [3, 3, "open"]]
     rows[0]["unexplored_cell"] = [[3, 3, "open"]]
     rows[0]["finished_3d"] = True
+    rows[0]["map_errors_3d"] = {"misread": [[1, 1, "open", "non_climbable"]],
+                                "phantom_walls": [[1, 1, 0], [2, 2, 1]]}
     g = S.transfer(rows, ["explored_fraction", "collisions", "time_to_90_s"])["maxq/autonomous/1"]
     assert g["explored_fraction"]["mean"] == pytest.approx(-0.055)
     assert g["collisions"]["mean"] == pytest.approx(3.5) and g["collisions"]["n"] == 2
@@ -66,6 +68,8 @@ def test_transfer_gap_and_explored_misses():
     assert [m["mission_id"] for m in misses] == [rows[0]["mission_id"]]
     assert misses[0]["unexplored_only_3d"] == {"open": 1, "small_rubble": 1}
     assert misses[0]["gap"] == pytest.approx(-0.10) and misses[0]["finished_3d"] is True
+    assert misses[0]["misread_3d"] == {"open as non_climbable": 1}
+    assert misses[0]["phantom_walls_3d"] == 2
     s = S.summarize(rows, ["collisions"])["maxq/autonomous/1"]
     assert s["missions"] == 2 and s["3d"]["collisions"]["mean"] == 4.0
 
