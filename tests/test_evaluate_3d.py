@@ -10,8 +10,11 @@ import pytest
 
 from diagrams import scene_stats as S
 from diagrams.scene_eval import (COLLISION_METRICS, EXTRA_COLUMNS, ID_COLUMNS, LIST_COLUMNS,
-                                 METRICS, collision_kind, mission_id, thin)
+                                 METRICS, collision_kind, map_errors, mission_id, thin,
+                                 unexplored_cells)
+from maxq.domains.usar.team_map import OccupancyGrid
 from scripts import evaluate_3d
+from worlds.spec import EAST, Terrain, make_world_spec
 
 
 def row(method, world, seed, *, mode="autonomous", robots=1, **metrics):
@@ -119,3 +122,22 @@ def test_a_tiny_batch_writes_every_output(tmp_path, monkeypatch):
     # --summarize-only rebuilds the same summary from missions.json.
     assert evaluate_3d.main(argv + ["--summarize-only"]) == 0
     assert json.loads((out / "summary.json").read_text()) == summary
+
+
+def test_map_errors_and_unexplored_cells_against_the_plan():
+    spec = make_world_spec(["#######",
+                            "#1 . .#",
+                            "#     #",
+                            "#. r .#",
+                            "#######"], name="tiny")
+    grid = OccupancyGrid.around(0, 0)
+    for r, c in spec.cells():
+        if (r, c) != (1, 2):
+            grid.set_class(r, c, int(spec.terrain(r, c)))
+    grid.set_class(0, 1, int(Terrain.NON_CLIMBABLE))  # an open cell read as an obstacle
+    grid.set_wall(0, 0, EAST)  # a wall on an open edge
+    grid.set_wall(0, 2, EAST)  # the boundary wall: not an error
+    assert unexplored_cells(grid, spec) == [[1, 2, "open"]]
+    errors = map_errors(grid, spec)
+    assert errors["misread"] == [[0, 1, "open", "non_climbable"]]
+    assert errors["phantom_walls"] == [[0, 0, EAST]]
