@@ -16,8 +16,9 @@ cell-level task on the same spec with the same seed; returns one metrics row.
    :data:`METRICS` for each domain (``<metric>_3d``, ``<metric>_cell``), the 3D extras
    (:data:`EXTRA_COLUMNS`: collisions by what was hit, whether it finished, wall time) and, for
    the JSON only (:data:`LIST_COLUMNS`), both coverage curves, the cells each left unexplored,
-   what each final map got wrong (:func:`map_errors`) and the 3D primitives' outcomes (the
-   transfer diagnosis).
+   what each final map got wrong (:func:`map_errors`), where each robot ended and whether its
+   map had sealed it in (:func:`end_state`) and the 3D primitives' outcomes (the transfer
+   diagnosis).
 
 A metric a mission never reached (time to 90 %) is None. Reads the policy files and the world
 spec; writes only under ``out``.
@@ -35,7 +36,8 @@ from diagrams.rescue import resolve_world
 from diagrams.scenario import load_scenario
 from maxq.domains.usar import experiments as E
 from maxq.domains.usar.baselines import GreedyFrontier
-from maxq.domains.usar.team_map import UNKNOWN
+from maxq.domains.usar.features import reachable_targets
+from maxq.domains.usar.team_map import UNKNOWN, frontier_mask
 from worlds.scenes import scene_seed
 from worlds.sdf import parse_object_name
 from worlds.spec import EAST, NORTH, Terrain, load_world_spec
@@ -54,7 +56,8 @@ COLLISION_METRICS = tuple(f"collisions_{k}" for k in COLLISION_KINDS)  # 3D only
 EXTRA_COLUMNS = tuple(f"{k}_3d" for k in COLLISION_METRICS) + (
     "finished_3d", "stuck_at_end_3d", "wall_time_s_3d", "wall_time_s_cell")
 LIST_COLUMNS = ("coverage_3d", "coverage_cell", "unexplored_3d", "unexplored_cell",
-                "map_errors_3d", "map_errors_cell", "outcomes_3d")
+                "map_errors_3d", "map_errors_cell", "end_state_3d", "end_state_cell",
+                "outcomes_3d")
 COVERAGE_POINTS = 120  # samples kept of each coverage curve
 # Thesis Table 7: teleoperated time (s) and explored fraction per world (each fraction one of
 # diagrams.mission_runner.COVERAGE_MARKS, whose times every 3D mission reports).
@@ -99,6 +102,22 @@ def map_errors(grid, spec) -> dict:
     phantom = [[r, c, h] for r, c in spec.cells() for h in (EAST, NORTH)
                if grid.wall_at(r, c, h) and not spec.wall_between(r, c, h)]
     return {"misread": misread, "phantom_walls": phantom}
+
+
+def end_state(team, spec) -> list[dict]:
+    """Per robot of a finished mission's :class:`~maxq.domains.usar.team.UsarTeam` (the 3D
+    executive's or the cell-level one): its cell, the frontier cells left in its map view, how
+    many targets it could still reach (none with frontier left: its map sealed it in), and the
+    team's bump edges (walls learned from blocked moves) that lie on open edges of the plan."""
+    bumps = sorted([r, c, h] for r, c, h in team.bumps.walls if not spec.wall_between(r, c, h))
+    out = []
+    for k in range(team.num_robots):
+        view = team.plan_view(k)
+        out.append({"robot": k + 1, "cell": [view.row, view.col],
+                    "frontier_left": int(frontier_mask(view.grid).sum()),
+                    "reachable_left": len(reachable_targets(view.grid, view.dm)),
+                    "bump_walls_on_open_edges": bumps})
+    return out
 
 
 def thin(points, n: int = COVERAGE_POINTS) -> list[list[float]]:
@@ -151,6 +170,8 @@ def run_3d(method: str, mode: str, robots: int, world: str, seed: int, max_sim_t
            "coverage_3d": thin(zip(series["time_s"], series["explored_fraction"])),
            "unexplored_3d": unexplored_cells(grid.merged, mission.spec),
            "map_errors_3d": map_errors(grid.merged, mission.spec),
+           "end_state_3d": end_state(mission.executive.get_state(
+               mission.executive.GetMyContextFromRoot(context)).team, mission.spec),
            "outcomes_3d": dict(sorted(outcomes.items()))}
     return row
 
@@ -179,7 +200,8 @@ def run_cell(method: str, mode: str, robots: int, world: str, seed: int,
             "wall_time_s_cell": m["wall_time_s"],
             "coverage_cell": thin((t, f) for _, t, f in team.log.coverage),
             "unexplored_cell": unexplored_cells(team.map.merged, spec),
-            "map_errors_cell": map_errors(team.map.merged, spec)}
+            "map_errors_cell": map_errors(team.map.merged, spec),
+            "end_state_cell": end_state(team, spec)}
 
 
 def run_pair(method: str, mode: str, robots: int, world: str, seed: int, max_sim_time: float,
@@ -209,6 +231,7 @@ def pair_row(head: dict, three_d: dict, cell: dict) -> dict:
 
 
 __all__ = ["COLLISION_KINDS", "COLLISION_METRICS", "EXTRA_COLUMNS", "ID_COLUMNS", "LIST_COLUMNS", "METHODS",
-           "METRICS", "SCENARIOS", "THESIS_TELEOP", "collision_kind", "map_errors", "mission_id",
+           "METRICS", "SCENARIOS", "THESIS_TELEOP", "collision_kind", "end_state", "map_errors",
+           "mission_id",
            "pair_row",
            "run_cell", "run_3d", "run_pair", "thesis_coverage", "unexplored_cells"]

@@ -106,7 +106,8 @@ def explored_misses(rows, points: float = 0.03) -> list[dict]:
     """Per row whose 3D explored fraction is more than ``points`` below its cell-level one:
     its identity, both fractions, the kinds (``open``, ``small_rubble``, ...) of the cells
     unknown in 3D but known at the cell level, counted, and what the 3D map misread (``"open as
-    non_climbable"``: count) and how many walls it saw on open edges."""
+    non_climbable"``: count), how many walls it saw on open edges, how many robots ended with
+    frontier cells in view but none reachable (sealed in), and the bump edges on open edges."""
     out = []
     for r in rows:
         gap = r["explored_fraction_3d"] - r["explored_fraction_cell"]
@@ -122,7 +123,12 @@ def explored_misses(rows, points: float = 0.03) -> list[dict]:
                     "unexplored_only_3d": dict(Counter(c[2] for c in only_3d).most_common()),
                     "misread_3d": dict(Counter(f"{c[2]} as {c[3]}" for c in
                                                errors.get("misread", [])).most_common()),
-                    "phantom_walls_3d": len(errors.get("phantom_walls", []))})
+                    "phantom_walls_3d": len(errors.get("phantom_walls", [])),
+                    "sealed_robots_3d": sum(1 for e in r.get("end_state_3d") or []
+                                            if e["frontier_left"] and not e["reachable_left"]),
+                    "bump_walls_on_open_edges_3d": max(
+                        [len(e["bump_walls_on_open_edges"]) for e in r.get("end_state_3d") or []]
+                        + [0])})
     return out
 
 

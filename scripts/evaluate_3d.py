@@ -184,7 +184,11 @@ def maxq_explored_lines(summary: dict) -> list[str]:
                          f"{_counts(misses, 'unexplored_only_3d')}; {early} of them ended "
                          "(every robot done) before the time limit")
             lines.append(f"  - their 3D maps misread {_counts(misses, 'misread_3d')}, and saw "
-                         f"{sum(m['phantom_walls_3d'] for m in misses)} walls on open edges")
+                         f"{sum(m['phantom_walls_3d'] for m in misses)} walls on open edges, "
+                         f"{sum(m['bump_walls_on_open_edges_3d'] for m in misses)} of them bump "
+                         "edges (a blocked FORWARD/BACKWARD learned as a wall); "
+                         f"{sum(1 for m in misses if m['sealed_robots_3d'])} missions ended with "
+                         "a robot sealed in (frontier in its map, none reachable)")
             rates = summary["outcomes"][key]
             top = sorted(rates.items(), key=lambda kv: -kv[1])[:8]
             lines.append("  - 3D primitive outcomes per mission (all missions of the group): "

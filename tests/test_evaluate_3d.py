@@ -61,6 +61,8 @@ def test_transfer_gap_and_explored_misses():
     rows[0]["unexplored_3d"] = [[0, 1, "open"], [2, 2, "small_rubble"], [3, 3, "open"]]
     rows[0]["unexplored_cell"] = [[3, 3, "open"]]
     rows[0]["finished_3d"] = True
+    rows[0]["end_state_3d"] = [{"robot": 1, "cell": [0, 0], "frontier_left": 3, "reachable_left": 0,
+                                "bump_walls_on_open_edges": [[2, 3, 2]]}]
     rows[0]["map_errors_3d"] = {"misread": [[1, 1, "open", "non_climbable"]],
                                 "phantom_walls": [[1, 1, 0], [2, 2, 1]]}
     g = S.transfer(rows, ["explored_fraction", "collisions", "time_to_90_s"])["maxq/autonomous/1"]
@@ -73,6 +75,7 @@ def test_transfer_gap_and_explored_misses():
     assert misses[0]["gap"] == pytest.approx(-0.10) and misses[0]["finished_3d"] is True
     assert misses[0]["misread_3d"] == {"open as non_climbable": 1}
     assert misses[0]["phantom_walls_3d"] == 2
+    assert misses[0]["sealed_robots_3d"] == 1 and misses[0]["bump_walls_on_open_edges_3d"] == 1
     s = S.summarize(rows, ["collisions"])["maxq/autonomous/1"]
     assert s["missions"] == 2 and s["3d"]["collisions"]["mean"] == 4.0
 
@@ -107,6 +110,7 @@ def test_a_tiny_batch_writes_every_output(tmp_path, monkeypatch):
     assert r["explored_fraction_3d"] < r["explored_fraction_cell"]  # 3 s against a full mission
     assert r["collisions_3d"] == sum(r[f"{k}_3d"] for k in COLLISION_METRICS)
     assert (out / "missions" / r["mission_id"] / "metrics.json").is_file()
+    assert [e["robot"] for e in r["end_state_3d"]] == [1] == [e["robot"] for e in r["end_state_cell"]]
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary) >= {"summary", "paired", "transfer", "explored_misses", "outcomes"}
     assert list(summary["paired"]) == ["autonomous/1"]
