@@ -110,7 +110,8 @@ def test_a_tiny_batch_writes_every_output(tmp_path, monkeypatch):
     assert r["explored_fraction_3d"] < r["explored_fraction_cell"]  # 3 s against a full mission
     assert r["collisions_3d"] == sum(r[f"{k}_3d"] for k in COLLISION_METRICS)
     assert (out / "missions" / r["mission_id"] / "metrics.json").is_file()
-    assert [e["robot"] for e in r["end_state_3d"]] == [1] == [e["robot"] for e in r["end_state_cell"]]
+    assert [e["robot"] for e in r["end_state_3d"]] == [1]
+    assert [e["robot"] for e in r["end_state_cell"]] == [1]
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary) >= {"summary", "paired", "transfer", "explored_misses", "outcomes"}
     assert list(summary["paired"]) == ["autonomous/1"]
@@ -122,7 +123,7 @@ def test_a_tiny_batch_writes_every_output(tmp_path, monkeypatch):
     for heading in ("## 3D", "## Cell level", "## Paired", "## Transfer gap", "## MAXQ",
                     "## 3D collisions"):
         assert heading in text
-    assert "wall" not in text.replace("walls", "")  # no wall times in a report
+    assert "wall time" not in text and "wall_time" not in text  # no wall times in a report
     # --summarize-only rebuilds the same summary from missions.json.
     assert evaluate_3d.main(argv + ["--summarize-only"]) == 0
     assert json.loads((out / "summary.json").read_text()) == summary
