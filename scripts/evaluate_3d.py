@@ -232,12 +232,17 @@ def worlds_table(rows: list[dict]) -> str:
                            "thesis teleop (s, coverage)", "3D beats teleop"], out)
 
 
-def report_body(rows: list[dict], summary: dict, args) -> str:
-    """The ``--report`` Markdown (no wall times)."""
+def report_body(rows: list[dict], summary: dict, args, planned: int) -> str:
+    """The ``--report`` Markdown (no wall times); ``planned``: the missions the command asks
+    for (a batch cut short says how many of them it holds)."""
     scenes = [r["scene"] for r in rows if r["scene"] is not None]
     what = (f"{len(set(scenes))} held-out scenes (scene:<seed>, {WIDTHS[0]}x{HEIGHTS[0]} to "
             f"{WIDTHS[1]}x{HEIGHTS[1]} cells)" if scenes else ", ".join(summary["worlds"]))
-    parts = [f"{summary['missions']} missions on {what}; 3D time limit {args.max_sim_time:g} "
+    held = "" if planned == len(rows) else (
+        f" (the {len(rows)} of the command's {planned} that finished before the batch was cut "
+        "short)")
+    parts = [f"{summary['missions']} missions{held} on {what}; 3D time limit "
+             f"{args.max_sim_time:g} "
              "simulated s; each 3D mission beside the cell-level task on the same spec and "
              "seed. Means ± standard errors per mission; time to 90 % over the missions "
              "reaching it.", "", "## 3D", "", means_table(summary, "3d"), "", "## Cell level",
@@ -339,7 +344,8 @@ def write_outputs(args, rows: list[dict], argv) -> dict:
     plot_scatter(args.out, rows)
     if args.report:
         write_report(args.report, title="3D evaluation: the methods on held-out scenes, beside "
-                                        "the cell level", body=report_body(rows, summary, args),
+                                        "the cell level",
+                     body=report_body(rows, summary, args, len(mission_jobs(args))),
                      script=__file__, argv=argv)
     return summary
 
