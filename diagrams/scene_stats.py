@@ -124,6 +124,12 @@ def explored_misses(rows, points: float = 0.03) -> list[dict]:
                     "misread_3d": dict(Counter(f"{c[2]} as {c[3]}" for c in
                                                errors.get("misread", [])).most_common()),
                     "phantom_walls_3d": len(errors.get("phantom_walls", [])),
+                    "incapacitations_3d": r.get("incapacitations_3d"),
+                    "collisions_3d": r.get("collisions_3d"),
+                    "frontier_left_3d": sum(e["frontier_left"] for e in r.get("end_state_3d")
+                                            or []),
+                    "reachable_left_3d": sum(e["reachable_left"] for e in r.get("end_state_3d")
+                                             or []),
                     "sealed_robots_3d": sum(1 for e in r.get("end_state_3d") or []
                                             if e["frontier_left"] and not e["reachable_left"]),
                     "bump_walls_on_open_edges_3d": max(

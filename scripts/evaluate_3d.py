@@ -55,6 +55,8 @@ REPORTED = (("explored", "explored_fraction", ".3f"),
             ("false tags", "false_tags", ".2f"), ("collisions", "collisions", ".2f"),
             ("incapacitations", "incapacitations", ".2f"),
             ("time to 90 % (s)", "time_to_90_s", ".0f"))
+SUCCESSES = ("MOVED", "ROTATED", "SCANNED", "DONE", "CLIMBED")  # outcomes of a primitive that
+# did what it was asked
 PAIRED = ("time_to_90_s", "explored_fraction", "victims_identified", "collisions")
 
 
@@ -190,10 +192,29 @@ def maxq_explored_lines(summary: dict) -> list[str]:
                          f"{sum(1 for m in misses if m['sealed_robots_3d'])} missions ended with "
                          "a robot sealed in (frontier in its map, none reachable)")
             rates = summary["outcomes"][key]
-            top = sorted(rates.items(), key=lambda kv: -kv[1])[:8]
-            lines.append("  - 3D primitive outcomes per mission (all missions of the group): "
-                         + ", ".join(f"{k} {v:.1f}" for k, v in top))
+            failed = sorted(((k, v) for k, v in rates.items()
+                             if k.split(":")[-1] not in SUCCESSES), key=lambda kv: -kv[1])
+            lines.append("  - 3D primitives that did not succeed, per mission (all missions of "
+                         "the group): " + (", ".join(f"{k} {v:.1f}" for k, v in failed)
+                                           or "none"))
+            lines += ["", misses_table(misses), ""]
     return lines
+
+
+def misses_table(misses: list[dict]) -> str:
+    """One line per mission more than 3 points below the cell level: how it ended and what its
+    map held at the end."""
+    rows = []
+    for m in misses:
+        kinds = ", ".join(f"{k} {v}" for k, v in list(m["unexplored_only_3d"].items())[:3])
+        rows.append([m["mission_id"], f"{m['explored_3d']:.3f}", f"{m['explored_cell']:.3f}",
+                     "every robot done" if m["finished_3d"] else "time limit",
+                     str(m["incapacitations_3d"]), str(m["collisions_3d"]),
+                     f"{m['phantom_walls_3d']} / {m['bump_walls_on_open_edges_3d']}",
+                     f"{m['frontier_left_3d']} / {m['reachable_left_3d']}", kinds])
+    return markdown_table(["mission", "3D explored", "cell explored", "ended", "incapacitations",
+                           "collisions", "walls on open edges (all / bump)",
+                           "frontier cells left / reachable", "cells unknown in 3D only"], rows)
 
 
 def _counts(misses: list[dict], field: str) -> str:

@@ -76,6 +76,7 @@ def test_transfer_gap_and_explored_misses():
     assert misses[0]["misread_3d"] == {"open as non_climbable": 1}
     assert misses[0]["phantom_walls_3d"] == 2
     assert misses[0]["sealed_robots_3d"] == 1 and misses[0]["bump_walls_on_open_edges_3d"] == 1
+    assert misses[0]["frontier_left_3d"] == 3 and misses[0]["reachable_left_3d"] == 0
     s = S.summarize(rows, ["collisions"])["maxq/autonomous/1"]
     assert s["missions"] == 2 and s["3d"]["collisions"]["mean"] == 4.0
 
