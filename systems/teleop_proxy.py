@@ -61,6 +61,10 @@ FETCH_TIMEOUT_S = 30.0  # for a page or asset from Drake's HTTP server
 _PAGE_HEADERS = [("Cache-Control", "no-store"), ("Referrer-Policy", "no-referrer"),
                  ("X-Frame-Options", "DENY")]  # (no nosniff: Drake sends its script untyped)
 
+# A client that does not answer the closing handshake is dropped after this (s): stopping the
+# proxy waits for its connections at most this long.
+CLOSE_TIMEOUT_S = 1.0
+
 
 class TeleopProxy:
     """The loopback proxy in front of ``meshcat`` (see the module docstring).
@@ -147,8 +151,8 @@ class TeleopProxy:
     async def _main(self) -> None:
         self._loop, self._stop = asyncio.get_running_loop(), asyncio.Event()
         async with serve(self._session, "127.0.0.1", 0, process_request=self._process_request,
-                         compression=None, ping_interval=None,
-                         open_timeout=START_TIMEOUT_S) as server:
+                         compression=None, ping_interval=None, open_timeout=START_TIMEOUT_S,
+                         close_timeout=CLOSE_TIMEOUT_S) as server:
             port = server.sockets[0].getsockname()[1]
             self.access = TeleopAccess(port=port, token=self._token)
             self._ready.set()

@@ -171,8 +171,8 @@ def kill_missions(missions, kills: int, seed: int) -> dict:
 
 
 def test_a_killed_mission_leaves_the_previous_or_the_new_set(missions):
-    counts = kill_missions(missions, kills=3, seed=0)
-    assert counts["previous"] + counts["new"] == 3 + counts["finished"]
+    counts = kill_missions(missions, kills=1, seed=0)  # 20 kills: the slow test below
+    assert counts["previous"] + counts["new"] == 1 + counts["finished"]
 
 
 @pytest.mark.slow
@@ -261,8 +261,8 @@ def kill_training(trainings, kills: int, seed: int) -> dict:
 
 
 def test_killed_training_resumes_to_the_uninterrupted_result(trainings):
-    counts = kill_training(trainings, kills=3, seed=0)
-    assert counts["previous"] + counts["new"] == 3 + counts["finished"]
+    counts = kill_training(trainings, kills=1, seed=0)  # 20 kills: the slow test below
+    assert counts["previous"] + counts["new"] == 1 + counts["finished"]
 
 
 @pytest.mark.slow

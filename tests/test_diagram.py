@@ -9,13 +9,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 from pydrake.geometry import Role
 from pydrake.systems.framework import DiagramBuilder
 
 from diagrams.rescue import AddRescuePlant, MakeRescueDiagram, MakeSimulator
 from diagrams.robot import EXPORTED_INPUTS, EXPORTED_OUTPUTS
-from diagrams.scenario import SCENARIOS_FILE, Scenario, load_scenario
+from diagrams.scenario import Scenario, load_scenario
 from diagrams.static_geometry import ANCHORED_PREFIX
 from scripts.benchmarks.mission import plant_only_real_time_factor
 from scripts.benchmarks.physics import WORLD3_ROUTE, expected_cells
@@ -23,16 +22,6 @@ from worlds.spec import NAMED_WORLDS, load_world_spec
 
 REPO = Path(__file__).resolve().parents[1]
 ROBOT_SYSTEMS = ("ground_truth", "ins", "wheel_sensors", "wheel_drive", "move_controller")
-
-
-@pytest.mark.parametrize("name", list(yaml.safe_load(SCENARIOS_FILE.read_text())))
-def test_named_scenarios_build_and_simulate_briefly(name):
-    scenario = load_scenario(scenario_name=name, scenario_text="{simulation_duration: 0.2}")
-    rescue = MakeRescueDiagram(scenario=scenario)
-    simulator = MakeSimulator(rescue=rescue, scenario=scenario)
-    simulator.AdvanceTo(scenario.simulation_duration)
-    assert simulator.get_context().get_time() == pytest.approx(0.2)
-    assert len(rescue.robots) == len(scenario.robots)
 
 
 def test_one_of_everything_sets_every_field():

@@ -61,7 +61,7 @@ def start_coverage():
 def test_a_baseline_policy_drives_the_3d_robot_and_explores(name, moves, gain, start_coverage):
     policy = FrontierPolicy(num_robots=1) if name == "frontier" else \
         FlatQPolicy(load_policy(FLAT_POLICY, "flat-q")[0])
-    m = _mission(policy)
+    m = _mission(policy, seconds=40.0)  # frontier: 5 moves, 0.136 explored (start 0.037)
     ex = m["executive"]["robot1"]
     moved = ex["outcomes"].get("FORWARD:MOVED", 0) + ex["outcomes"].get("BACKWARD:MOVED", 0)
     assert moved >= moves, ex["outcomes"]

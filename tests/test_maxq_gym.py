@@ -103,6 +103,7 @@ def test_flat_q_on_slippery_frozen_lake_picks_visit_rate_and_reaches_optimum():
 FROZEN_LAKE_STEPS = 160_000
 
 
+@pytest.mark.slow  # stochastic Taxi without Gymnasium stays fast in test_maxq_stochastic
 def test_maxq_q_on_rainy_gym_taxi_reaches_optimum_and_stays():
     """Gymnasium's rainy Taxi (Dietterich's stochastic Taxi, except that a blocked move does not
     slip; the same optimum 3.95): MAXQ-Q with abstraction and the default (per-visit) rate,

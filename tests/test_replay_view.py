@@ -75,6 +75,7 @@ def world3():
     return spec, f"r{row}_c{col}"
 
 
+@pytest.mark.slow  # World 3 and Chromium (test_mission_executive: the room replay, fast)
 def test_the_world3_replay_opens_framing_the_world_with_its_map_and_legend(world3, tmp_path):
     spec, start_tile = world3
     run_mission(MissionOptions(scenario=mission_scenario(world="world3", max_sim_time=4.0),

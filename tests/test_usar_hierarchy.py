@@ -99,6 +99,7 @@ def mean_explored(method, learner, scenes, tables=None):
                           ["explored_fraction"] for k, spec in enumerate(scenes)]))
 
 
+@pytest.mark.slow  # training 80 trials and 12 missions
 def test_small_training_clearly_beats_the_untrained_policy():
     scenes = E.held_out_scenes(6, seed=3)
     untrained = E.make_learner("maxq", control_mode="semi-autonomous")

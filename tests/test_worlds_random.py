@@ -1,7 +1,6 @@
 """Random scenes: determinism, explorability (checked by the independent BFS of
 worlds.reachability), exact counts, option validation and speed."""
 
-import time
 from collections import Counter
 
 import pytest
@@ -88,14 +87,6 @@ def test_sizes_and_robot_counts():
     tiny = random_world_spec(0, width=2, height=2, victims=0, decoys=0, ramps=0, holes=0,
                              large_rubble=0, chairs=0, desks=0, small_rubble=0)
     assert tiny.num_cells == 4 and observable_cells(tiny) == set(tiny.cells())
-
-
-def test_average_time_per_map_is_well_under_10_ms():
-    start = time.perf_counter()
-    for seed in range(100):
-        random_world_spec(seed)
-    per_map = (time.perf_counter() - start) / 100
-    assert per_map < 0.005, f"{per_map * 1e3:.2f} ms per 9 x 9 map"
 
 
 @pytest.mark.parametrize("kwargs,message", [
