@@ -52,24 +52,6 @@ def start_coverage():
     return _mission(Scanner(), seconds=20.0)["explored_fraction"]
 
 
-@pytest.mark.parametrize("name, moves, gain", [
-    ("frontier", 3, 0.05),
-    # The shipped flat-Q policy explores a little, then repeats dismiss (a no-op without a
-    # candidate) until the task's step limit ends the mission, as in the cell-level evaluation.
-    ("flat-q", 2, 0.02),
-])
-def test_a_baseline_policy_drives_the_3d_robot_and_explores(name, moves, gain, start_coverage):
-    policy = FrontierPolicy(num_robots=1) if name == "frontier" else \
-        FlatQPolicy(load_policy(FLAT_POLICY, "flat-q")[0])
-    m = _mission(policy, seconds=40.0)  # frontier: 5 moves, 0.136 explored (start 0.037)
-    ex = m["executive"]["robot1"]
-    moved = ex["outcomes"].get("FORWARD:MOVED", 0) + ex["outcomes"].get("BACKWARD:MOVED", 0)
-    assert moved >= moves, ex["outcomes"]
-    assert ex["decisions"] >= 5 and ex["primitives"] >= 5
-    assert m["explored_fraction"] > start_coverage + gain
-    assert m["incapacitations"] == 0
-
-
 def test_a_learner_is_wrapped_in_the_maxq_policy_and_a_policy_passes_through():
     learner = make_learner("maxq")
     wrapped = as_team_policy(learner, num_robots=2, seed=3, learn=False)
@@ -103,15 +85,25 @@ def test_the_flat_q_policy_claims_first_then_takes_its_greedy_action():
     assert action != A.CLAIM_0 and 0 <= action < len(A.ACTION_NAMES)
 
 
-@pytest.mark.parametrize("method, recorded", [("frontier", "frontier"),
-                                              ("flat-q", "flat-q (")])
-def test_run_mission_method_picks_who_drives_the_same_diagram(method, recorded, tmp_path, capsys):
+# The shipped flat-Q policy explores a little, then repeats dismiss (a no-op without a candidate)
+# until the task's step limit ends the mission, as in the cell-level evaluation. In 40 s frontier
+# makes 5 moves and explores 0.136, flat Q 2 moves and 0.074 (0.037 after the first scan).
+@pytest.mark.parametrize("method, recorded, moves, gain", [("frontier", "frontier", 3, 0.05),
+                                                           ("flat-q", "flat-q (", 2, 0.02)])
+def test_run_mission_method_drives_the_3d_robot_and_explores(method, recorded, moves, gain,
+                                                              start_coverage, tmp_path):
+    """``run_mission.py --method`` puts the baseline in the same diagram, and it explores."""
     out = tmp_path / method
-    assert run_mission_script.main(["--quiet", "--method", method, "--max-sim-time", "15",
+    assert run_mission_script.main(["--quiet", "--method", method, "--max-sim-time", "40",
                                     "--out", str(out)]) == 0
-    metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["policy"].startswith(recorded)
-    assert metrics["executive"]["robot1"]["decisions"] >= 1
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["policy"].startswith(recorded)
+    ex = m["executive"]["robot1"]
+    moved = ex["outcomes"].get("FORWARD:MOVED", 0) + ex["outcomes"].get("BACKWARD:MOVED", 0)
+    assert moved >= moves, ex["outcomes"]
+    assert ex["decisions"] >= 5 and ex["primitives"] >= 5
+    assert m["explored_fraction"] > start_coverage + gain
+    assert m["incapacitations"] == 0
 
 
 def test_run_mission_rejects_untrained_for_a_baseline(capsys):

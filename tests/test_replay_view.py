@@ -93,6 +93,7 @@ def test_the_world3_replay_opens_framing_the_world_with_its_map_and_legend(world
     assert shot.stat().st_size > 50_000
 
 
+@pytest.mark.slow  # World 3 and Chromium (test_teleop_browser: a live Meshcat page, fast)
 def test_the_live_meshcat_page_opens_framing_the_world(world3):
     spec, start_tile = world3
     scenario = Scenario(world="world3", robots=[RobotConfig(number=1)], meshcat=True)
