@@ -29,7 +29,7 @@ from diagrams.mission_batch import run_jobs
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, mission_scenario, run_mission
 from diagrams.preflight import check_policy, writable_dir, writable_file
 from diagrams.results_report import write_report
-from fileio import write_text
+from fileio import UserError, write_text
 from systems.fault_config import FAULT_KINDS, parse_fault
 
 # kind -> the fault's text form on robot 1 without its time ("{at}" and "{for}" filled in).
@@ -69,6 +69,17 @@ def run_one(world: str, robots: int, kind: str, text: str, seed: int, max_sim_ti
                                         progress=False))
     return {"world": world, "robots": robots, "fault": kind,
             "metrics": json.loads((folder / "metrics.json").read_text())}
+
+
+def load_one(world: str, robots: int, kind: str, text: str, seed: int, max_sim_time: float,
+             policy: Path, out: Path) -> dict | None:
+    """:func:`run_one`'s result from the mission already under ``out`` (None if it is not
+    there): for ``--summarize-only``."""
+    path = out / f"{world}_{robots}robots_{kind}" / "metrics.json"
+    if not path.is_file():
+        return None
+    return {"world": world, "robots": robots, "fault": kind,
+            "metrics": json.loads(path.read_text())}
 
 
 def _change(value, base):
@@ -163,6 +174,8 @@ def main(argv=None) -> int:
                    help="policy file of scripts/train_maxq.py")
     p.add_argument("--report", type=Path,
                    help="also write the table as stamped Markdown (docs/results/NAME.md)")
+    p.add_argument("--summarize-only", action="store_true",
+                   help="run nothing; rebuild the table from the missions under --out")
     args = p.parse_args(argv)
     writable_dir(args.out, "--out")
     if args.report is not None:
@@ -177,8 +190,13 @@ def main(argv=None) -> int:
         done[i] = result
         write_tables(rows_of([done[j] for j in sorted(done)]), args.out)
 
-    results = run_jobs(run_one, jobs, jobs=args.jobs, desc="fault costs",
-                       progress=not args.quiet, on_result=partial)
+    if args.summarize_only:
+        results = [r for r in (load_one(*j) for j in jobs) if r is not None]
+        if not results:
+            raise UserError("--summarize-only", f"no missions under {args.out} (run them first)")
+    else:
+        results = run_jobs(run_one, jobs, jobs=args.jobs, desc="fault costs",
+                           progress=not args.quiet, on_result=partial)
     rows = rows_of(results)
     write_tables(rows, args.out)
     if args.report:

@@ -281,6 +281,8 @@ CASES = [
     ("soak-out", "soak", ["--out", "{d}/file/o"], "--out"),
     ("soak-missions", "soak", ["--missions", "0"], "--missions"),
     ("soak-world", "soak", ["--world", "{d}/ragged.yaml"], "ragged.yaml"),
+    ("faults-summarize", "fault_costs", ["--out", "{d}/o", "--summarize-only"],
+     "--summarize-only"),
     ("faults-kind", "fault_costs", ["--out", "{d}/o", "--faults", "melt"], "--faults"),
     ("teleop-robots", "teleop", ["--robots", "4"], "--robots"),
     ("teleop-out", "teleop", ["--out", "{d}/file/o"], "--out"),
