@@ -17,9 +17,7 @@ are in ``--out/<world>_<K>robots_<fault>/``; the table is ``--out/fault_costs.cs
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
 import json
 import sys
 from pathlib import Path
@@ -28,8 +26,8 @@ from diagrams.cli import REQUIRED, common, make_parser, positive_float, user_err
 from diagrams.mission_batch import run_jobs
 from diagrams.mission_runner import DEFAULT_POLICY, MissionOptions, mission_scenario, run_mission
 from diagrams.preflight import check_policy, writable_dir, writable_file
-from diagrams.results_report import write_report
-from fileio import UserError, write_text
+from diagrams.results_report import markdown_table, write_report
+from fileio import UserError, write_csv, write_text
 from systems.fault_config import FAULT_KINDS, parse_fault
 
 # kind -> the fault's text form on robot 1 without its time ("{at}" and "{for}" filled in).
@@ -120,26 +118,13 @@ def _cell(value) -> str:
 
 def table_markdown(rows: list[dict]) -> str:
     """The rows as a Markdown table (None shown as "never", or "-" for the no-fault rows)."""
-    lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
-    for row in rows:
-        cells = []
-        for c in COLUMNS:
-            value = row[c]
-            if row["fault"] == NONE and c in ("explored_change_pp", "t50_change_s",
-                                              "t90_change_s", "downtime_s"):
-                cells.append("-")
-            else:
-                cells.append(_cell(value))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    unchanged = ("explored_change_pp", "t50_change_s", "t90_change_s", "downtime_s")
+    return markdown_table(COLUMNS, [["-" if row["fault"] == NONE and c in unchanged
+                                     else _cell(row[c]) for c in COLUMNS] for row in rows]) + "\n"
 
 
 def write_tables(rows: list[dict], out: Path) -> None:
-    text = io.StringIO()
-    writer = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    write_text(out / "fault_costs.csv", text.getvalue())
+    write_csv(out / "fault_costs.csv", rows, COLUMNS)
     write_text(out / "fault_costs.md", table_markdown(rows))
 
 

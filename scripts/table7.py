@@ -35,8 +35,6 @@ factor, a wall-time figure) as stamped Markdown, as ``docs/results/table7.md`` i
 measurements: ``docs/results/recorded/table7.md``; the rules they led to: ``docs/decisions/``.
 """
 
-import csv
-import io
 import json
 import sys
 from pathlib import Path
@@ -51,7 +49,7 @@ from diagrams.results_report import write_report
 from diagrams.scenario import load_scenario
 from diagrams.scene_eval import THESIS_TELEOP
 from diagrams.shipped_file import shipped
-from fileio import atomic_path, write_text
+from fileio import atomic_path, write_csv, write_text
 from systems.mission_monitor import read_timeseries
 
 CONFIGS = {"1-auto": (1, "autonomous"), "1-semi": (1, "semi-autonomous"),
@@ -99,11 +97,7 @@ def table_row(world: str, config: str, seed: int, m: dict) -> dict:
 
 
 def write_table(rows: list[dict], out: Path) -> None:
-    text = io.StringIO()
-    w = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
-    w.writeheader()
-    w.writerows(rows)
-    write_text(out / "table7.csv", text.getvalue())
+    write_csv(out / "table7.csv", rows, COLUMNS)
     write_text(out / "table7.md", table_markdown(rows))
 
 
@@ -175,11 +169,7 @@ def write_seed_summary(rows: list[dict], out: Path, *, bound: float = 0.5) -> No
     world and seed, and the team ratios of :func:`team_ratios` with their mean, largest value
     and how many are at most ``bound``."""
     _, fields, table, _ = _seed_table(rows)
-    text = io.StringIO()
-    writer = csv.DictWriter(text, fieldnames=fields, lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(table)
-    write_text(out / "table7_seeds.csv", text.getvalue())
+    write_csv(out / "table7_seeds.csv", table, fields)
     write_text(out / "table7_seeds.md", seed_summary_markdown(rows, bound=bound))
 
 
