@@ -195,7 +195,7 @@ def train(method: str, *, maps: int = 100, trials: int = 500, robots: int = 1, s
           control_mode: str = "autonomous", domain_config: DomainConfig | None = None,
           settings: LearningSettings | None = None, checkpoint: Path | None = None,
           checkpoint_every: int = 100, resume: bool = False, progress: bool = True,
-          out: Path | None = None, config: str = REFERENCE) -> TrainingResult:
+          config: str = REFERENCE) -> TrainingResult:
     """Trains ``method`` for ``trials`` missions drawn from ``maps`` random maps.
 
     Each trial's explored fraction, victims found, return and primitives are recorded (the
@@ -204,7 +204,7 @@ def train(method: str, *, maps: int = 100, trials: int = 500, robots: int = 1, s
     trials and after the last (atomically). ``resume`` continues from an existing checkpoint
     bit-identically - curve and step count are the whole run's - and raises
     :class:`CheckpointMismatch` when it was made with other arguments; with no checkpoint it
-    starts fresh. ``out``: also save the policy file there (:func:`save_policy`). ``config``:
+    starts fresh (the caller saves the policy: :func:`save_policy`). ``config``:
     the preset (:mod:`maxq.domains.usar.presets`) of the rewards and, unless ``settings``
     is given, of the learning settings.
     """
@@ -240,11 +240,7 @@ def train(method: str, *, maps: int = 100, trials: int = 500, robots: int = 1, s
             save_learner(checkpoint, learner, stream=stream,
                          extra={"curve": curve, "steps": steps_before + steps, "how": how})
     wall = time.perf_counter() - t0
-    result = TrainingResult(learner, curve, steps_before + steps, wall, steps_this_run=steps)
-    if out is not None:
-        save_policy(out, result, method=method, maps=maps, trials=trials, robots=robots,
-                    seed=seed, control_mode=control_mode, config=config)
-    return result
+    return TrainingResult(learner, curve, steps_before + steps, wall, steps_this_run=steps)
 
 
 def save_policy(path: Path, result: TrainingResult, **how) -> Path:
