@@ -14,9 +14,10 @@ from worlds.spec import parse_world_spec
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     path = tmp_path_factory.mktemp("pol") / "p.npz"
-    E.train("maxq", maps=3, trials=6, seed=0, control_mode="semi-autonomous", progress=False,
-            out=path)
-    return path
+    result = E.train("maxq", maps=3, trials=6, seed=0, control_mode="semi-autonomous",
+                     progress=False)
+    return E.save_policy(path, result, method="maxq", maps=3, trials=6, robots=1, seed=0,
+                         control_mode="semi-autonomous", config=E.REFERENCE)
 
 
 def test_recording_leaves_missions_unchanged_and_accounts_for_all_time():
